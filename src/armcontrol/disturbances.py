@@ -1,0 +1,112 @@
+"""External torque disturbance and sensor noise (method.md, "Disturbance").
+
+A disturbance is a frozen description; the simulator draws its samples from a
+``numpy.random.Generator`` derived from the run's seed, so the same seed gives the same noise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._validation import as_positive, as_vector
+from .errors import InvalidParameterError
+from .models import Manipulator
+from .references import Reference
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class BandLimitedNoise:
+    """Zero-mean Gaussian torque noise held constant over each correlation time T_n.
+
+    This is what Simulink's Band-Limited White Noise block produces: a new independent
+    Gaussian sample every T_n seconds, held in between. The power spectral density of the
+    equivalent white noise is std² · T_n.
+
+    Parameters
+    ----------
+    std : (n,) array, N·m, >= 0
+        Per-joint standard deviation.
+    correlation_time : float, s, > 0
+        Hold time T_n of each sample. The simulator requires it to be a whole number of
+        integration steps so that the torque is constant within each step.
+    """
+
+    std: Array
+    correlation_time: float = 0.01
+
+    def __post_init__(self) -> None:
+        s = as_vector("std", self.std)
+        if np.any(s < 0):
+            raise InvalidParameterError(f"std must be >= 0 for every joint, got {s}")
+        object.__setattr__(self, "std", s)
+        as_positive("correlation_time", self.correlation_time)
+
+    @property
+    def n_joints(self) -> int:
+        return int(self.std.shape[0])
+
+    def samples(self, duration: float, rng: np.random.Generator) -> Array:
+        """Held values, shape (K, n), K = ceil(duration / T_n) + 1; sample k holds on
+        [k T_n, (k + 1) T_n)."""
+        k = int(np.ceil(as_positive("duration", duration) / self.correlation_time - 1e-9)) + 1
+        return rng.standard_normal((k, self.n_joints)) * self.std
+
+    @classmethod
+    def relative_to_nominal(
+        cls,
+        model: Manipulator,
+        reference: Reference,
+        duration: float,
+        *,
+        level: float = 0.4,
+        correlation_time: float = 0.01,
+        sample_time: float = 1e-3,
+    ) -> BandLimitedNoise:
+        """Noise with per-joint std = ``level`` × RMS of the nominal torque (method.md).
+
+        The nominal torque is τ_nom(t) = M̂(q_d) q̈_d + N̂(q_d, q̇_d), the torque that the
+        nominal ``model`` needs to follow ``reference``, sampled every ``sample_time`` over
+        [0, duration]. The paper's "40 % of the input signal" is ``level = 0.4``.
+        """
+        as_positive("level", level, allow_zero=True)
+        rms = nominal_torque_rms(model, reference, duration, sample_time=sample_time)
+        return cls(std=level * rms, correlation_time=correlation_time)
+
+
+def nominal_torque_rms(
+    model: Manipulator, reference: Reference, duration: float, *, sample_time: float = 1e-3
+) -> Array:
+    """Per-joint RMS (N·m) of τ_nom = M̂(q_d) q̈_d + N̂(q_d, q̇_d) over [0, duration]."""
+    as_positive("duration", duration)
+    as_positive("sample_time", sample_time)
+    t = np.arange(0.0, duration + 0.5 * sample_time, sample_time)
+    qd, dqd, ddqd = reference.evaluate(t)
+    tau = np.array([model.inverse_dynamics(a, b, c) for a, b, c in zip(qd, dqd, ddqd, strict=True)])
+    return np.sqrt(np.mean(tau**2, axis=0))
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """White Gaussian noise on the measured q and q̇, drawn anew at every control sample.
+
+    Parameters
+    ----------
+    q_std : (n,) array or float, rad, >= 0
+    dq_std : (n,) array or float, rad/s, >= 0
+    """
+
+    q_std: ArrayLike = 0.0
+    dq_std: ArrayLike = 0.0
+
+    def arrays(self, n: int) -> tuple[Array, Array]:
+        """The two std vectors as (n,) arrays, checked."""
+        q = as_vector("q_std", self.q_std, n)
+        dq = as_vector("dq_std", self.dq_std, n)
+        if np.any(q < 0) or np.any(dq < 0):
+            raise InvalidParameterError(f"q_std and dq_std must be >= 0, got {q}, {dq}")
+        return q, dq

@@ -1,0 +1,53 @@
+"""Typed exceptions of armcontrol.
+
+Every validation error is a subclass of a builtin exception, so ``except ValueError`` keeps
+working for callers that do not know this package.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class ArmControlError(Exception):
+    """Base class of all armcontrol errors."""
+
+
+class InvalidParameterError(ArmControlError, ValueError):
+    """A parameter has the wrong shape, sign, type or value.
+
+    The message always names the parameter and says what was expected.
+    """
+
+
+class ModelError(ArmControlError, ValueError):
+    """A robot description (DH table, URDF, inertials) is unusable; names the link or joint."""
+
+
+class ExperimentFileError(ArmControlError, ValueError):
+    """An experiment definition file has an unknown or invalid key; names the key and file."""
+
+
+class SimulationError(ArmControlError, RuntimeError):
+    """A closed-loop simulation failed.
+
+    Attributes
+    ----------
+    time : float
+        Simulation time (s) at which the failure was detected.
+    joint : int or None
+        Index (0-based) of the first offending joint, if one is identifiable.
+    result : object
+        The :class:`~armcontrol.simulation.SimulationResult` logged up to the failure, so that
+        nothing that was computed is lost.
+    """
+
+    def __init__(self, message: str, *, time: float, joint: int | None, result: Any) -> None:
+        super().__init__(message)
+        self.time = time
+        self.joint = joint
+        self.result = result
+
+
+class DependencyNotInstalled(ArmControlError, ImportError):
+    """An optional dependency is missing; the message says which extra installs it."""

@@ -1,0 +1,703 @@
+"""Zero-order Takagi-Sugeno fuzzy systems (Piltan et al. 2011, eq 41-45 and 53-54).
+
+A zero-order TSK system with product inference and weighted-average defuzzification is
+
+``f(x) = sum_l theta_l prod_i mu_i^l(x_i) / sum_l prod_i mu_i^l(x_i) = theta^T zeta(x)``  (eq 44)
+
+with the normalised firing strengths (fuzzy basis functions, eq 45)
+
+``zeta_l(x) = prod_i mu_i^l(x_i) / sum_k prod_i mu_i^k(x_i)``.
+
+Three entry points:
+
+:class:`GridRuleBase`
+    Gaussian sets per input and the *full grid* of rules.  For a full grid the denominator
+    factorises, ``sum_k prod_i mu_i^k = prod_i sum_j mu_ij``, hence ``zeta`` is the outer
+    product over inputs of the per-input normalised memberships
+    ``phi_ij = mu_ij / sum_k mu_ik``.  Evaluation is a chain of ``p`` tensor contractions of the
+    consequent tensor with the ``phi_i``; neither a loop over rules nor the ``R = prod m_i``
+    vector ``zeta`` is needed (unless asked for with :meth:`GridRuleBase.firing_strengths`).
+:class:`RuleBase`
+    A general, sparse rule list; each rule uses one membership function per input or ``None``
+    ("don't care").  Memberships are evaluated once per distinct set and input, in the log
+    domain, and gathered into the rules with integer indexing.
+:func:`normalized_gaussian_basis`
+    The single-input, per-joint basis of eq 54 used by the adaptive controllers.
+
+Numerical safety
+----------------
+Far from every set, Gaussian memberships underflow to 0 and the quotient in eq 44 becomes
+``0 / 0``.  All Gaussian computations here are done in the log domain: per input (grid, eq 54)
+or per evaluation point (general rule base) the largest log-membership is subtracted before
+exponentiating.  This multiplies numerator and denominator of eq 44 by the same positive
+factor, so ``zeta`` is unchanged mathematically, while the largest term becomes exactly
+``exp(0) = 1`` and the denominator is >= 1.  Consequently outputs are finite for every finite
+input: far outside the sets ``zeta`` tends to the indicator of the set with the smallest
+normalised distance ``|x - center| / width`` (for equal widths: the nearest centre) and the
+output to that rule's consequent.
+
+Triangular and trapezoidal sets have compact support, so in a :class:`RuleBase` an input can
+genuinely activate no rule.  This is reported, never returned as NaN: by default an
+:class:`~armcontrol.errors.InvalidParameterError` naming ``x`` is raised; with
+``no_fire="zero"`` the firing strengths and the output at such points are 0 (the convention of
+simpful's Sugeno inference).  Inputs must be finite (NaN/inf raise).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import as_vector, one_of
+from ..errors import InvalidParameterError
+from .membership import (
+    GaussianMF,
+    MembershipFunction,
+    TrapezoidalMF,
+    TriangularMF,
+    _as_float_array,
+    _as_widths,
+    _log_gaussian_unchecked,
+    _log_of_membership,
+    _trapezoidal_unchecked,
+    evenly_spaced_gaussians,
+)
+
+__all__ = ["GridRuleBase", "RuleBase", "normalized_gaussian_basis"]
+
+FloatArray = NDArray[np.float64]
+
+
+# --------------------------------------------------------------------------------------------
+# eq 54: per-joint normalised Gaussian basis
+# --------------------------------------------------------------------------------------------
+
+
+def normalized_gaussian_basis(
+    x: ArrayLike, centers: ArrayLike, widths: ArrayLike, *, validate: bool = True
+) -> FloatArray:
+    """Normalised Gaussian fuzzy basis of eq 54, one small SISO fuzzy system per row.
+
+    ``zeta_j^i(S_j) = mu_i(S_j) / sum_k mu_k(S_j)`` with ``mu`` the Gaussian of eq 40,
+    ``mu_i(s) = exp(-((s - alpha_i) / delta_i)^2)``.
+
+    Computed as ``exp(d_min - d) / sum(exp(d_min - d))`` with ``d = ((x - alpha) / delta)^2``
+    and ``d_min`` its minimum over the sets of each row, which equals the quotient above but
+    cannot underflow to ``0 / 0``: the closest set (in normalised distance) always has weight
+    1 before normalisation, and far outside all sets the row tends to its indicator.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        One input per system, e.g. the sliding surfaces ``S_j`` of the ``n`` joints.  More
+        generally any shape ``S``; the last axis of the parameters is the set axis.
+    centers, widths : array_like, shape (n, M)
+        Centres ``alpha`` and widths ``delta > 0`` of the ``M`` sets of each system.  Anything
+        broadcastable against ``x[..., None]`` is accepted, e.g. shape ``(M,)`` for the same
+        sets in every row.
+    validate : bool, optional
+        Check finiteness, positivity and shapes (default).  Pass ``False`` in a hot loop with
+        parameters checked once beforehand; then invalid input propagates as NaN.
+
+    Returns
+    -------
+    ndarray, shape (n, M)
+        Non-negative, each row sums to 1.
+
+    Raises
+    ------
+    InvalidParameterError
+        With ``validate=True``: if ``x``, ``centers`` or ``widths`` are not finite, ``widths``
+        is not > 0, or the shapes do not broadcast.
+    """
+    if validate:
+        x = _as_float_array("x", x)
+        centers = _as_float_array("centers", centers)
+        widths = _as_widths("widths", widths)
+        try:
+            shape = np.broadcast_shapes(x.shape + (1,), centers.shape, widths.shape)
+        except ValueError as exc:
+            raise InvalidParameterError(
+                f"centers and widths must have shape (n, M) matching x of shape (n,), got "
+                f"x{x.shape}, centers{centers.shape}, widths{widths.shape}"
+            ) from exc
+        if len(shape) == 0 or shape[-1] == 0:
+            raise InvalidParameterError(
+                f"centers must have a non-empty last (set) axis, got shape {centers.shape}"
+            )
+    xa = np.asarray(x, dtype=float)
+    z = (xa[..., None] - np.asarray(centers, dtype=float)) / np.asarray(widths, dtype=float)
+    d = z * z
+    e = np.subtract(d.min(axis=-1, keepdims=True), d, out=d)
+    np.exp(e, out=e)
+    e /= e.sum(axis=-1, keepdims=True)
+    return e
+
+
+# --------------------------------------------------------------------------------------------
+# shared helpers
+# --------------------------------------------------------------------------------------------
+
+
+def _as_points(x: ArrayLike, p: int) -> tuple[FloatArray, tuple[int, ...]]:
+    """Return ``x`` as ``(B, p)`` plus its leading (batch) shape."""
+    try:
+        arr = np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameterError(f"x must be numeric, got {x!r}") from exc
+    if arr.ndim == 0 and p == 1:
+        arr = arr.reshape(1)
+    if arr.ndim == 0 or arr.shape[-1] != p:
+        raise InvalidParameterError(
+            f"x must have shape ({p},) or (B, {p}) (one value per input), got shape {arr.shape}"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise InvalidParameterError(f"x must be finite (no NaN or inf), got {arr}")
+    lead = arr.shape[:-1]
+    return arr.reshape(-1, p), lead
+
+
+def _split_output_shape(
+    arr: FloatArray, grid_shape: tuple[int, ...], n_rules: int, name: str = "consequents"
+) -> tuple[FloatArray, tuple[int, ...]]:
+    """Interpret consequents given grid-shaped or flattened; return ``(flat, output_shape)``.
+
+    Accepted shapes: ``grid_shape``, ``grid_shape + (n_out,)``, ``(R,)``, ``(R, n_out)``.
+    """
+    p = len(grid_shape)
+    if arr.shape == grid_shape:
+        out: tuple[int, ...] = ()
+    elif arr.ndim == p + 1 and arr.shape[:p] == grid_shape:
+        out = arr.shape[p:]
+    elif arr.shape == (n_rules,):
+        out = ()
+    elif arr.ndim == 2 and arr.shape[0] == n_rules:
+        out = arr.shape[1:]
+    else:
+        grid = ", ".join(str(m) for m in grid_shape)
+        raise InvalidParameterError(
+            f"{name} must have shape ({grid}) or ({grid}, n_out) (or flattened ({n_rules},) "
+            f"/ ({n_rules}, n_out)), got shape {arr.shape}"
+        )
+    if out and out[0] == 0:
+        raise InvalidParameterError(f"{name} must have n_out >= 1, got shape {arr.shape}")
+    return arr.reshape((n_rules,) + out), out
+
+
+def _readonly(arr: FloatArray) -> FloatArray:
+    arr = np.array(arr, dtype=float, copy=True)
+    arr.flags.writeable = False
+    return arr
+
+
+def _finish(values: FloatArray, lead: tuple[int, ...], tail: tuple[int, ...]) -> Any:
+    """Reshape a ``(B, *tail)`` result to ``lead + tail``; a 0-d result becomes a scalar."""
+    res = values.reshape(lead + tail)
+    return res[()] if res.ndim == 0 else res
+
+
+# --------------------------------------------------------------------------------------------
+# grid rule base
+# --------------------------------------------------------------------------------------------
+
+
+class GridRuleBase:
+    """Zero-order TSK system on the full grid of Gaussian sets (eq 44, product inference).
+
+    Input ``i`` has ``m_i`` Gaussian sets (eq 40) with centres ``centers[i]`` and widths
+    ``widths[i]``; there is one rule per combination ``(j_1, ..., j_p)``,
+
+    ``IF x_1 is A_1^{j_1} AND ... AND x_p is A_p^{j_p} THEN f = theta[j_1, ..., j_p]``,
+
+    so ``R = prod m_i`` rules.  Rules are numbered in C order of the grid (the last input's set
+    index varies fastest), the order used by :meth:`firing_strengths`, :meth:`rule_centers`
+    and :attr:`theta`.
+
+    Because the grid denominator factorises, ``zeta(x) = phi_1(x_1) (x) ... (x) phi_p(x_p)``
+    (outer product of the per-input normalised memberships of eq 54), and ``f(x)`` is computed
+    as ``p`` successive contractions of the consequent tensor, costing ``O(B R n_out)`` flops
+    without a loop over rules.  See the module docstring for the (log-domain) numerical
+    safety: outputs are finite for every finite input.
+
+    Parameters
+    ----------
+    centers : sequence of array_like, each of shape (m_i,)
+        Centres of the sets of each input (finite); ``p = len(centers) >= 1``.
+    widths : sequence of array_like, each of shape (m_i,)
+        Widths ``delta > 0`` matching ``centers``; a scalar is broadcast to ``(m_i,)``.
+    consequents : array_like, shape (m_1, ..., m_p) or (m_1, ..., m_p, n_out)
+        Constant consequents ``theta`` (finite).  Flattened ``(R,)`` / ``(R, n_out)`` in C
+        order is accepted too.  Without an output axis the system is scalar-valued.
+
+    Raises
+    ------
+    InvalidParameterError
+        On empty or non-finite centres, non-positive widths, mismatched lengths, or
+        consequents of the wrong shape; the message names the parameter.
+    """
+
+    def __init__(
+        self,
+        centers: Sequence[ArrayLike],
+        widths: Sequence[ArrayLike],
+        consequents: ArrayLike,
+    ) -> None:
+        if isinstance(centers, np.ndarray) and centers.ndim == 1:
+            raise InvalidParameterError(
+                "centers must be a sequence of per-input arrays (e.g. [c_1, c_2]), got a 1-D "
+                "array; wrap it in a list for a single input"
+            )
+        try:
+            p = len(centers)
+        except TypeError as exc:
+            raise InvalidParameterError(
+                f"centers must be a sequence of per-input arrays, got {centers!r}"
+            ) from exc
+        if p < 1:
+            raise InvalidParameterError("centers must contain at least one input, got 0")
+        try:
+            n_w = len(widths)
+        except TypeError as exc:
+            raise InvalidParameterError(
+                f"widths must be a sequence of per-input arrays, got {widths!r}"
+            ) from exc
+        if n_w != p:
+            raise InvalidParameterError(
+                f"widths must have one entry per input ({p}, as centers), got {n_w}"
+            )
+        cs: list[FloatArray] = []
+        ws: list[FloatArray] = []
+        for i in range(p):
+            c = _as_float_array(f"centers[{i}]", centers[i])
+            if c.ndim != 1 or c.size == 0:
+                raise InvalidParameterError(
+                    f"centers[{i}] must be a non-empty 1-D array (m_i,), got shape {c.shape}"
+                )
+            w = _as_widths(f"widths[{i}]", widths[i])
+            if w.ndim == 0:
+                w = np.full(c.shape, float(w))
+            if w.shape != c.shape:
+                raise InvalidParameterError(
+                    f"widths[{i}] must have shape {c.shape} like centers[{i}], got {w.shape}"
+                )
+            cs.append(_readonly(c))
+            ws.append(_readonly(w))
+        self._centers = tuple(cs)
+        self._widths = tuple(ws)
+        self._grid_shape = tuple(c.shape[0] for c in cs)
+        self._n_rules = int(np.prod(self._grid_shape))
+        theta = _as_float_array("consequents", consequents)
+        flat, out = _split_output_shape(theta, self._grid_shape, self._n_rules)
+        self._output_shape = out
+        self._consequents = _readonly(flat.reshape(self._grid_shape + out))
+
+    # ---- construction helpers -------------------------------------------------------------
+
+    @classmethod
+    def evenly_spaced(
+        cls,
+        low: ArrayLike,
+        high: ArrayLike,
+        m: int | Sequence[int],
+        *,
+        overlap: float = 0.5,
+        consequents: ArrayLike | None = None,
+    ) -> GridRuleBase:
+        """Grid of :func:`~armcontrol.fuzzy.membership.evenly_spaced_gaussians` per input.
+
+        Parameters
+        ----------
+        low, high : array_like, shape (p,)
+            Bounds of each input's universe of discourse.
+        m : int or sequence of int
+            Sets per input (same for all inputs if an int).
+        overlap : float, optional
+            Crossing membership of neighbouring sets, see ``evenly_spaced_gaussians``.
+        consequents : array_like, optional
+            As in the constructor; zeros of the grid shape (scalar output) by default.
+        """
+        lo = as_vector("low", low)
+        hi = as_vector("high", high, lo.shape[0])
+        ms = [m] * lo.shape[0] if isinstance(m, (int, np.integer)) else list(m)
+        if len(ms) != lo.shape[0]:
+            raise InvalidParameterError(
+                f"m must be an int or have one entry per input ({lo.shape[0]}), got {m!r}"
+            )
+        parts = [evenly_spaced_gaussians(a, b, k, overlap) for a, b, k in zip(lo, hi, ms)]
+        grid = tuple(len(c) for c, _ in parts)
+        theta = np.zeros(grid) if consequents is None else consequents
+        return cls([c for c, _ in parts], [w for _, w in parts], theta)
+
+    def with_consequents(self, theta: ArrayLike) -> GridRuleBase:
+        """Return a new rule base with the same sets and consequents ``theta``.
+
+        ``theta`` may have shape ``(m_1, ..., m_p)``, ``(m_1, ..., m_p, n_out)``, ``(R,)`` or
+        ``(R, n_out)`` (C order of the grid); ``n_out`` may differ from the current one.
+        """
+        new = object.__new__(GridRuleBase)
+        new._centers = self._centers
+        new._widths = self._widths
+        new._grid_shape = self._grid_shape
+        new._n_rules = self._n_rules
+        arr = _as_float_array("theta", theta)
+        flat, out = _split_output_shape(arr, self._grid_shape, self._n_rules, "theta")
+        new._output_shape = out
+        new._consequents = _readonly(flat.reshape(self._grid_shape + out))
+        return new
+
+    def to_rule_base(self) -> RuleBase:
+        """The same system as an explicit :class:`RuleBase` (``R`` rules, C order)."""
+        sets = [
+            [GaussianMF(c, w) for c, w in zip(ci, wi)]
+            for ci, wi in zip(self._centers, self._widths)
+        ]
+        antecedents = [list(rule) for rule in itertools.product(*sets)]
+        return RuleBase(antecedents, self.theta)
+
+    # ---- properties -----------------------------------------------------------------------
+
+    @property
+    def n_inputs(self) -> int:
+        """Number of inputs ``p``."""
+        return len(self._grid_shape)
+
+    @property
+    def n_rules(self) -> int:
+        """Number of rules ``R = prod_i m_i``."""
+        return self._n_rules
+
+    @property
+    def grid_shape(self) -> tuple[int, ...]:
+        """``(m_1, ..., m_p)``."""
+        return self._grid_shape
+
+    @property
+    def output_shape(self) -> tuple[int, ...]:
+        """``()`` for a scalar system, ``(n_out,)`` otherwise."""
+        return self._output_shape
+
+    @property
+    def centers(self) -> tuple[FloatArray, ...]:
+        """Per-input centres (read-only arrays)."""
+        return self._centers
+
+    @property
+    def widths(self) -> tuple[FloatArray, ...]:
+        """Per-input widths (read-only arrays)."""
+        return self._widths
+
+    @property
+    def consequents(self) -> FloatArray:
+        """Consequents, shape ``grid_shape + output_shape`` (read-only)."""
+        return self._consequents
+
+    @property
+    def theta(self) -> FloatArray:
+        """Consequents flattened in C order, shape ``(R,) + output_shape``; ``f = theta^T zeta``."""
+        return self._consequents.reshape((self._n_rules,) + self._output_shape)
+
+    def rule_centers(self) -> FloatArray:
+        """Centres of all rules, shape ``(R, p)``, in the rule order of :meth:`firing_strengths`."""
+        mesh = np.meshgrid(*self._centers, indexing="ij")
+        return np.stack(mesh, axis=-1).reshape(self._n_rules, self.n_inputs)
+
+    # ---- evaluation -----------------------------------------------------------------------
+
+    def _phis(self, x2: FloatArray) -> list[FloatArray]:
+        return [
+            normalized_gaussian_basis(x2[:, i], c, w, validate=False)
+            for i, (c, w) in enumerate(zip(self._centers, self._widths))
+        ]
+
+    def __call__(self, x: ArrayLike) -> Any:
+        """Evaluate ``f(x)`` (eq 44).
+
+        Parameters
+        ----------
+        x : array_like, shape (p,) or (B, p)
+            One point or a batch (any leading shape is allowed).  For ``p == 1`` a scalar is
+            accepted too.
+
+        Returns
+        -------
+        ndarray or numpy.float64
+            Shape ``output_shape`` for one point (a NumPy scalar if the system is scalar),
+            ``(B,) + output_shape`` for a batch.
+        """
+        x2, lead = _as_points(x, self.n_inputs)
+        phis = self._phis(x2)
+        # f_b = sum_{j_1..j_p} phi_1[b, j_1] ... phi_p[b, j_p] theta[j_1, ..., j_p, :]
+        t = np.tensordot(phis[0], self._consequents, axes=(1, 0))  # (B, m_2, ..., m_p, *out)
+        for phi in phis[1:]:
+            t = np.einsum("bj,bj...->b...", phi, t)
+        return _finish(t, lead, self._output_shape)
+
+    def firing_strengths(self, x: ArrayLike) -> FloatArray:
+        """Normalised firing strengths ``zeta(x)`` (eq 45), flattened in C order of the grid.
+
+        Parameters
+        ----------
+        x : array_like, shape (p,) or (B, p)
+
+        Returns
+        -------
+        ndarray, shape (R,) or (B, R)
+            Non-negative, summing to 1 over the rule axis; ``f(x) = zeta(x) @ theta``.
+        """
+        x2, lead = _as_points(x, self.n_inputs)
+        phis = self._phis(x2)
+        z = phis[0]
+        for phi in phis[1:]:
+            z = (z[:, :, None] * phi[:, None, :]).reshape(z.shape[0], -1)
+        return np.asarray(z.reshape(lead + (self._n_rules,)))
+
+    def __repr__(self) -> str:
+        return (
+            f"GridRuleBase(grid_shape={self._grid_shape}, n_rules={self._n_rules}, "
+            f"output_shape={self._output_shape})"
+        )
+
+
+# --------------------------------------------------------------------------------------------
+# general (sparse) rule base
+# --------------------------------------------------------------------------------------------
+
+
+class _InputTable:
+    """Distinct sets used on one input, evaluated together; ``index[l]`` = column of rule l."""
+
+    def __init__(self, column_sets: list[MembershipFunction], index: NDArray[np.intp]) -> None:
+        gauss = [s for s in column_sets if isinstance(s, GaussianMF)]
+        traps = [s for s in column_sets if not isinstance(s, GaussianMF)]
+        # columns are ordered [gaussians..., trapezoids..., don't care]
+        ordered: list[MembershipFunction] = [*gauss, *traps]
+        order = {s: k for k, s in enumerate(ordered)}
+        remap = np.array([order[s] for s in column_sets] + [len(order)], dtype=np.intp)
+        self.index = remap[index]
+        self.gc = np.array([s.center for s in gauss], dtype=float)
+        self.gw = np.array([s.width for s in gauss], dtype=float)
+        corners = np.array([s.as_trapezoid() for s in traps], dtype=float).reshape(-1, 4)
+        self.trap = tuple(corners[:, k] for k in range(4))
+        self.n_gauss = len(gauss)
+        self.n_trap = len(traps)
+        self.all_dont_care = len(order) == 0
+
+    def log_table(self, xi: FloatArray) -> FloatArray:
+        """``(B, n_columns)`` log-memberships at ``xi`` of shape ``(B,)``."""
+        cols: list[FloatArray] = []
+        xc = xi[:, None]
+        if self.n_gauss:
+            cols.append(_log_gaussian_unchecked(xc, self.gc, self.gw))
+        if self.n_trap:
+            cols.append(_log_of_membership(_trapezoidal_unchecked(xc, *self.trap)))
+        cols.append(np.zeros((xi.shape[0], 1)))
+        return np.concatenate(cols, axis=1)
+
+
+class RuleBase:
+    """General zero-order TSK rule base with product inference (eq 44-45).
+
+    Rule ``l`` reads
+
+    ``IF x_1 is A_1^l AND ... AND x_p is A_p^l THEN f = theta_l``
+
+    where each ``A_i^l`` is a :class:`~armcontrol.fuzzy.membership.GaussianMF`,
+    :class:`~armcontrol.fuzzy.membership.TriangularMF` or
+    :class:`~armcontrol.fuzzy.membership.TrapezoidalMF`, or ``None`` for "don't care"
+    (membership 1, the input does not appear in the rule).
+
+    Evaluation loops over the ``p`` inputs only: for each input the distinct sets are evaluated
+    together (one vectorised call per set type), in the log domain, and summed into the
+    ``(B, R)`` log firing strengths by integer indexing.  The per-point maximum is subtracted
+    before exponentiating, so rule bases of Gaussians never produce ``0 / 0``.  If at some point
+    every firing strength is exactly 0 (only possible with triangular/trapezoidal sets),
+    ``no_fire`` decides: ``"raise"`` (default) raises
+    :class:`~armcontrol.errors.InvalidParameterError` naming ``x``; ``"zero"`` returns zero
+    firing strengths and output 0 there.
+
+    Parameters
+    ----------
+    antecedents : sequence of sequences
+        ``R >= 1`` rules, each a sequence of ``p >= 1`` entries (the same ``p`` for all).
+    consequents : array_like, shape (R,) or (R, n_out)
+        Constant consequents (finite).
+    no_fire : {"raise", "zero"}, optional
+        Behaviour at inputs that activate no rule.
+
+    Raises
+    ------
+    InvalidParameterError
+        On an empty rule list, rules of unequal length, an entry that is not a membership
+        function or ``None``, consequents of the wrong shape or not finite, or a bad
+        ``no_fire``.
+    """
+
+    def __init__(
+        self,
+        antecedents: Sequence[Sequence[MembershipFunction | None]],
+        consequents: ArrayLike,
+        *,
+        no_fire: str = "raise",
+    ) -> None:
+        self._no_fire = one_of("no_fire", no_fire, ("raise", "zero"))
+        try:
+            rules = [tuple(rule) for rule in antecedents]
+        except TypeError as exc:
+            raise InvalidParameterError(
+                "antecedents must be a sequence of rules, each a sequence of membership "
+                f"functions or None, got {antecedents!r}"
+            ) from exc
+        if not rules:
+            raise InvalidParameterError("antecedents must contain at least one rule, got 0")
+        p = len(rules[0])
+        if p < 1:
+            raise InvalidParameterError("antecedents[0] must have at least one input, got 0")
+        allowed = (GaussianMF, TriangularMF, TrapezoidalMF)
+        for l_idx, rule in enumerate(rules):
+            if len(rule) != p:
+                raise InvalidParameterError(
+                    f"antecedents[{l_idx}] must have {p} entries (one per input, as "
+                    f"antecedents[0]), got {len(rule)}"
+                )
+            for i, s in enumerate(rule):
+                if s is not None and not isinstance(s, allowed):
+                    raise InvalidParameterError(
+                        f"antecedents[{l_idx}][{i}] must be a GaussianMF, TriangularMF, "
+                        f"TrapezoidalMF or None, got {s!r}"
+                    )
+        self._antecedents = tuple(rules)
+        self._n_rules = len(rules)
+        self._n_inputs = p
+        theta = _as_float_array("consequents", consequents)
+        if theta.ndim not in (1, 2) or theta.shape[0] != self._n_rules or 0 in theta.shape:
+            raise InvalidParameterError(
+                f"consequents must have shape ({self._n_rules},) or ({self._n_rules}, n_out) "
+                f"(one row per rule), got shape {theta.shape}"
+            )
+        self._theta = _readonly(theta)
+        self._output_shape = theta.shape[1:]
+        self._tables = [self._build_table(i) for i in range(p)]
+
+    def _build_table(self, i: int) -> _InputTable:
+        columns: dict[MembershipFunction, int] = {}
+        raw = np.empty(self._n_rules, dtype=np.intp)
+        for l_idx, rule in enumerate(self._antecedents):
+            s = rule[i]
+            raw[l_idx] = -1 if s is None else columns.setdefault(s, len(columns))
+        raw[raw < 0] = len(columns)  # the don't-care column is last
+        return _InputTable(list(columns), raw)
+
+    # ---- properties -----------------------------------------------------------------------
+
+    @property
+    def n_inputs(self) -> int:
+        """Number of inputs ``p``."""
+        return self._n_inputs
+
+    @property
+    def n_rules(self) -> int:
+        """Number of rules ``R``."""
+        return self._n_rules
+
+    @property
+    def output_shape(self) -> tuple[int, ...]:
+        """``()`` for a scalar system, ``(n_out,)`` otherwise."""
+        return self._output_shape
+
+    @property
+    def antecedents(self) -> tuple[tuple[MembershipFunction | None, ...], ...]:
+        """The rules' antecedents, ``antecedents[l][i]``."""
+        return self._antecedents
+
+    @property
+    def consequents(self) -> FloatArray:
+        """Consequents, shape ``(R,) + output_shape`` (read-only)."""
+        return self._theta
+
+    @property
+    def no_fire(self) -> str:
+        """Behaviour at inputs that activate no rule (``"raise"`` or ``"zero"``)."""
+        return self._no_fire
+
+    def with_consequents(self, theta: ArrayLike) -> RuleBase:
+        """Return a new rule base with the same antecedents and consequents ``theta``.
+
+        ``theta`` must have shape ``(R,)`` or ``(R, n_out)``.
+        """
+        arr = _as_float_array("theta", theta)
+        if arr.ndim not in (1, 2) or arr.shape[0] != self._n_rules or 0 in arr.shape:
+            raise InvalidParameterError(
+                f"theta must have shape ({self._n_rules},) or ({self._n_rules}, n_out), got "
+                f"shape {arr.shape}"
+            )
+        new = object.__new__(RuleBase)
+        new.__dict__.update(self.__dict__)
+        new._theta = _readonly(arr)
+        new._output_shape = arr.shape[1:]
+        return new
+
+    # ---- evaluation -----------------------------------------------------------------------
+
+    def _zeta(self, x2: FloatArray) -> FloatArray:
+        log_w = np.zeros((x2.shape[0], self._n_rules))
+        for i, table in enumerate(self._tables):
+            if table.all_dont_care:
+                continue
+            log_w += table.log_table(x2[:, i])[:, table.index]
+        top = log_w.max(axis=1, keepdims=True)
+        dead = np.isneginf(top[:, 0])
+        if np.any(dead):
+            if self._no_fire == "raise":
+                raise InvalidParameterError(
+                    "x must activate at least one rule (all firing strengths are exactly 0 "
+                    f"outside the supports of the sets), got x = {x2[dead][:3].tolist()}"
+                    + (" ..." if np.count_nonzero(dead) > 3 else "")
+                    + "; use no_fire='zero' to return 0 instead"
+                )
+            top[dead] = 0.0
+        w = np.exp(log_w - top)
+        s = w.sum(axis=1, keepdims=True)
+        s[dead] = 1.0
+        return np.asarray(w / s)
+
+    def firing_strengths(self, x: ArrayLike) -> FloatArray:
+        """Normalised firing strengths ``zeta(x)`` (eq 45) in rule order.
+
+        Parameters
+        ----------
+        x : array_like, shape (p,) or (B, p)
+
+        Returns
+        -------
+        ndarray, shape (R,) or (B, R)
+            Non-negative; sums to 1 over rules (0 at non-firing points with ``no_fire="zero"``).
+        """
+        x2, lead = _as_points(x, self._n_inputs)
+        return np.asarray(self._zeta(x2).reshape(lead + (self._n_rules,)))
+
+    def __call__(self, x: ArrayLike) -> Any:
+        """Evaluate ``f(x) = theta^T zeta(x)`` (eq 44).
+
+        Parameters
+        ----------
+        x : array_like, shape (p,) or (B, p)
+
+        Returns
+        -------
+        ndarray or numpy.float64
+            Shape ``output_shape`` for one point (a NumPy scalar if the system is scalar),
+            ``(B,) + output_shape`` for a batch.
+        """
+        x2, lead = _as_points(x, self._n_inputs)
+        f = self._zeta(x2) @ self._theta
+        return _finish(np.asarray(f), lead, self._output_shape)
+
+    def __repr__(self) -> str:
+        return (
+            f"RuleBase(n_rules={self._n_rules}, n_inputs={self._n_inputs}, "
+            f"output_shape={self._output_shape}, no_fire={self._no_fire!r})"
+        )

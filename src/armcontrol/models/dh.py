@@ -1,0 +1,133 @@
+"""Build a manipulator from a standard (distal) Denavit–Hartenberg table and link inertials."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import as_vector
+from ..errors import ModelError
+from .manipulator import Manipulator
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class DHLink:
+    """One row of a standard (distal) DH table: T_i = Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i).
+
+    Parameters
+    ----------
+    d, a : float, m
+    alpha : float, rad
+    offset : float, rad
+        Constant added to the joint angle: θ_i = q_i + offset.
+
+    Every DH joint is revolute (a prismatic joint can come from a URDF file).
+    """
+
+    d: float
+    a: float
+    alpha: float
+    offset: float = 0.0
+
+
+@dataclass(frozen=True)
+class LinkInertial:
+    """Inertial parameters of one link, expressed in that link's DH frame.
+
+    Parameters
+    ----------
+    mass : float, kg, >= 0
+    com : (3,) array, m -- centre of mass in the link frame.
+    inertia : (3,) or (3, 3) array, kg·m² -- tensor about the centre of mass in the link frame;
+        a (3,) array is the diagonal (Ixx, Iyy, Izz).
+    """
+
+    mass: float
+    com: ArrayLike = (0.0, 0.0, 0.0)
+    inertia: ArrayLike = field(default=(0.0, 0.0, 0.0))
+
+    def tensor(self) -> Array:
+        """The (3, 3) inertia tensor about the centre of mass."""
+        arr = np.array(self.inertia, dtype=float)
+        return np.diag(arr) if arr.shape == (3,) else arr
+
+
+def _check_inertial(i: int, link: LinkInertial) -> tuple[float, Array, Array]:
+    where = f"link {i + 1}"
+    if not np.isfinite(link.mass) or link.mass < 0:
+        raise ModelError(f"{where}: mass must be finite and >= 0, got {link.mass}")
+    com = np.array(link.com, dtype=float)
+    if com.shape != (3,) or not np.all(np.isfinite(com)):
+        raise ModelError(f"{where}: com must be a finite (3,) vector, got {link.com!r}")
+    tensor = link.tensor()
+    if tensor.shape != (3, 3) or not np.all(np.isfinite(tensor)):
+        raise ModelError(f"{where}: inertia must be (3,) or (3, 3) and finite, got {link.inertia!r}")
+    if not np.allclose(tensor, tensor.T, atol=1e-12):
+        raise ModelError(f"{where}: inertia tensor must be symmetric, got {tensor.tolist()}")
+    if np.linalg.eigvalsh(tensor).min() < -1e-12:
+        raise ModelError(f"{where}: inertia tensor must be positive semi-definite")
+    return float(link.mass), com, tensor
+
+
+def dh_transform(link: DHLink, q: float = 0.0) -> pin.SE3:
+    """The DH transform of one row at joint value ``q``: Rz(θ) Tz(d) Tx(a) Rx(α)."""
+    rz = pin.SE3(pin.utils.rotate("z", link.offset + q), np.zeros(3))
+    tz = pin.SE3(np.eye(3), np.array([0.0, 0.0, link.d]))
+    tx = pin.SE3(np.eye(3), np.array([link.a, 0.0, 0.0]))
+    rx = pin.SE3(pin.utils.rotate("x", link.alpha), np.zeros(3))
+    return rz * tz * tx * rx
+
+
+def from_dh(
+    links: Sequence[DHLink],
+    inertials: Sequence[LinkInertial],
+    *,
+    name: str = "dh-arm",
+    gravity: ArrayLike = (0.0, 0.0, -9.81),
+    joint_limits: ArrayLike | None = None,
+    velocity_limits: ArrayLike | None = None,
+    poses: dict[str, ArrayLike] | None = None,
+) -> Manipulator:
+    """Build a :class:`Manipulator` from a DH table and link inertials.
+
+    Joint i turns about z_{i−1}; link i's frame is the DH frame i, so its
+    inertial is attached to joint i at the constant placement Rz(offset_i) Tz(d_i) Tx(a_i) Rx(α_i).
+    The tool frame is the last link's DH frame.
+
+    Parameters
+    ----------
+    links : sequence of DHLink
+    inertials : sequence of LinkInertial, same length
+    gravity : (3,) array, m/s², in the base frame
+    """
+    if len(links) == 0:
+        raise ModelError("links: a DH table needs at least one row")
+    if len(inertials) != len(links):
+        raise ModelError(
+            f"inertials: expected one per DH row ({len(links)}), got {len(inertials)}"
+        )
+    model = pin.Model()
+    model.name = name
+    model.gravity = pin.Motion(as_vector("gravity", gravity, 3), np.zeros(3))
+    parent, placement, parent_frame = 0, pin.SE3.Identity(), 0
+    for i, (link, inertial) in enumerate(zip(links, inertials, strict=True)):
+        for key in ("d", "a", "alpha", "offset"):
+            if not np.isfinite(getattr(link, key)):
+                raise ModelError(f"link {i + 1}: DH parameter {key} must be finite")
+        jid = model.addJoint(parent, pin.JointModelRZ(), placement, f"joint{i + 1}")
+        mass, com, tensor = _check_inertial(i, inertial)
+        fixed = dh_transform(link, 0.0)
+        model.appendBodyToJoint(jid, pin.Inertia(mass, com, tensor), fixed)
+        joint_frame = model.addJointFrame(jid, parent_frame)
+        parent_frame = model.addBodyFrame(f"link{i + 1}", jid, fixed, joint_frame)
+        parent, placement = jid, fixed
+    return Manipulator(
+        model, name, joint_limits=joint_limits, velocity_limits=velocity_limits, poses=poses,
+        tool_placement=placement,
+    )

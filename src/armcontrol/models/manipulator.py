@@ -1,0 +1,330 @@
+"""The manipulator model type: an immutable rigid-body description with Pinocchio inside.
+
+All quantities are SI: rad, rad/s, rad/s², N·m, kg, m. Joint vectors have shape ``(n,)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import as_positive, as_vector
+from ..errors import InvalidParameterError, ModelError
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class JointFriction:
+    """Plant-only joint friction F(q̇) = B q̇ + T_c⁺ [q̇ > 0] + T_c⁻ [q̇ < 0] (link side).
+
+    Friction belongs to the plant, never to the controller's nominal model (method.md).
+
+    Parameters
+    ----------
+    viscous : (n,) array, N·m·s/rad, >= 0
+    coulomb_positive : (n,) array, N·m, >= 0 -- friction torque while q̇ > 0.
+    coulomb_negative : (n,) array, N·m, <= 0 -- friction torque while q̇ < 0.
+    """
+
+    viscous: Array
+    coulomb_positive: Array
+    coulomb_negative: Array
+
+    def __post_init__(self) -> None:
+        v = as_vector("viscous", self.viscous)
+        n = v.shape[0]
+        cp = as_vector("coulomb_positive", self.coulomb_positive, n)
+        cn = as_vector("coulomb_negative", self.coulomb_negative, n)
+        if np.any(v < 0):
+            raise InvalidParameterError(f"viscous friction must be >= 0, got {v}")
+        if np.any(cp < 0):
+            raise InvalidParameterError(f"coulomb_positive must be >= 0, got {cp}")
+        if np.any(cn > 0):
+            raise InvalidParameterError(f"coulomb_negative must be <= 0, got {cn}")
+        object.__setattr__(self, "viscous", v)
+        object.__setattr__(self, "coulomb_positive", cp)
+        object.__setattr__(self, "coulomb_negative", cn)
+
+    @property
+    def n_joints(self) -> int:
+        return int(self.viscous.shape[0])
+
+    def torque(self, dq: Array) -> Array:
+        """Friction torque F(q̇), shape (n,), N·m (opposes motion when subtracted from τ)."""
+        s = np.sign(dq)
+        half_sum = 0.5 * (self.coulomb_positive + self.coulomb_negative)
+        half_diff = 0.5 * (self.coulomb_positive - self.coulomb_negative)
+        return self.viscous * dq + half_diff * s + half_sum * (s * s)
+
+    def scaled(self, factor: float) -> JointFriction:
+        """All coefficients times ``factor``."""
+        return JointFriction(
+            self.viscous * factor, self.coulomb_positive * factor, self.coulomb_negative * factor
+        )
+
+
+class Manipulator:
+    """A serial manipulator: M(q), C(q, q̇), G(q), forward and inverse dynamics.
+
+    The description (a :class:`pinocchio.Model`) is never modified after construction; the
+    scratch data that Pinocchio needs is kept separately. Build one with
+    :func:`armcontrol.models.from_dh`, :func:`armcontrol.models.from_urdf` or a shipped robot
+    (:func:`armcontrol.models.puma560`, ...).
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        Revolute/prismatic serial chain with ``nq == nv``.
+    name : str
+        Human-readable name.
+    joint_limits : (n, 2) array, optional
+        Working range of each joint [rad]; used for fuzzy rule ranges and sampling.
+    velocity_limits : (n,) array, optional
+        Typical maximum speed of each joint [rad/s]; used for fuzzy rule ranges and sampling.
+    poses : dict of name -> (n,) array, optional
+        Named configurations (rad).
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        name: str = "manipulator",
+        *,
+        joint_limits: ArrayLike | None = None,
+        velocity_limits: ArrayLike | None = None,
+        poses: dict[str, ArrayLike] | None = None,
+        tool_placement: pin.SE3 | None = None,
+    ) -> None:
+        if model.nq != model.nv:
+            raise ModelError(
+                f"{name}: only joints with nq == nv (revolute, prismatic) are supported; "
+                f"got nq={model.nq}, nv={model.nv}"
+            )
+        self._model = model
+        self._data = model.createData()
+        self.name = name
+        n = model.nv
+        if joint_limits is None:
+            lim = np.column_stack([np.full(n, -np.pi), np.full(n, np.pi)])
+        else:
+            lim = np.array(joint_limits, dtype=float)
+            if lim.shape != (n, 2) or not np.all(lim[:, 0] < lim[:, 1]):
+                raise InvalidParameterError(
+                    f"joint_limits must have shape ({n}, 2) with lower < upper, got {lim}"
+                )
+        self.joint_limits: Array = lim
+        self.velocity_limits: Array = (
+            np.full(n, np.pi) if velocity_limits is None
+            else as_vector("velocity_limits", velocity_limits, n)
+        )
+        self.poses: dict[str, Array] = {
+            k: as_vector(f"poses[{k!r}]", v, n) for k, v in (poses or {}).items()
+        }
+        #: Tool (flange) frame relative to the last joint's frame; where a payload sits.
+        self.tool_placement: pin.SE3 = (
+            pin.SE3.Identity() if tool_placement is None else pin.SE3(tool_placement)
+        )
+
+    # -- description -------------------------------------------------------------------------
+    @property
+    def pinocchio_model(self) -> pin.Model:
+        """The underlying Pinocchio model (do not modify it; use :meth:`perturbed`)."""
+        return self._model
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints n."""
+        return int(self._model.nv)
+
+    @property
+    def joint_names(self) -> list[str]:
+        return [str(s) for s in list(self._model.names)[1:]]
+
+    @property
+    def gravity(self) -> Array:
+        """Gravity acceleration vector in the base frame, m/s²."""
+        return np.array(self._model.gravity.linear, dtype=float)
+
+    def link_masses(self) -> Array:
+        """Mass carried by each joint's body, kg, shape (n,)."""
+        return np.array([self._model.inertias[i].mass for i in range(1, self._model.njoints)])
+
+    def __repr__(self) -> str:
+        return f"Manipulator({self.name!r}, n_joints={self.n_joints})"
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        del state["_data"]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._data = self._model.createData()
+
+    def copy(self) -> Manipulator:
+        """An independent copy (own Pinocchio data, so copies can run in separate threads)."""
+        return Manipulator(
+            self._model.copy(), self.name, **self._extras())
+
+    def _extras(self) -> dict[str, Any]:
+        return {
+            "joint_limits": self.joint_limits, "velocity_limits": self.velocity_limits,
+            "poses": self.poses, "tool_placement": self.tool_placement,
+        }
+
+    # -- dynamics ----------------------------------------------------------------------------
+    def _q(self, q: ArrayLike) -> Array:
+        return as_vector("q", q, self.n_joints)
+
+    def mass_matrix(self, q: ArrayLike) -> Array:
+        """Joint-space inertia matrix M(q), (n, n), symmetric positive definite (eq 6–7)."""
+        q = self._q(q)
+        M = pin.crba(self._model, self._data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def coriolis_matrix(self, q: ArrayLike, dq: ArrayLike) -> Array:
+        """Coriolis matrix C(q, q̇), (n, n), with Ṁ − 2C skew-symmetric (eq 25, 58)."""
+        q = self._q(q)
+        dq = as_vector("dq", dq, self.n_joints)
+        return np.array(pin.computeCoriolisMatrix(self._model, self._data, q, dq))
+
+    def gravity_torque(self, q: ArrayLike) -> Array:
+        """Gravity vector G(q), (n,), N·m (eq 10)."""
+        return np.array(pin.computeGeneralizedGravity(self._model, self._data, self._q(q)))
+
+    def nonlinear_effects(self, q: ArrayLike, dq: ArrayLike) -> Array:
+        """N(q, q̇) = C(q, q̇) q̇ + G(q), (n,), N·m (eq 2)."""
+        q = self._q(q)
+        dq = as_vector("dq", dq, self.n_joints)
+        return np.array(pin.nonLinearEffects(self._model, self._data, q, dq))
+
+    def inverse_dynamics(self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike) -> Array:
+        """τ = M(q) q̈ + N(q, q̇) (eq 1, 4), by the recursive Newton–Euler algorithm."""
+        q = self._q(q)
+        dq = as_vector("dq", dq, self.n_joints)
+        ddq = as_vector("ddq", ddq, self.n_joints)
+        return np.array(pin.rnea(self._model, self._data, q, dq, ddq))
+
+    def forward_dynamics(self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike) -> Array:
+        """q̈ = M(q)⁻¹ (τ − N(q, q̇)) (eq 5), by the articulated-body algorithm."""
+        q = self._q(q)
+        dq = as_vector("dq", dq, self.n_joints)
+        tau = as_vector("tau", tau, self.n_joints)
+        return np.array(pin.aba(self._model, self._data, q, dq, tau))
+
+    def christoffel(self, q: ArrayLike) -> Array:
+        """Christoffel symbols Γ_ijk(q) of the first kind, shape (n, n, n), symmetric in j, k.
+
+        (C(q, q̇) q̇)_i = Σ_jk Γ_ijk q̇_j q̇_k. Computed exactly from the quadratic form
+        q̇ ↦ N(q, q̇) − G(q) with n(n + 1)/2 Newton–Euler evaluations.
+        """
+        q = self._q(q)
+        n = self.n_joints
+        g = self.gravity_torque(q)
+        eye = np.eye(n)
+        quad = {}
+        for j in range(n):
+            quad[j] = self.nonlinear_effects(q, eye[j]) - g
+        gamma = np.zeros((n, n, n))
+        for j in range(n):
+            gamma[:, j, j] = quad[j]
+            for k in range(j + 1, n):
+                both = self.nonlinear_effects(q, eye[j] + eye[k]) - g
+                gamma[:, j, k] = gamma[:, k, j] = 0.5 * (both - quad[j] - quad[k])
+        return gamma
+
+    def coriolis_centrifugal_paper(self, q: ArrayLike) -> tuple[Array, Array]:
+        """The paper's B(q) and C_f(q) (eq 3–4, 8–9).
+
+        Returns
+        -------
+        B : (n, n(n−1)/2) array
+            Coriolis matrix: column for the pair (j, k), j < k, in the order (1,2), (1,3), …,
+            (1,n), (2,3), …; entry b_i,jk = 2 Γ_ijk, multiplying q̇_j q̇_k.
+        C_f : (n, n) array
+            Centrifugal matrix: c_ij = Γ_ijj, multiplying q̇_j².
+
+        So that N(q, q̇) = B(q)[q̇q̇] + C_f(q)[q̇²] + G(q).
+        """
+        gamma = self.christoffel(q)
+        n = self.n_joints
+        pairs = [(j, k) for j in range(n) for k in range(j + 1, n)]
+        B = np.zeros((n, len(pairs)))
+        for col, (j, k) in enumerate(pairs):
+            B[:, col] = 2.0 * gamma[:, j, k]
+        Cf = np.stack([gamma[:, j, j] for j in range(n)], axis=1)
+        return B, Cf
+
+    def kinetic_energy(self, q: ArrayLike, dq: ArrayLike) -> float:
+        """T = ½ q̇ᵀ M(q) q̇, J."""
+        dq = as_vector("dq", dq, self.n_joints)
+        return float(0.5 * dq @ self.mass_matrix(q) @ dq)
+
+    def potential_energy(self, q: ArrayLike) -> float:
+        """Gravitational potential energy, J (zero at the base origin)."""
+        return float(pin.computePotentialEnergy(self._model, self._data, self._q(q)))
+
+    # -- variations --------------------------------------------------------------------------
+    def perturbed(
+        self,
+        *,
+        mass_scale: float | ArrayLike = 1.0,
+        inertia_scale: float | ArrayLike = 1.0,
+        payload_mass: float = 0.0,
+        payload_com: ArrayLike | None = None,
+        name: str | None = None,
+    ) -> Manipulator:
+        """A copy with perturbed inertial parameters (the "true plant" of an uncertain run).
+
+        Parameters
+        ----------
+        mass_scale : float or (n,) array, > 0
+            Factor on every link mass (per link if an array). The centre of mass stays put.
+        inertia_scale : float or (n,) array, > 0
+            Factor on every link's rotational inertia about its centre of mass.
+        payload_mass : float, kg, >= 0
+            A point mass added to the last link.
+        payload_com : (3,) array, m, optional
+            Where the payload sits, in the last joint's frame; default the tool frame's origin
+            (:attr:`tool_placement`).
+        """
+        n = self.n_joints
+        ms = as_vector("mass_scale", mass_scale, n)
+        js = as_vector("inertia_scale", inertia_scale, n)
+        if np.any(ms <= 0):
+            raise InvalidParameterError(f"mass_scale must be > 0, got {ms}")
+        if np.any(js <= 0):
+            raise InvalidParameterError(f"inertia_scale must be > 0, got {js}")
+        pm = as_positive("payload_mass", payload_mass, allow_zero=True)
+        pc = (
+            np.array(self.tool_placement.translation)
+            if payload_com is None else as_vector("payload_com", payload_com, 3)
+        )
+        model = self._model.copy()
+        for i in range(1, model.njoints):
+            old = model.inertias[i]
+            model.inertias[i] = pin.Inertia(
+                old.mass * ms[i - 1], old.lever.copy(), old.inertia * js[i - 1]
+            )
+        if pm > 0:
+            model.inertias[model.njoints - 1] = model.inertias[model.njoints - 1] + pin.Inertia(
+                pm, pc, np.zeros((3, 3))
+            )
+        return Manipulator(
+            model, name or f"{self.name} (perturbed)", **self._extras())
+
+    def with_rotor_inertia(self, rotor_inertia: Sequence[float] | Array) -> Manipulator:
+        """A copy whose M(q) includes reflected rotor inertia J_m G² on its diagonal."""
+        arm = as_vector("rotor_inertia", rotor_inertia, self.n_joints)
+        if np.any(arm < 0):
+            raise InvalidParameterError(f"rotor_inertia must be >= 0, got {arm}")
+        model = self._model.copy()
+        model.armature = arm.copy()
+        return Manipulator(
+            model, self.name, **self._extras())

@@ -1,0 +1,254 @@
+"""The sampled closed loop: a digital controller with zero-order hold on a continuous plant.
+
+At each sample instant t_k = k T_s the controller reads the (optionally noisy) measured state
+and the reference and returns τ_k; τ_k is held over [t_k, t_{k+1}) while the plant is
+integrated by fixed-step RK4 with ``substeps`` steps of h = T_s / substeps. The disturbance
+is piecewise constant on its own grid (a whole number of steps h), so the input is constant
+within every RK4 step and the integrator keeps its fourth order.
+
+A run is a pure function of (plant, controller, reference, disturbance, seed): the controller
+is copied and reset at the start, and every random number comes from ``seed``.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import as_int, as_positive, as_vector
+from ..controllers.base import Controller
+from ..disturbances import BandLimitedNoise, SensorNoise
+from ..errors import InvalidParameterError, SimulationError
+from ..references import Reference
+from .plant import PlantLike
+from .result import SimulationResult
+
+Array = NDArray[np.float64]
+
+
+def simulate(
+    plant: PlantLike,
+    controller: Controller,
+    reference: Reference,
+    *,
+    duration: float,
+    sample_time: float = 1e-3,
+    substeps: int = 1,
+    disturbance: BandLimitedNoise | None = None,
+    sensor_noise: SensorNoise | None = None,
+    seed: int = 0,
+    q0: ArrayLike | None = None,
+    dq0: ArrayLike | None = None,
+    position_bound: float = 100.0,
+    velocity_bound: float = 1000.0,
+    log_signals: bool = True,
+    progress: bool = False,
+) -> SimulationResult:
+    """Run the closed loop and return its log.
+
+    Parameters
+    ----------
+    plant : Plant or PlantLike
+        True dynamics and friction (the built-in RK4 plant, or e.g. a MuJoCo plant).
+    controller : Controller
+        Copied, then reset with ``sample_time``; the caller's object is left untouched.
+    reference : Reference
+        q_d, q̇_d, q̈_d; sampled at the control instants.
+    duration : float, s
+        Rounded to a whole number N of samples.
+    sample_time : float, s
+        Control period T_s (default 1 ms).
+    substeps : int
+        Integration steps per control period (RK4 for :class:`Plant`).
+    disturbance : BandLimitedNoise, optional
+        External torque added to τ at the plant input; its correlation time must be a whole
+        number of integration steps h = T_s / substeps.
+    sensor_noise : SensorNoise, optional
+        Noise on the q and q̇ that the controller reads (the log keeps the true state).
+    seed : int
+        Seeds every random number of the run (disturbance and sensor noise use independent
+        streams spawned from it).
+    q0, dq0 : (n,) arrays, optional
+        Initial state; default the reference at t = 0.
+    position_bound, velocity_bound : float
+        The run stops with :class:`SimulationError` when a joint's |q| (rad) or |q̇| (rad/s)
+        exceeds these, or the state becomes NaN/Inf.
+    log_signals : bool
+        Ask the controller to log its internal signals (θ, S, V, ...).
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    SimulationResult
+    """
+    if not isinstance(plant, PlantLike):
+        raise InvalidParameterError(
+            f"plant must be a Plant (or provide n_joints and make_integrator()), "
+            f"got {type(plant).__name__}"
+        )
+    if not isinstance(controller, Controller):
+        raise InvalidParameterError(
+            f"controller must be a Controller, got {type(controller).__name__}"
+        )
+    if not isinstance(reference, Reference):
+        raise InvalidParameterError(f"reference must be a Reference, got {type(reference).__name__}")
+    n = plant.n_joints
+    if controller.n_joints != n or reference.n_joints != n:
+        raise InvalidParameterError(
+            f"joint counts differ: plant {n}, controller {controller.n_joints}, "
+            f"reference {reference.n_joints}"
+        )
+    ts = as_positive("sample_time", sample_time)
+    as_positive("duration", duration)
+    m = as_int("substeps", substeps)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InvalidParameterError(f"seed must be an integer >= 0, got {seed!r}")
+    n_steps = int(round(duration / ts))
+    if n_steps < 1:
+        raise InvalidParameterError(f"duration must be at least one sample_time, got {duration}")
+    qb = as_positive("position_bound", position_bound)
+    vb = as_positive("velocity_bound", velocity_bound)
+    h = ts / m
+    t_grid = np.arange(n_steps + 1) * ts
+    q_ref, dq_ref, ddq_ref = reference.evaluate(t_grid)
+
+    q = as_vector("q0", q_ref[0] if q0 is None else q0, n).copy()
+    dq = as_vector("dq0", dq_ref[0] if dq0 is None else dq0, n).copy()
+
+    noise_rng, sensor_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    if disturbance is not None:
+        if disturbance.n_joints != n:
+            raise InvalidParameterError(
+                f"disturbance has {disturbance.n_joints} joints, plant has {n}"
+            )
+        hold = disturbance.correlation_time / h
+        hold_steps = int(round(hold))
+        if hold_steps < 1 or abs(hold - hold_steps) > 1e-6:
+            raise InvalidParameterError(
+                f"disturbance.correlation_time must be a whole number of integration steps "
+                f"h = sample_time / substeps = {h:g} s, got {disturbance.correlation_time:g} s"
+            )
+        held = disturbance.samples(n_steps * ts, noise_rng)
+    else:
+        hold_steps = n_steps * m + 1
+        held = np.zeros((1, n))
+    if sensor_noise is not None:
+        q_std, dq_std = sensor_noise.arrays(n)
+        meas_noise = sensor_rng.standard_normal((n_steps, 2, n)) * np.stack([q_std, dq_std])
+    else:
+        meas_noise = None
+
+    ctrl = copy.deepcopy(controller)
+    ctrl.reset(ts, log=log_signals)
+
+    q_log = np.empty((n_steps + 1, n))
+    dq_log = np.empty((n_steps + 1, n))
+    tau_log = np.empty((n_steps, n))
+    dist_log = np.empty((n_steps, n))
+    ctime = np.empty(n_steps)
+    signals: dict[str, Array] = {}
+    q_log[0], dq_log[0] = q, dq
+
+    rk4 = plant.make_integrator().step
+    qb2, vb2 = qb * qb, vb * vb
+    compute = ctrl.compute
+    perf = time.perf_counter
+    bar = _progress(n_steps, progress)
+    sub = 0  # integration step counter, for the disturbance grid
+
+    k = 0
+    try:
+        for k in range(n_steps):
+            t = t_grid[k]
+            if meas_noise is None:
+                qm, dqm = q, dq
+            else:
+                qm, dqm = q + meas_noise[k, 0], dq + meas_noise[k, 1]
+            c0 = perf()
+            tau = compute(t, qm, dqm, q_ref[k], dq_ref[k], ddq_ref[k])
+            ctime[k] = perf() - c0
+            if k == 0:
+                tau = _check_torque(tau, n)
+                if ctrl.logging:
+                    signals = {
+                        key: np.empty((n_steps, *np.shape(val)))
+                        for key, val in ctrl.signals.items()
+                    }
+            tau_log[k] = tau
+            for key, arr in signals.items():
+                arr[k] = ctrl.signals[key]
+            d = held[sub // hold_steps]
+            dist_log[k] = d
+            for _ in range(m):
+                rk4(q, dq, tau + held[sub // hold_steps], h)
+                sub += 1
+            q_log[k + 1] = q
+            dq_log[k + 1] = dq
+            # One dot product each catches NaN/Inf and, by the 2-norm, most bound violations;
+            # only then is the per-joint test run.
+            if not (q @ q <= qb2 and dq @ dq <= vb2):
+                _check_state(q, dq, qb, vb, t_grid[k + 1])
+            if bar is not None and k % 100 == 0:
+                bar.update(min(100, n_steps - k))
+    except SimulationError as exc:
+        exc.result = _result(
+            t_grid, q_log, dq_log, q_ref, dq_ref, ddq_ref, tau_log, dist_log, ctime, signals,
+            ts, ctrl, k + 1, completed=False,
+        )
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    return _result(
+        t_grid, q_log, dq_log, q_ref, dq_ref, ddq_ref, tau_log, dist_log, ctime, signals, ts,
+        ctrl, n_steps, completed=True,
+    )
+
+
+def _check_torque(tau: object, n: int) -> Array:
+    arr = np.asarray(tau, dtype=float)
+    if arr.shape != (n,):
+        raise InvalidParameterError(f"controller returned torque of shape {arr.shape}, expected ({n},)")
+    return arr
+
+
+def _check_state(q: Array, dq: Array, qb: float, vb: float, t: float) -> None:
+    for name, x, bound, unit in (("q", q, qb, "rad"), ("dq", dq, vb, "rad/s")):
+        bad = ~np.isfinite(x) | (np.abs(x) > bound)
+        if np.any(bad):
+            j = int(np.argmax(bad))
+            what = "is not finite" if not np.isfinite(x[j]) else f"exceeds the bound {bound:g} {unit}"
+            raise SimulationError(
+                f"simulation failed at t = {t:.6g} s: joint {j + 1} {name} = {x[j]:.6g} {what}",
+                time=t, joint=j, result=None,
+            )
+
+
+def _result(
+    t: Array, q: Array, dq: Array, q_ref: Array, dq_ref: Array, ddq_ref: Array, tau: Array,
+    dist: Array, ctime: Array, signals: dict[str, Array], ts: float, ctrl: Controller,
+    steps: int, *, completed: bool,
+) -> SimulationResult:
+    """Assemble the result from the first ``steps`` intervals."""
+    return SimulationResult(
+        t=t[: steps + 1].copy(), q=q[: steps + 1].copy(), dq=dq[: steps + 1].copy(),
+        q_ref=q_ref[: steps + 1].copy(), dq_ref=dq_ref[: steps + 1].copy(),
+        ddq_ref=ddq_ref[: steps + 1].copy(), tau=tau[:steps].copy(), disturbance=dist[:steps].copy(),
+        controller_time=ctime[:steps].copy(),
+        signals={k: v[:steps].copy() for k, v in signals.items()},
+        sample_time=ts, completed=completed,
+        info={"controller": ctrl.name, "controller_parameters": ctrl.parameters()},
+        controller_state=ctrl.state,
+    )
+
+
+def _progress(total: int, enabled: bool):  # type: ignore[no-untyped-def]
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="sample", leave=False)
