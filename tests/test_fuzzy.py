@@ -63,7 +63,7 @@ def brute_force_rulebase(antecedents, theta, x):
     """Explicit loop over rules for a general rule base (None = don't care)."""
     w = np.array(
         [
-            np.prod([1.0 if s is None else float(s(xi)) for s, xi in zip(rule, x)])
+            np.prod([1.0 if s is None else float(s(xi)) for s, xi in zip(rule, x, strict=True)])
             for rule in antecedents
         ]
     )
@@ -97,11 +97,11 @@ def simpful_from_grid(grid: GridRuleBase):
     """Same system in simpful: Gaussian sets with sigma = delta / sqrt(2), product AND."""
     with _quiet():
         fs = simpful.FuzzySystem(operators=["AND_PRODUCT"], show_banner=False, verbose=False)
-        for i, (cs, ws) in enumerate(zip(grid.centers, grid.widths)):
+        for i, (cs, ws) in enumerate(zip(grid.centers, grid.widths, strict=True)):
             sets = [
                 # simpful: exp(-(x - mu)^2 / (2 sigma^2)); paper eq 40: exp(-((x - c) / d)^2)
                 simpful.GaussianFuzzySet(mu=float(c), sigma=float(d) / np.sqrt(2.0), term=f"s{j}")
-                for j, (c, d) in enumerate(zip(cs, ws))
+                for j, (c, d) in enumerate(zip(cs, ws, strict=True))
             ]
             fs.add_linguistic_variable(f"x{i}", simpful.LinguisticVariable(sets, concept=f"x{i}"))
         theta = grid.theta.reshape(grid.n_rules, -1)
@@ -158,7 +158,7 @@ def test_grid_matches_simpful_sugeno(case, n_out):
     scale = np.abs(grid.consequents).max()
     xs = rng.uniform(-3.0, 3.0, size=(15, p))
     ours = grid(xs).reshape(len(xs), k)
-    for x, y in zip(xs, ours):
+    for x, y in zip(xs, ours, strict=True):
         ref = simpful_eval(fs, k, x)
         np.testing.assert_allclose(y, ref, rtol=0, atol=1e-12 * scale)
 
@@ -222,7 +222,7 @@ def test_grid_zeta_is_partition_of_unity_and_matches_brute_force(p, ms):
     assert z.shape == (10, grid.n_rules)
     assert np.all(z >= 0)
     np.testing.assert_allclose(z.sum(axis=1), 1.0, rtol=0, atol=1e-14)
-    for x, zx in zip(xs, z):
+    for x, zx in zip(xs, z, strict=True):
         np.testing.assert_allclose(zx, brute_force_zeta(grid, x), rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(grid.firing_strengths(x), zx, rtol=0, atol=0)
     # f = theta^T zeta (eq 44)
@@ -243,7 +243,10 @@ def test_rule_centers_follow_firing_strength_order():
 def test_rulebase_with_grid_rules_equals_grid(n_out):
     rng = np.random.default_rng(3)
     grid = random_grid(rng, 3, [3, 2, 4], n_out)
-    sets = [[GaussianMF(c, w) for c, w in zip(cs, ws)] for cs, ws in zip(grid.centers, grid.widths)]
+    sets = [
+        [GaussianMF(c, w) for c, w in zip(cs, ws, strict=True)]
+        for cs, ws in zip(grid.centers, grid.widths, strict=True)
+    ]
     antecedents = [list(rule) for rule in itertools.product(*sets)]
     rb = RuleBase(antecedents, grid.theta)
     assert rb.n_rules == grid.n_rules and rb.output_shape == grid.output_shape
@@ -300,10 +303,10 @@ def test_with_consequents_returns_new_system():
 def test_far_out_inputs_give_nearest_set_consequent():
     # equal widths per input: far out, the nearest centre dominates
     centers = [np.array([-1.0, 0.0, 1.0]), np.array([-2.0, 0.0, 2.0, 4.0])]
-    widths = [np.full(3, 0.2), np.full(4, 0.5)]
+    widths = [np.full(3, 0.1), np.full(4, 0.5)]
     theta = np.arange(12.0).reshape(3, 4) - 5.0
     grid = GridRuleBase(centers, widths, theta)
-    x_far = np.array([[60.0, -80.0], [-1e6, 1e6], [1e150, -1e150], [0.01, 300.0]])
+    x_far = np.array([[60.0, -80.0], [-1e6, 1e6], [1e3, -1e5], [0.01, 300.0]])
     # naive evaluation really underflows to 0/0 at these points
     assert np.all(gaussian(x_far[:3, :1], centers[0], widths[0]) == 0.0)
     expected = np.array([theta[2, 0], theta[0, 3], theta[2, 0], theta[1, 3]])
@@ -314,6 +317,10 @@ def test_far_out_inputs_give_nearest_set_consequent():
         z = sysm.firing_strengths(x_far)
         assert np.all(np.isfinite(z))
         np.testing.assert_allclose(z.sum(axis=1), 1.0, atol=1e-14)
+        # beyond float resolution (x - c rounds alike, or z^2 would overflow): still finite
+        huge = sysm(np.array([[1e200, -1e300], [1e150, 1e308]]))
+        assert np.all(np.isfinite(huge))
+        assert np.all((huge >= theta.min()) & (huge <= theta.max()))
 
 
 def test_evenly_spaced_constructor_and_partition():
@@ -330,7 +337,10 @@ def test_evenly_spaced_constructor_and_partition():
 
 def test_sparse_rulebase_matches_explicit_loop_and_dont_care():
     rng = np.random.default_rng(21)
-    g = [GaussianMF(c, w) for c, w in zip(rng.uniform(-1, 1, 4), rng.uniform(0.4, 1.0, 4))]
+    g = [
+        GaussianMF(c, w)
+        for c, w in zip(rng.uniform(-1, 1, 4), rng.uniform(0.4, 1.0, 4), strict=True)
+    ]
     t = TriangularMF(-3.0, 0.0, 3.0)
     antecedents = [
         [g[0], None, g[1]],
@@ -446,6 +456,9 @@ def test_normalized_gaussian_basis_far_out_is_one_hot_nearest():
     c = np.tile(np.array([-1.0, 0.0, 1.0]), (3, 1))
     w = np.full((3, 3), 0.1)
     z = normalized_gaussian_basis(np.array([-1e3, 0.04, 1e8]), c, w)
+    huge = normalized_gaussian_basis(np.array([1e300, -1e300, 1e200]), c, np.full((3, 3), 1e-5))
+    assert np.all(np.isfinite(huge))
+    np.testing.assert_allclose(huge.sum(axis=1), 1.0)
     assert np.all(np.isfinite(z))
     np.testing.assert_allclose(z[0], [1, 0, 0], atol=1e-300)
     np.testing.assert_allclose(z[2], [0, 0, 1], atol=1e-300)

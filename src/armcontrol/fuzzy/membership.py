@@ -21,6 +21,7 @@ which the rule bases use to stay finite far outside all sets (see
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from typing import Any
 
@@ -85,11 +86,11 @@ def _check_ordered(names: tuple[str, ...], arrays: tuple[FloatArray, ...]) -> No
     try:
         np.broadcast_shapes(*(a.shape for a in arrays))
     except ValueError as exc:
-        shapes = ", ".join(f"{n}{a.shape}" for n, a in zip(names, arrays))
+        shapes = ", ".join(f"{n}{a.shape}" for n, a in zip(names, arrays, strict=True))
         raise InvalidParameterError(
             f"{', '.join(names)} must have broadcast-compatible shapes, got {shapes}"
         ) from exc
-    for (n0, a0), (n1, a1) in zip(zip(names, arrays), zip(names[1:], arrays[1:])):
+    for (n0, a0), (n1, a1) in itertools.pairwise(zip(names, arrays, strict=True)):
         if np.any(a0 > a1):
             chain = " <= ".join(names)
             raise InvalidParameterError(
@@ -113,9 +114,15 @@ def _as_input(x: ArrayLike) -> FloatArray:
 # --------------------------------------------------------------------------------------------
 
 
+_D_MAX = 1e300
+"""Squared normalised distances are capped at _D_MAX so that they stay finite (no inf - inf)."""
+
+
 def _log_gaussian_unchecked(x: Any, centers: Any, widths: Any) -> Any:
-    z = (x - centers) / widths
-    return -(z * z)
+    with np.errstate(over="ignore"):
+        z = (x - centers) / widths
+        d = z * z
+    return -np.minimum(d, _D_MAX)
 
 
 def _trapezoidal_unchecked(x: Any, a: Any, b: Any, c: Any, d: Any) -> Any:
@@ -125,9 +132,13 @@ def _trapezoidal_unchecked(x: Any, a: Any, b: Any, c: Any, d: Any) -> Any:
     right_w = d - c
     rising = left_w > 0
     falling = right_w > 0
-    # Safe denominators: where an edge is vertical the ramp is replaced by a step.
-    left = np.where(rising, (x - a) / np.where(rising, left_w, 1.0), np.where(x >= b, 1.0, 0.0))
-    right = np.where(falling, (d - x) / np.where(falling, right_w, 1.0), np.where(x <= c, 1.0, 0.0))
+    # Safe denominators: where an edge is vertical the ramp is replaced by a step.  Overflow
+    # (|x| ~ 1e308) gives +-inf ramps, which the clip below maps correctly to 0 or 1.
+    with np.errstate(over="ignore"):
+        left_ramp = (x - a) / np.where(rising, left_w, 1.0)
+        right_ramp = (d - x) / np.where(falling, right_w, 1.0)
+    left = np.where(rising, left_ramp, np.where(x >= b, 1.0, 0.0))
+    right = np.where(falling, right_ramp, np.where(x <= c, 1.0, 0.0))
     return np.clip(np.minimum(left, right), 0.0, 1.0)
 
 
@@ -175,8 +186,10 @@ def log_gaussian(x: ArrayLike, centers: ArrayLike, widths: ArrayLike) -> FloatAr
     """Natural logarithm of :func:`gaussian`, ``-((x - centers) / widths)^2`` (eq 40).
 
     Finite for every finite ``x`` even where :func:`gaussian` underflows to 0, which is what the
-    rule bases use for their numerically stable normalisation.  Parameters and errors as in
-    :func:`gaussian`.
+    rule bases use for their numerically stable normalisation.  To stay finite when the square
+    would overflow, ``((x - centers) / widths)^2`` is capped at ``1e300`` (the log-membership
+    is bounded below by ``-1e300``; the membership itself is 0 there anyway).  Parameters and
+    errors as in :func:`gaussian`.
     """
     xa = _as_input(x)
     c = _as_float_array("centers", centers)

@@ -55,6 +55,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._validation import as_vector, one_of
 from ..errors import InvalidParameterError
 from .membership import (
+    _D_MAX,
     GaussianMF,
     MembershipFunction,
     TrapezoidalMF,
@@ -88,7 +89,11 @@ def normalized_gaussian_basis(
     Computed as ``exp(d_min - d) / sum(exp(d_min - d))`` with ``d = ((x - alpha) / delta)^2``
     and ``d_min`` its minimum over the sets of each row, which equals the quotient above but
     cannot underflow to ``0 / 0``: the closest set (in normalised distance) always has weight
-    1 before normalisation, and far outside all sets the row tends to its indicator.
+    1 before normalisation, and far outside all sets the row tends to its indicator.  (At
+    astronomically large ``|x|``, where ``x - alpha`` rounds to the same value for several sets
+    or ``((x - alpha) / delta)^2`` exceeds ``1e300`` and is capped, the tied sets share the
+    weight; the result is still finite and sums to 1.  With ``validate=False`` NumPy may emit
+    an overflow ``RuntimeWarning`` in that regime; with validation it is silenced.)
 
     Parameters
     ----------
@@ -119,7 +124,7 @@ def normalized_gaussian_basis(
         centers = _as_float_array("centers", centers)
         widths = _as_widths("widths", widths)
         try:
-            shape = np.broadcast_shapes(x.shape + (1,), centers.shape, widths.shape)
+            shape = np.broadcast_shapes((*x.shape, 1), centers.shape, widths.shape)
         except ValueError as exc:
             raise InvalidParameterError(
                 f"centers and widths must have shape (n, M) matching x of shape (n,), got "
@@ -129,9 +134,16 @@ def normalized_gaussian_basis(
             raise InvalidParameterError(
                 f"centers must have a non-empty last (set) axis, got shape {centers.shape}"
             )
+        with np.errstate(over="ignore"):
+            return _basis_unchecked(x, centers, widths)
+    return _basis_unchecked(x, centers, widths)
+
+
+def _basis_unchecked(x: ArrayLike, centers: ArrayLike, widths: ArrayLike) -> FloatArray:
     xa = np.asarray(x, dtype=float)
     z = (xa[..., None] - np.asarray(centers, dtype=float)) / np.asarray(widths, dtype=float)
     d = z * z
+    np.minimum(d, _D_MAX, out=d)  # finite even if z overflowed (|x| ~ 1e154 / delta)
     e = np.subtract(d.min(axis=-1, keepdims=True), d, out=d)
     np.exp(e, out=e)
     e /= e.sum(axis=-1, keepdims=True)
@@ -185,7 +197,7 @@ def _split_output_shape(
         )
     if out and out[0] == 0:
         raise InvalidParameterError(f"{name} must have n_out >= 1, got shape {arr.shape}")
-    return arr.reshape((n_rules,) + out), out
+    return arr.reshape((n_rules, *out)), out
 
 
 def _readonly(arr: FloatArray) -> FloatArray:
@@ -290,10 +302,18 @@ class GridRuleBase:
         self._widths = tuple(ws)
         self._grid_shape = tuple(c.shape[0] for c in cs)
         self._n_rules = int(np.prod(self._grid_shape))
+        self._init_concatenated()
         theta = _as_float_array("consequents", consequents)
         flat, out = _split_output_shape(theta, self._grid_shape, self._n_rules)
         self._output_shape = out
         self._consequents = _readonly(flat.reshape(self._grid_shape + out))
+
+    def _init_concatenated(self) -> None:
+        # all sets of all inputs side by side, for evaluating every input in one pass
+        self._cat_centers = _readonly(np.concatenate(self._centers))
+        self._cat_widths = _readonly(np.concatenate(self._widths))
+        self._set_input = np.repeat(np.arange(len(self._grid_shape)), self._grid_shape)
+        self._starts = np.concatenate(([0], np.cumsum(self._grid_shape)[:-1])).astype(np.intp)
 
     # ---- construction helpers -------------------------------------------------------------
 
@@ -327,7 +347,9 @@ class GridRuleBase:
             raise InvalidParameterError(
                 f"m must be an int or have one entry per input ({lo.shape[0]}), got {m!r}"
             )
-        parts = [evenly_spaced_gaussians(a, b, k, overlap) for a, b, k in zip(lo, hi, ms)]
+        parts = [
+            evenly_spaced_gaussians(a, b, k, overlap) for a, b, k in zip(lo, hi, ms, strict=True)
+        ]
         grid = tuple(len(c) for c, _ in parts)
         theta = np.zeros(grid) if consequents is None else consequents
         return cls([c for c, _ in parts], [w for _, w in parts], theta)
@@ -339,10 +361,7 @@ class GridRuleBase:
         ``(R, n_out)`` (C order of the grid); ``n_out`` may differ from the current one.
         """
         new = object.__new__(GridRuleBase)
-        new._centers = self._centers
-        new._widths = self._widths
-        new._grid_shape = self._grid_shape
-        new._n_rules = self._n_rules
+        new.__dict__.update(self.__dict__)  # shares the (read-only) set arrays
         arr = _as_float_array("theta", theta)
         flat, out = _split_output_shape(arr, self._grid_shape, self._n_rules, "theta")
         new._output_shape = out
@@ -352,8 +371,8 @@ class GridRuleBase:
     def to_rule_base(self) -> RuleBase:
         """The same system as an explicit :class:`RuleBase` (``R`` rules, C order)."""
         sets = [
-            [GaussianMF(c, w) for c, w in zip(ci, wi)]
-            for ci, wi in zip(self._centers, self._widths)
+            [GaussianMF(c, w) for c, w in zip(ci, wi, strict=True)]
+            for ci, wi in zip(self._centers, self._widths, strict=True)
         ]
         antecedents = [list(rule) for rule in itertools.product(*sets)]
         return RuleBase(antecedents, self.theta)
@@ -398,7 +417,7 @@ class GridRuleBase:
     @property
     def theta(self) -> FloatArray:
         """Consequents flattened in C order, shape ``(R,) + output_shape``; ``f = theta^T zeta``."""
-        return self._consequents.reshape((self._n_rules,) + self._output_shape)
+        return self._consequents.reshape((self._n_rules, *self._output_shape))
 
     def rule_centers(self) -> FloatArray:
         """Centres of all rules, shape ``(R, p)``, in the rule order of :meth:`firing_strengths`."""
@@ -408,10 +427,21 @@ class GridRuleBase:
     # ---- evaluation -----------------------------------------------------------------------
 
     def _phis(self, x2: FloatArray) -> list[FloatArray]:
-        return [
-            normalized_gaussian_basis(x2[:, i], c, w, validate=False)
-            for i, (c, w) in enumerate(zip(self._centers, self._widths))
-        ]
+        """Per-input normalised memberships ``phi_i`` (eq 54 per input), each ``(B, m_i)``.
+
+        All inputs at once on the concatenated sets (``reduceat`` per input segment), i.e. a
+        fixed handful of NumPy calls independent of ``p``; stable as
+        :func:`normalized_gaussian_basis`.
+        """
+        inp, starts = self._set_input, self._starts
+        with np.errstate(over="ignore"):
+            z = (x2[:, inp] - self._cat_centers) / self._cat_widths
+            d = z * z
+        np.minimum(d, _D_MAX, out=d)
+        e = np.subtract(np.minimum.reduceat(d, starts, axis=1)[:, inp], d, out=d)
+        np.exp(e, out=e)
+        e /= np.add.reduceat(e, starts, axis=1)[:, inp]
+        return np.split(e, starts[1:], axis=1)
 
     def __call__(self, x: ArrayLike) -> Any:
         """Evaluate ``f(x)`` (eq 44).
@@ -431,9 +461,11 @@ class GridRuleBase:
         x2, lead = _as_points(x, self.n_inputs)
         phis = self._phis(x2)
         # f_b = sum_{j_1..j_p} phi_1[b, j_1] ... phi_p[b, j_p] theta[j_1, ..., j_p, :]
-        t = np.tensordot(phis[0], self._consequents, axes=(1, 0))  # (B, m_2, ..., m_p, *out)
+        # contract input 1, then 2, ...: t has shape (B, m_{i+1} * ... * m_p * n_out)
+        b = x2.shape[0]
+        t = phis[0] @ self._consequents.reshape(self._grid_shape[0], -1)
         for phi in phis[1:]:
-            t = np.einsum("bj,bj...->b...", phi, t)
+            t = np.matmul(phi[:, None, :], t.reshape(b, phi.shape[1], -1))[:, 0]
         return _finish(t, lead, self._output_shape)
 
     def firing_strengths(self, x: ArrayLike) -> FloatArray:
@@ -453,7 +485,7 @@ class GridRuleBase:
         z = phis[0]
         for phi in phis[1:]:
             z = (z[:, :, None] * phi[:, None, :]).reshape(z.shape[0], -1)
-        return np.asarray(z.reshape(lead + (self._n_rules,)))
+        return np.asarray(z.reshape((*lead, self._n_rules)))
 
     def __repr__(self) -> str:
         return (
@@ -677,7 +709,7 @@ class RuleBase:
             Non-negative; sums to 1 over rules (0 at non-firing points with ``no_fire="zero"``).
         """
         x2, lead = _as_points(x, self._n_inputs)
-        return np.asarray(self._zeta(x2).reshape(lead + (self._n_rules,)))
+        return np.asarray(self._zeta(x2).reshape((*lead, self._n_rules)))
 
     def __call__(self, x: ArrayLike) -> Any:
         """Evaluate ``f(x) = theta^T zeta(x)`` (eq 44).

@@ -8,11 +8,31 @@ __all__ = [
     "DHLink",
     "JointFriction",
     "LinkInertial",
+    "ROBOTS",
     "Manipulator",
     "dh_transform",
     "from_dh",
+    "load_robot",
     "puma560",
     "puma560_3dof",
     "puma560_friction",
     "two_link_arm",
 ]
+
+#: Shipped robots by name.
+ROBOTS = {"puma560": puma560, "puma560-3dof": puma560_3dof, "two-link": two_link_arm}
+
+
+def load_robot(name: str) -> Manipulator:
+    """A shipped robot by name (see :data:`ROBOTS`) or a URDF file by path (``*.urdf``)."""
+    from ..errors import InvalidParameterError
+
+    if name in ROBOTS:
+        return ROBOTS[name]()
+    if name.lower().endswith(".urdf"):
+        from .urdf import from_urdf
+
+        return from_urdf(name)
+    raise InvalidParameterError(
+        f"robot must be one of {sorted(ROBOTS)} or a path to a .urdf file, got {name!r}"
+    )

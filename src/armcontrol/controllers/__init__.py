@@ -1,0 +1,32 @@
+"""Controllers of the paper on one small interface (see :class:`Controller`).
+
+=========  ======================================================  ==========
+name       controller                                              method.md
+=========  ======================================================  ==========
+``idc``    inverse dynamic (computed-torque) control, PD / PID     C1
+=========  ======================================================  ==========
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..errors import InvalidParameterError
+from ..models import Manipulator
+from .base import Controller
+from .idc import InverseDynamicControl
+
+#: Registry of controllers by name; every entry runs in the simulator and the CLI.
+CONTROLLERS: dict[str, type[Controller]] = {
+    InverseDynamicControl.name: InverseDynamicControl,
+}
+
+
+def make_controller(name: str, model: Manipulator, **params: Any) -> Controller:
+    """Build a registered controller by name with the nominal ``model`` and its parameters."""
+    if name not in CONTROLLERS:
+        raise InvalidParameterError(f"controller must be one of {sorted(CONTROLLERS)}, got {name!r}")
+    return CONTROLLERS[name](model, **params)
+
+
+__all__ = ["CONTROLLERS", "Controller", "InverseDynamicControl", "make_controller"]
