@@ -50,6 +50,17 @@ class BandLimitedNoise:
     def n_joints(self) -> int:
         return int(self.std.shape[0])
 
+    def hold_steps(self, step: float) -> int:
+        """Number of integration steps of length ``step`` that each sample is held for."""
+        ratio = self.correlation_time / step
+        k = int(round(ratio))
+        if k < 1 or abs(ratio - k) > 1e-6:
+            raise InvalidParameterError(
+                f"correlation_time must be a whole number of integration steps "
+                f"h = sample_time / substeps = {step:g} s, got {self.correlation_time:g} s"
+            )
+        return k
+
     def samples(self, duration: float, rng: np.random.Generator) -> Array:
         """Held values, shape (K, n), K = ceil(duration / T_n) + 1; sample k holds on
         [k T_n, (k + 1) T_n)."""
@@ -76,6 +87,32 @@ class BandLimitedNoise:
         as_positive("level", level, allow_zero=True)
         rms = nominal_torque_rms(model, reference, duration, sample_time=sample_time)
         return cls(std=level * rms, correlation_time=correlation_time)
+
+
+@dataclass(frozen=True)
+class ConstantDisturbance:
+    """A constant external torque d, N·m, shape (n,) (e.g. an unmodelled load)."""
+
+    torque: Array
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "torque", as_vector("torque", self.torque))
+
+    @property
+    def n_joints(self) -> int:
+        return int(self.torque.shape[0])
+
+    def hold_steps(self, step: float) -> int:
+        """Held for the whole run."""
+        return 2**62
+
+    def samples(self, duration: float, rng: np.random.Generator) -> Array:
+        """The single held value, shape (1, n); ``rng`` is not used."""
+        return self.torque[None, :].copy()
+
+
+#: Anything the simulator accepts as an external torque disturbance.
+Disturbance = BandLimitedNoise | ConstantDisturbance
 
 
 def nominal_torque_rms(

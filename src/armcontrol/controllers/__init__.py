@@ -4,6 +4,9 @@
 name       controller                                              method.md
 =========  ======================================================  ==========
 ``idc``    inverse dynamic (computed-torque) control, PD / PID     C1
+``smc``    sliding mode control, sgn / sat (Slotine–Li)            C2
+``fidlc``  fuzzy-estimator inverse dynamic like control            C3
+``aidlc``  adaptive fuzzy sliding inverse dynamic like control     C4
 =========  ======================================================  ==========
 """
 
@@ -14,11 +17,17 @@ from typing import Any
 from ..errors import InvalidParameterError
 from ..models import Manipulator
 from .base import Controller
+from .aidlc import AdaptiveFuzzySlidingControl
+from .fidlc import FuzzyInverseDynamicControl, FuzzyNonlinearEstimator
 from .idc import InverseDynamicControl
+from .smc import SlidingModeControl
 
 #: Registry of controllers by name; every entry runs in the simulator and the CLI.
 CONTROLLERS: dict[str, type[Controller]] = {
     InverseDynamicControl.name: InverseDynamicControl,
+    SlidingModeControl.name: SlidingModeControl,
+    FuzzyInverseDynamicControl.name: FuzzyInverseDynamicControl,
+    AdaptiveFuzzySlidingControl.name: AdaptiveFuzzySlidingControl,
 }
 
 
@@ -29,4 +38,13 @@ def make_controller(name: str, model: Manipulator, **params: Any) -> Controller:
     return CONTROLLERS[name](model, **params)
 
 
-__all__ = ["CONTROLLERS", "Controller", "InverseDynamicControl", "make_controller"]
+__all__ = [
+    "CONTROLLERS",
+    "AdaptiveFuzzySlidingControl",
+    "Controller",
+    "FuzzyInverseDynamicControl",
+    "FuzzyNonlinearEstimator",
+    "InverseDynamicControl",
+    "SlidingModeControl",
+    "make_controller",
+]

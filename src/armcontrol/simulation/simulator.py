@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_int, as_positive, as_vector
 from ..controllers.base import Controller
-from ..disturbances import BandLimitedNoise, SensorNoise
+from ..disturbances import Disturbance, SensorNoise
 from ..errors import InvalidParameterError, SimulationError
 from ..references import Reference
 from .plant import PlantLike
@@ -37,7 +37,7 @@ def simulate(
     duration: float,
     sample_time: float = 1e-3,
     substeps: int = 1,
-    disturbance: BandLimitedNoise | None = None,
+    disturbance: Disturbance | None = None,
     sensor_noise: SensorNoise | None = None,
     seed: int = 0,
     q0: ArrayLike | None = None,
@@ -63,9 +63,9 @@ def simulate(
         Control period T_s (default 1 ms).
     substeps : int
         Integration steps per control period (RK4 for :class:`Plant`).
-    disturbance : BandLimitedNoise, optional
-        External torque added to τ at the plant input; its correlation time must be a whole
-        number of integration steps h = T_s / substeps.
+    disturbance : BandLimitedNoise or ConstantDisturbance, optional
+        External torque added to τ at the plant input; a band-limited noise's correlation
+        time must be a whole number of integration steps h = T_s / substeps.
     sensor_noise : SensorNoise, optional
         Noise on the q and q̇ that the controller reads (the log keeps the true state).
     seed : int
@@ -125,13 +125,7 @@ def simulate(
             raise InvalidParameterError(
                 f"disturbance has {disturbance.n_joints} joints, plant has {n}"
             )
-        hold = disturbance.correlation_time / h
-        hold_steps = int(round(hold))
-        if hold_steps < 1 or abs(hold - hold_steps) > 1e-6:
-            raise InvalidParameterError(
-                f"disturbance.correlation_time must be a whole number of integration steps "
-                f"h = sample_time / substeps = {h:g} s, got {disturbance.correlation_time:g} s"
-            )
+        hold_steps = disturbance.hold_steps(h)
         held = disturbance.samples(n_steps * ts, noise_rng)
     else:
         hold_steps = n_steps * m + 1

@@ -1,0 +1,250 @@
+"""C3 — Fuzzy estimator inverse dynamic like control, FIDLC (eq 30–43, Fig. 4)."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+from scipy.sparse.linalg import LinearOperator, lsqr
+
+from .._validation import as_gain, as_int, as_positive
+from ..errors import InvalidParameterError
+from ..fuzzy import GridRuleBase
+from ..models import Manipulator
+from .base import Controller
+from .sliding import SlotineLiTerm
+
+Array = NDArray[np.float64]
+
+
+def _ranges(name: str, value: ArrayLike | None, default: Array, n: int) -> Array:
+    arr = default if value is None else np.array(value, dtype=float)
+    if arr.shape != (n, 2) or not np.all(np.isfinite(arr)) or not np.all(arr[:, 0] < arr[:, 1]):
+        raise InvalidParameterError(
+            f"{name} must be an ({n}, 2) array of finite [low, high] with low < high, got {arr}"
+        )
+    return arr
+
+
+class FuzzyNonlinearEstimator:
+    """N̂_F(q, q̇): a zero-order TSK estimate of the nonlinear part N̂ = Ĉ q̇ + Ĝ (eq 44–47).
+
+    Default construction (method.md C3, Wang's universal-approximator recipe): inputs
+    x = (q, q̇) of all joints, ``sets_per_input`` Gaussian sets spread evenly over each input's
+    range, the full grid of m^(2n) rules, and consequents θ^l = N̂(centre of rule l) from the
+    nominal model. With ``refine=True`` the consequents are then refined by damped least
+    squares on random states in the ranges (an iterative solver on the rule base as a linear
+    operator, since the dense design matrix would not fit in memory for thousands of rules).
+
+    Parameters
+    ----------
+    model : Manipulator
+        Nominal model providing N̂ (the "expert knowledge").
+    sets_per_input : int, >= 2
+        m, Gaussian sets per input.
+    q_range, dq_range : (n, 2) arrays, optional
+        Universe of discourse of q (rad) and q̇ (rad/s); default the model's joint limits and
+        ± its velocity limits.
+    overlap : float in (0, 1)
+        Membership at which neighbouring sets cross.
+    refine : bool
+        Least-squares refinement of the consequents.
+    n_samples : int
+        Number of random states for the refinement.
+    seed : int
+        Seed of the refinement samples.
+    rule_base : GridRuleBase, optional
+        A user's rule base over the 2n inputs (q, q̇) with n outputs; replaces the construction.
+    """
+
+    def __init__(
+        self,
+        model: Manipulator,
+        sets_per_input: int = 5,
+        *,
+        q_range: ArrayLike | None = None,
+        dq_range: ArrayLike | None = None,
+        overlap: float = 0.5,
+        refine: bool = False,
+        n_samples: int = 4000,
+        seed: int = 0,
+        rule_base: GridRuleBase | None = None,
+    ) -> None:
+        n = model.n_joints
+        self.model = model
+        self.q_range = _ranges("q_range", q_range, model.joint_limits, n)
+        vel = np.column_stack([-model.velocity_limits, model.velocity_limits])
+        self.dq_range = _ranges("dq_range", dq_range, vel, n)
+        if rule_base is not None:
+            if not isinstance(rule_base, GridRuleBase):
+                raise InvalidParameterError(
+                    f"rule_base must be a GridRuleBase, got {type(rule_base).__name__}"
+                )
+            if rule_base.n_inputs != 2 * n or rule_base.output_shape != (n,):
+                raise InvalidParameterError(
+                    f"rule_base must have {2 * n} inputs (q, q̇) and {n} outputs, got "
+                    f"{rule_base.n_inputs} inputs and output shape {rule_base.output_shape}"
+                )
+            self.rule_base = rule_base
+            self.sets_per_input = int(rule_base.grid_shape[0])
+            return
+        self.sets_per_input = as_int("sets_per_input", sets_per_input, minimum=2)
+        as_positive("overlap", overlap)
+        if not overlap < 1:
+            raise InvalidParameterError(f"overlap must be in (0, 1), got {overlap}")
+        low = np.concatenate([self.q_range[:, 0], self.dq_range[:, 0]])
+        high = np.concatenate([self.q_range[:, 1], self.dq_range[:, 1]])
+        grid = GridRuleBase.evenly_spaced(low, high, self.sets_per_input, overlap=overlap)
+        centres = grid.rule_centers()
+        theta = self._nominal(centres)
+        self.rule_base = grid.with_consequents(theta)
+        if refine:
+            self.rule_base = self._refine(as_int("n_samples", n_samples), seed)
+
+    @property
+    def n_rules(self) -> int:
+        """Number of rules m^(2n)."""
+        return self.rule_base.n_rules
+
+    def _nominal(self, x: Array) -> Array:
+        """N̂(q, q̇) at each row of x = (q, q̇), shape (B, n)."""
+        n = self.model.n_joints
+        m, d = self.model.pinocchio_model, self.model.pinocchio_model.createData()
+        return np.array([pin.nonLinearEffects(m, d, row[:n], row[n:]) for row in x])
+
+    def sample_states(self, n_samples: int, seed: int) -> Array:
+        """Uniform random states x = (q, q̇) in the ranges, shape (n_samples, 2n)."""
+        rng = np.random.default_rng(seed)
+        low = np.concatenate([self.q_range[:, 0], self.dq_range[:, 0]])
+        high = np.concatenate([self.q_range[:, 1], self.dq_range[:, 1]])
+        return rng.uniform(low, high, size=(n_samples, low.shape[0]))
+
+    def _refine(self, n_samples: int, seed: int, chunk: int = 256) -> GridRuleBase:
+        x = self.sample_states(n_samples, seed)
+        y = self._nominal(x)
+        rb = self.rule_base
+        theta0 = rb.theta.reshape(rb.n_rules, -1)
+        zetas = [rb.firing_strengths(x[i : i + chunk]) for i in range(0, n_samples, chunk)]
+
+        def matvec(v: Array) -> Array:
+            return np.concatenate([z @ v.ravel() for z in zetas])
+
+        def rmatvec(r: Array) -> Array:
+            r = r.ravel()
+            out = np.zeros(rb.n_rules)
+            for i, z in enumerate(zetas):
+                out += z.T @ r[i * chunk : i * chunk + z.shape[0]]
+            return out
+
+        op = LinearOperator((n_samples, rb.n_rules), matvec=matvec, rmatvec=rmatvec)
+        theta = theta0.copy()
+        for j in range(theta0.shape[1]):
+            resid = y[:, j] - matvec(theta0[:, j])
+            # Damping keeps rules that the samples barely fire close to the model's values.
+            delta = lsqr(op, resid, damp=1e-3, atol=1e-10, btol=1e-10, iter_lim=200)[0]
+            theta[:, j] += delta
+        return rb.with_consequents(theta.reshape(rb.theta.shape))
+
+    def __call__(self, q: Array, dq: Array) -> Array:
+        """N̂_F(q, q̇), shape (n,), N·m."""
+        return np.asarray(self.rule_base(np.concatenate((q, dq))))
+
+    def approximation_error(self, n_samples: int = 1000, seed: int = 12345) -> dict[str, float]:
+        """Error of N̂_F against the nominal N̂ on held-out random states in the ranges.
+
+        Returns max and RMS absolute error (N·m), the RMS of N̂ itself, their ratio, and the
+        mean cost of one estimator call (s).
+        """
+        x = self.sample_states(n_samples, seed)
+        y = self._nominal(x)
+        f = np.asarray(self.rule_base(x))
+        err = f - y
+        t0 = time.perf_counter()
+        for row in x[:200]:
+            self.rule_base(row)
+        per_call = (time.perf_counter() - t0) / min(200, n_samples)
+        rms = float(np.sqrt(np.mean(err**2)))
+        ref = float(np.sqrt(np.mean(y**2)))
+        return {
+            "max_abs": float(np.max(np.abs(err))), "rms": rms, "rms_of_N": ref,
+            "relative_rms": rms / ref if ref > 0 else float("nan"), "seconds_per_call": per_call,
+        }
+
+
+class FuzzyInverseDynamicControl(Controller):
+    """FIDLC: inverse dynamic control with a fuzzy estimate of N̂ (method.md C3).
+
+        τ = M̂(q) [q̈_d + K_v ė + K_p e] + N̂_F(q, q̇)
+
+    Parameters
+    ----------
+    model : Manipulator
+        Nominal model (M̂, and N̂ for the default rule construction).
+    kp, kv : float or (n,) array, > 0
+        The same error-dynamics gains as IDC.
+    estimator : FuzzyNonlinearEstimator, optional
+        A ready estimator; otherwise one is built from the remaining arguments.
+    sets_per_input, q_range, dq_range, overlap, refine, n_samples, seed
+        Passed to :class:`FuzzyNonlinearEstimator`.
+    """
+
+    name = "fidlc"
+
+    def __init__(
+        self,
+        model: Manipulator,
+        kp: float | ArrayLike = 100.0,
+        kv: float | ArrayLike = 20.0,
+        *,
+        estimator: FuzzyNonlinearEstimator | None = None,
+        sets_per_input: int = 5,
+        q_range: ArrayLike | None = None,
+        dq_range: ArrayLike | None = None,
+        overlap: float = 0.5,
+        refine: bool = False,
+        n_samples: int = 4000,
+        seed: int = 0,
+    ) -> None:
+        super().__init__(model)
+        n = self.n_joints
+        self.kp = as_gain("kp", kp, n)
+        self.kv = as_gain("kv", kv, n)
+        if estimator is None:
+            estimator = FuzzyNonlinearEstimator(
+                model, sets_per_input, q_range=q_range, dq_range=dq_range, overlap=overlap,
+                refine=refine, n_samples=n_samples, seed=seed,
+            )
+        elif not isinstance(estimator, FuzzyNonlinearEstimator):
+            raise InvalidParameterError(
+                f"estimator must be a FuzzyNonlinearEstimator, got {type(estimator).__name__}"
+            )
+        self.estimator = estimator
+        self._refine = refine
+        self._term = SlotineLiTerm(model)
+
+    @property
+    def n_rules(self) -> int:
+        """Rule count of the fuzzy estimator."""
+        return self.estimator.n_rules
+
+    def parameters(self) -> dict[str, Any]:
+        return {
+            "kp": self.kp.tolist(), "kv": self.kv.tolist(),
+            "sets_per_input": self.estimator.sets_per_input, "n_rules": self.n_rules,
+            "q_range": self.estimator.q_range.tolist(),
+            "dq_range": self.estimator.dq_range.tolist(), "refine": self._refine,
+        }
+
+    def compute(
+        self, t: float, q: Array, dq: Array, q_d: Array, dq_d: Array, ddq_d: Array
+    ) -> Array:
+        e = q_d - q
+        v = ddq_d + self.kv * (dq_d - dq) + self.kp * e
+        n_hat = self.estimator(q, dq)
+        tau = self._term.inertial(q, v) + n_hat
+        if self.logging:
+            self._signals = {"nonlinear_estimate": n_hat}
+        return tau
