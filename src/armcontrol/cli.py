@@ -58,7 +58,11 @@ def _joint_vector(text: str, robot: Any, arg: str) -> np.ndarray:
             f"{arg}: expected a number, a comma list of {robot.n_joints} numbers (rad) or a pose "
             f"name {sorted(robot.poses)}, got {text!r}"
         )
-    arr = np.broadcast_to(np.asarray(val, dtype=float), (robot.n_joints,)) if np.ndim(val) == 0 else np.asarray(val)
+    arr = (
+        np.broadcast_to(np.asarray(val, dtype=float), (robot.n_joints,))
+        if np.ndim(val) == 0
+        else np.asarray(val)
+    )
     if arr.shape != (robot.n_joints,):
         raise _UsageError(f"{arg}: expected {robot.n_joints} values, got {len(np.atleast_1d(val))}")
     return np.array(arr, dtype=float)
@@ -68,11 +72,19 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="armcontrol", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
 
-    s = sub.add_parser("simulate", help="run one closed-loop simulation, print metrics, write figures")
+    s = sub.add_parser(
+        "simulate", help="run one closed-loop simulation, print metrics, write figures"
+    )
     s.add_argument("--robot", default="puma560-3dof", help="shipped robot name or path to a .urdf")
     s.add_argument("--controller", default="idc", help="registered controller name")
-    s.add_argument("--param", "-p", action="append", default=[], metavar="KEY=VALUE",
-                   help="controller parameter, e.g. -p kp=100 -p kv=20 (lists: kp=100,80,60)")
+    s.add_argument(
+        "--param",
+        "-p",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="controller parameter, e.g. -p kp=100 -p kv=20 (lists: kp=100,80,60)",
+    )
     s.add_argument("--reference", default="ramp", choices=["ramp", "step", "quintic", "sinusoid"])
     s.add_argument("--start", default="zero", help="start pose: name, number or comma list (rad)")
     s.add_argument("--goal", default="0.5", help="goal pose: name, number or comma list (rad)")
@@ -82,10 +94,15 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--mass-scale", type=float, default=1.0, help="plant link masses × factor")
     s.add_argument("--inertia-scale", type=float, default=1.0, help="plant link inertias × factor")
     s.add_argument("--payload", type=float, default=0.0, help="plant payload at the last link (kg)")
-    s.add_argument("--friction", default="none", choices=["none", "puma"],
-                   help="plant-only joint friction")
-    s.add_argument("--disturbance", type=float, default=0.0,
-                   help="torque noise std as a fraction of the nominal torque RMS (paper: 0.4)")
+    s.add_argument(
+        "--friction", default="none", choices=["none", "puma"], help="plant-only joint friction"
+    )
+    s.add_argument(
+        "--disturbance",
+        type=float,
+        default=0.0,
+        help="torque noise std as a fraction of the nominal torque RMS (paper: 0.4)",
+    )
     s.add_argument("--correlation-time", type=float, default=0.01, help="noise hold time (s)")
     s.add_argument("--duration", type=float, default=5.0, help="simulated time (s)")
     s.add_argument("--sample-time", type=float, default=1e-3, help="control period T_s (s)")
@@ -95,13 +112,23 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="results/simulate", help="output folder")
     s.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
-    r = sub.add_parser("reproduce", help="reproduce the paper's Section 4 (figures, tables, report)")
-    r.add_argument("experiment", nargs="?", default=None,
-                   help="experiment file (TOML/YAML); default: the shipped paper experiment")
+    r = sub.add_parser(
+        "reproduce", help="reproduce the paper's Section 4 (figures, tables, report)"
+    )
+    r.add_argument(
+        "experiment",
+        nargs="?",
+        default=None,
+        help="experiment file (TOML/YAML); default: the shipped paper experiment",
+    )
     r.add_argument("--out", default="results/reproduce", help="output folder")
     r.add_argument("--jobs", type=int, default=0, help="worker processes (0 = all cores)")
-    r.add_argument("--duration-scale", type=float, default=1.0,
-                   help="scale every horizon (e.g. 0.2 for a quick check)")
+    r.add_argument(
+        "--duration-scale",
+        type=float,
+        default=1.0,
+        help="scale every horizon (e.g. 0.2 for a quick check)",
+    )
     r.add_argument("--no-progress", action="store_true")
     return p
 
@@ -152,8 +179,12 @@ def _simulate(args: argparse.Namespace) -> int:
         raise _UsageError(f"--disturbance must be >= 0, got {args.disturbance}")
     if args.disturbance > 0:
         disturbance = BandLimitedNoise.relative_to_nominal(
-            nominal, reference, args.duration, level=args.disturbance,
-            correlation_time=args.correlation_time, sample_time=args.sample_time,
+            nominal,
+            reference,
+            args.duration,
+            level=args.disturbance,
+            correlation_time=args.correlation_time,
+            sample_time=args.sample_time,
         )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -161,8 +192,14 @@ def _simulate(args: argparse.Namespace) -> int:
     settings["controller_parameters"] = controller.parameters()
     settings["disturbance_std"] = None if disturbance is None else disturbance.std.tolist()
     result = simulate(
-        plant, controller, reference, duration=args.duration, sample_time=args.sample_time,
-        substeps=args.substeps, disturbance=disturbance, seed=args.seed,
+        plant,
+        controller,
+        reference,
+        duration=args.duration,
+        sample_time=args.sample_time,
+        substeps=args.substeps,
+        disturbance=disturbance,
+        seed=args.seed,
         progress=not args.no_progress,
     )
     metrics = compute_metrics(result)
@@ -194,8 +231,11 @@ def _reproduce(args: argparse.Namespace) -> int:
     from .experiments import run_experiment_file
 
     run_experiment_file(
-        args.experiment, out=Path(args.out), jobs=args.jobs,
-        duration_scale=args.duration_scale, progress=not args.no_progress,
+        args.experiment,
+        out=Path(args.out),
+        jobs=args.jobs,
+        duration_scale=args.duration_scale,
+        progress=not args.no_progress,
     )
     return 0
 

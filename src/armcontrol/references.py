@@ -40,7 +40,9 @@ class Reference(ABC):
         scalar = t_arr.ndim == 0
         tt = np.atleast_1d(t_arr)
         if tt.ndim != 1 or not np.all(np.isfinite(tt)):
-            raise InvalidParameterError(f"t must be a finite scalar or 1-D array, got shape {t_arr.shape}")
+            raise InvalidParameterError(
+                f"t must be a finite scalar or 1-D array, got shape {t_arr.shape}"
+            )
         q, dq, ddq = self._profile(tt)
         if scalar:
             return q[0], dq[0], ddq[0]
@@ -92,7 +94,8 @@ class Ramp(Reference):
             v = 1.0 / (T - b)  # cruise speed of the normalised path
             acc = v / b
             s = np.where(
-                tau < b, 0.5 * acc * tau**2,
+                tau < b,
+                0.5 * acc * tau**2,
                 np.where(tau > T - b, 1.0 - 0.5 * acc * (T - tau) ** 2, v * (tau - 0.5 * b)),
             )
             inside = (t > self.t_start) & (t < self.t_start + T)

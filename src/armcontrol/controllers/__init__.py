@@ -16,8 +16,8 @@ from typing import Any
 
 from ..errors import InvalidParameterError
 from ..models import Manipulator
-from .base import Controller
 from .aidlc import AdaptiveFuzzySlidingControl
+from .base import Controller
 from .fidlc import FuzzyInverseDynamicControl, FuzzyNonlinearEstimator
 from .idc import InverseDynamicControl
 from .smc import SlidingModeControl
@@ -34,7 +34,9 @@ CONTROLLERS: dict[str, type[Controller]] = {
 def make_controller(name: str, model: Manipulator, **params: Any) -> Controller:
     """Build a registered controller by name with the nominal ``model`` and its parameters."""
     if name not in CONTROLLERS:
-        raise InvalidParameterError(f"controller must be one of {sorted(CONTROLLERS)}, got {name!r}")
+        raise InvalidParameterError(
+            f"controller must be one of {sorted(CONTROLLERS)}, got {name!r}"
+        )
     return CONTROLLERS[name](model, **params)
 
 

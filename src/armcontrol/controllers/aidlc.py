@@ -177,11 +177,16 @@ class AdaptiveFuzzySlidingControl(Controller):
 
     def parameters(self) -> dict[str, Any]:
         return {
-            "lam": self.lam.tolist(), "a": self.a.tolist(),
-            "adaptation_rate": self.adaptation_rate.tolist(), "n_sets": self.n_sets,
-            "s_range": self.s_range.tolist(), "overlap": self.overlap, "base": self.base,
+            "lam": self.lam.tolist(),
+            "a": self.a.tolist(),
+            "adaptation_rate": self.adaptation_rate.tolist(),
+            "n_sets": self.n_sets,
+            "s_range": self.s_range.tolist(),
+            "overlap": self.overlap,
+            "base": self.base,
             "theta_bound": None if self.theta_bound is None else self.theta_bound.tolist(),
-            "sigma": self.sigma, "dead_zone": self.dead_zone.tolist(),
+            "sigma": self.sigma,
+            "dead_zone": self.dead_zone.tolist(),
             "theta0": self.theta0.tolist(),
         }
 
@@ -229,7 +234,9 @@ class AdaptiveFuzzySlidingControl(Controller):
             phi = self._theta if self.theta_star is None else self._theta - self.theta_star
             V = 0.5 * S @ M @ S + float(np.sum(np.sum(phi**2, axis=1) / (2 * self.adaptation_rate)))
             self._signals = {
-                "sliding_surface": S, "theta": self._theta.copy(), "compensation": K,
+                "sliding_surface": S,
+                "theta": self._theta.copy(),
+                "compensation": K,
                 "lyapunov": np.array(V),
             }
         theta = self._theta + self.sample_time * self.adaptation(S, zeta)  # type: ignore[operator]
@@ -237,5 +244,3 @@ class AdaptiveFuzzySlidingControl(Controller):
             theta = np.clip(theta, self._lo, self._hi)
         self._theta = theta
         return tau
-
-

@@ -64,7 +64,7 @@ class Controller(ABC):
         self._signals = {}
         self._reset_state()
 
-    def _reset_state(self) -> None:
+    def _reset_state(self) -> None:  # noqa: B027 - optional hook, a static law has no state
         """Initialise internal state; the default has none."""
 
     @property
@@ -109,8 +109,11 @@ class Controller(ABC):
         n = self.n_joints
         return self.compute(
             float(t),
-            as_vector("q", q, n), as_vector("dq", dq, n),
-            as_vector("q_d", q_d, n), as_vector("dq_d", dq_d, n), as_vector("ddq_d", ddq_d, n),
+            as_vector("q", q, n),
+            as_vector("dq", dq, n),
+            as_vector("q_d", q_d, n),
+            as_vector("dq_d", dq_d, n),
+            as_vector("ddq_d", ddq_d, n),
         )
 
 

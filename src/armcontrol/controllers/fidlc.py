@@ -169,8 +169,11 @@ class FuzzyNonlinearEstimator:
         rms = float(np.sqrt(np.mean(err**2)))
         ref = float(np.sqrt(np.mean(y**2)))
         return {
-            "max_abs": float(np.max(np.abs(err))), "rms": rms, "rms_of_N": ref,
-            "relative_rms": rms / ref if ref > 0 else float("nan"), "seconds_per_call": per_call,
+            "max_abs": float(np.max(np.abs(err))),
+            "rms": rms,
+            "rms_of_N": ref,
+            "relative_rms": rms / ref if ref > 0 else float("nan"),
+            "seconds_per_call": per_call,
         }
 
 
@@ -214,8 +217,14 @@ class FuzzyInverseDynamicControl(Controller):
         self.kv = as_gain("kv", kv, n)
         if estimator is None:
             estimator = FuzzyNonlinearEstimator(
-                model, sets_per_input, q_range=q_range, dq_range=dq_range, overlap=overlap,
-                refine=refine, n_samples=n_samples, seed=seed,
+                model,
+                sets_per_input,
+                q_range=q_range,
+                dq_range=dq_range,
+                overlap=overlap,
+                refine=refine,
+                n_samples=n_samples,
+                seed=seed,
             )
         elif not isinstance(estimator, FuzzyNonlinearEstimator):
             raise InvalidParameterError(
@@ -232,10 +241,13 @@ class FuzzyInverseDynamicControl(Controller):
 
     def parameters(self) -> dict[str, Any]:
         return {
-            "kp": self.kp.tolist(), "kv": self.kv.tolist(),
-            "sets_per_input": self.estimator.sets_per_input, "n_rules": self.n_rules,
+            "kp": self.kp.tolist(),
+            "kv": self.kv.tolist(),
+            "sets_per_input": self.estimator.sets_per_input,
+            "n_rules": self.n_rules,
             "q_range": self.estimator.q_range.tolist(),
-            "dq_range": self.estimator.dq_range.tolist(), "refine": self._refine,
+            "dq_range": self.estimator.dq_range.tolist(),
+            "refine": self._refine,
         }
 
     def compute(

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_gain, as_positive, one_of
+from .._validation import as_gain, one_of
 from ..models import Manipulator
 from .base import Controller
 from .sliding import SlotineLiTerm
@@ -64,8 +64,11 @@ class SlidingModeControl(Controller):
 
     def parameters(self) -> dict[str, Any]:
         return {
-            "lam": self.lam.tolist(), "a": self.a.tolist(), "k": self.k.tolist(),
-            "switching": self.switching, "boundary_layer": self.boundary_layer.tolist(),
+            "lam": self.lam.tolist(),
+            "a": self.a.tolist(),
+            "k": self.k.tolist(),
+            "switching": self.switching,
+            "boundary_layer": self.boundary_layer.tolist(),
         }
 
     def switching_term(self, S: Array) -> Array:

@@ -1,14 +1,16 @@
 """Manipulator models: the model type, DH (and URDF) builders, shipped robots, friction."""
 
+from collections.abc import Callable
+
 from .dh import DHLink, LinkInertial, dh_transform, from_dh
 from .manipulator import JointFriction, Manipulator
 from .robots import puma560, puma560_3dof, puma560_friction, two_link_arm
 
 __all__ = [
+    "ROBOTS",
     "DHLink",
     "JointFriction",
     "LinkInertial",
-    "ROBOTS",
     "Manipulator",
     "dh_transform",
     "from_dh",
@@ -20,7 +22,7 @@ __all__ = [
 ]
 
 #: Shipped robots by name.
-ROBOTS = {"puma560": puma560, "puma560-3dof": puma560_3dof, "two-link": two_link_arm}
+ROBOTS: dict[str, Callable[[], Manipulator]] = {"puma560": puma560, "puma560-3dof": puma560_3dof, "two-link": two_link_arm}
 
 
 def load_robot(name: str) -> Manipulator:

@@ -67,7 +67,9 @@ def _check_inertial(i: int, link: LinkInertial) -> tuple[float, Array, Array]:
         raise ModelError(f"{where}: com must be a finite (3,) vector, got {link.com!r}")
     tensor = link.tensor()
     if tensor.shape != (3, 3) or not np.all(np.isfinite(tensor)):
-        raise ModelError(f"{where}: inertia must be (3,) or (3, 3) and finite, got {link.inertia!r}")
+        raise ModelError(
+            f"{where}: inertia must be (3,) or (3, 3) and finite, got {link.inertia!r}"
+        )
     if not np.allclose(tensor, tensor.T, atol=1e-12):
         raise ModelError(f"{where}: inertia tensor must be symmetric, got {tensor.tolist()}")
     if np.linalg.eigvalsh(tensor).min() < -1e-12:
@@ -109,9 +111,7 @@ def from_dh(
     if len(links) == 0:
         raise ModelError("links: a DH table needs at least one row")
     if len(inertials) != len(links):
-        raise ModelError(
-            f"inertials: expected one per DH row ({len(links)}), got {len(inertials)}"
-        )
+        raise ModelError(f"inertials: expected one per DH row ({len(links)}), got {len(inertials)}")
     model = pin.Model()
     model.name = name
     model.gravity = pin.Motion(as_vector("gravity", gravity, 3), np.zeros(3))
@@ -128,6 +128,10 @@ def from_dh(
         parent_frame = model.addBodyFrame(f"link{i + 1}", jid, fixed, joint_frame)
         parent, placement = jid, fixed
     return Manipulator(
-        model, name, joint_limits=joint_limits, velocity_limits=velocity_limits, poses=poses,
+        model,
+        name,
+        joint_limits=joint_limits,
+        velocity_limits=velocity_limits,
+        poses=poses,
         tool_placement=placement,
     )

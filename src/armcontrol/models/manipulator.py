@@ -120,7 +120,8 @@ class Manipulator:
                 )
         self.joint_limits: Array = lim
         self.velocity_limits: Array = (
-            np.full(n, np.pi) if velocity_limits is None
+            np.full(n, np.pi)
+            if velocity_limits is None
             else as_vector("velocity_limits", velocity_limits, n)
         )
         self.poses: dict[str, Array] = {
@@ -169,13 +170,14 @@ class Manipulator:
 
     def copy(self) -> Manipulator:
         """An independent copy (own Pinocchio data, so copies can run in separate threads)."""
-        return Manipulator(
-            self._model.copy(), self.name, **self._extras())
+        return Manipulator(self._model.copy(), self.name, **self._extras())
 
     def _extras(self) -> dict[str, Any]:
         return {
-            "joint_limits": self.joint_limits, "velocity_limits": self.velocity_limits,
-            "poses": self.poses, "tool_placement": self.tool_placement,
+            "joint_limits": self.joint_limits,
+            "velocity_limits": self.velocity_limits,
+            "poses": self.poses,
+            "tool_placement": self.tool_placement,
         }
 
     # -- dynamics ----------------------------------------------------------------------------
@@ -304,7 +306,8 @@ class Manipulator:
         pm = as_positive("payload_mass", payload_mass, allow_zero=True)
         pc = (
             np.array(self.tool_placement.translation)
-            if payload_com is None else as_vector("payload_com", payload_com, 3)
+            if payload_com is None
+            else as_vector("payload_com", payload_com, 3)
         )
         model = self._model.copy()
         for i in range(1, model.njoints):
@@ -316,8 +319,7 @@ class Manipulator:
             model.inertias[model.njoints - 1] = model.inertias[model.njoints - 1] + pin.Inertia(
                 pm, pc, np.zeros((3, 3))
             )
-        return Manipulator(
-            model, name or f"{self.name} (perturbed)", **self._extras())
+        return Manipulator(model, name or f"{self.name} (perturbed)", **self._extras())
 
     def with_rotor_inertia(self, rotor_inertia: Sequence[float] | Array) -> Manipulator:
         """A copy whose M(q) includes reflected rotor inertia J_m G² on its diagonal."""
@@ -326,5 +328,4 @@ class Manipulator:
             raise InvalidParameterError(f"rotor_inertia must be >= 0, got {arm}")
         model = self._model.copy()
         model.armature = arm.copy()
-        return Manipulator(
-            model, self.name, **self._extras())
+        return Manipulator(model, self.name, **self._extras())

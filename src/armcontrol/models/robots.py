@@ -46,8 +46,14 @@ PUMA560_MOTOR_INERTIA = np.array([2.0e-4, 2.0e-4, 2.0e-4, 3.3e-5, 3.3e-5, 3.3e-5
 PUMA560_GEAR_RATIO = np.array([-62.6111, 107.815, -53.7063, 76.0364, 71.923, 76.686])
 PUMA560_VISCOUS_MOTOR = np.array([1.48e-3, 8.17e-4, 1.38e-3, 7.12e-5, 8.26e-5, 3.67e-5])
 PUMA560_COULOMB_MOTOR = np.array(
-    [[0.395, -0.435], [0.126, -0.071], [0.132, -0.105],
-     [0.0112, -0.0169], [0.00926, -0.0145], [0.00396, -0.0105]]
+    [
+        [0.395, -0.435],
+        [0.126, -0.071],
+        [0.132, -0.105],
+        [0.0112, -0.0169],
+        [0.00926, -0.0145],
+        [0.00396, -0.0105],
+    ]
 )
 
 
@@ -60,8 +66,11 @@ def puma560(*, rotor_inertia: bool = False) -> Manipulator:
         If True, M(q) includes the reflected rotor inertia J_m G² on its diagonal.
     """
     robot = from_dh(
-        PUMA560_DH, PUMA560_INERTIALS, name="puma560",
-        joint_limits=PUMA560_LIMITS_DEG * _DEG, velocity_limits=PUMA560_SPEED,
+        PUMA560_DH,
+        PUMA560_INERTIALS,
+        name="puma560",
+        joint_limits=PUMA560_LIMITS_DEG * _DEG,
+        velocity_limits=PUMA560_SPEED,
         poses={k: np.array(v, dtype=float) * _DEG for k, v in PUMA560_POSES_DEG.items()},
     )
     if rotor_inertia:
@@ -87,9 +96,12 @@ def puma560_3dof(*, rotor_inertia: bool = False) -> Manipulator:
         # Frames 3..6 are rigidly attached to joint 3 when q4..q6 = 0.
         tool = tool * dh_transform(link, 0.0)
     return Manipulator(
-        reduced, "puma560-3dof", joint_limits=full.joint_limits[:3],
+        reduced,
+        "puma560-3dof",
+        joint_limits=full.joint_limits[:3],
         velocity_limits=full.velocity_limits[:3],
-        poses={k: v[:3] for k, v in full.poses.items()}, tool_placement=tool,
+        poses={k: v[:3] for k, v in full.poses.items()},
+        tool_placement=tool,
     )
 
 
@@ -123,12 +135,19 @@ def two_link_arm(
     """
     links = tuple(DHLink(d=0.0, a=float(length), alpha=0.0) for length in lengths)
     inertials = tuple(
-        LinkInertial(float(m), (-0.5 * float(length), 0.0, 0.0),
-                     (0.0, m * length**2 / 12.0, m * length**2 / 12.0))
+        LinkInertial(
+            float(m),
+            (-0.5 * float(length), 0.0, 0.0),
+            (0.0, m * length**2 / 12.0, m * length**2 / 12.0),
+        )
         for m, length in zip(masses, lengths, strict=True)
     )
     return from_dh(
-        links, inertials, name="two-link", gravity=(0.0, -gravity, 0.0),
-        joint_limits=[[-np.pi, np.pi], [-np.pi, np.pi]], velocity_limits=[3.0, 3.0],
+        links,
+        inertials,
+        name="two-link",
+        gravity=(0.0, -gravity, 0.0),
+        joint_limits=[[-np.pi, np.pi], [-np.pi, np.pi]],
+        velocity_limits=[3.0, 3.0],
         poses={"zero": (0.0, 0.0), "down": (-np.pi / 2, 0.0)},
     )

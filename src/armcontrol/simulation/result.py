@@ -78,7 +78,15 @@ class SimulationResult:
         arrays = {
             name: getattr(self, name)
             for name in (
-                "t", "q", "dq", "q_ref", "dq_ref", "ddq_ref", "tau", "disturbance", "controller_time",
+                "t",
+                "q",
+                "dq",
+                "q_ref",
+                "dq_ref",
+                "ddq_ref",
+                "tau",
+                "disturbance",
+                "controller_time",
             )
         }
         arrays.update({f"signal_{k}": v for k, v in self.signals.items()})

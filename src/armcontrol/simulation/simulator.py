@@ -95,7 +95,9 @@ def simulate(
             f"controller must be a Controller, got {type(controller).__name__}"
         )
     if not isinstance(reference, Reference):
-        raise InvalidParameterError(f"reference must be a Reference, got {type(reference).__name__}")
+        raise InvalidParameterError(
+            f"reference must be a Reference, got {type(reference).__name__}"
+        )
     n = plant.n_joints
     if controller.n_joints != n or reference.n_joints != n:
         raise InvalidParameterError(
@@ -113,13 +115,15 @@ def simulate(
     qb = as_positive("position_bound", position_bound)
     vb = as_positive("velocity_bound", velocity_bound)
     h = ts / m
-    t_grid = np.arange(n_steps + 1) * ts
+    t_grid: Array = np.arange(n_steps + 1, dtype=float) * ts
     q_ref, dq_ref, ddq_ref = reference.evaluate(t_grid)
 
     q = as_vector("q0", q_ref[0] if q0 is None else q0, n).copy()
     dq = as_vector("dq0", dq_ref[0] if dq0 is None else dq0, n).copy()
 
-    noise_rng, sensor_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    noise_rng, sensor_rng = (
+        np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)
+    )
     if disturbance is not None:
         if disturbance.n_joints != n:
             raise InvalidParameterError(
@@ -190,23 +194,49 @@ def simulate(
                 bar.update(min(100, n_steps - k))
     except SimulationError as exc:
         exc.result = _result(
-            t_grid, q_log, dq_log, q_ref, dq_ref, ddq_ref, tau_log, dist_log, ctime, signals,
-            ts, ctrl, k + 1, completed=False,
+            t_grid,
+            q_log,
+            dq_log,
+            q_ref,
+            dq_ref,
+            ddq_ref,
+            tau_log,
+            dist_log,
+            ctime,
+            signals,
+            ts,
+            ctrl,
+            k + 1,
+            completed=False,
         )
         raise
     finally:
         if bar is not None:
             bar.close()
     return _result(
-        t_grid, q_log, dq_log, q_ref, dq_ref, ddq_ref, tau_log, dist_log, ctime, signals, ts,
-        ctrl, n_steps, completed=True,
+        t_grid,
+        q_log,
+        dq_log,
+        q_ref,
+        dq_ref,
+        ddq_ref,
+        tau_log,
+        dist_log,
+        ctime,
+        signals,
+        ts,
+        ctrl,
+        n_steps,
+        completed=True,
     )
 
 
 def _check_torque(tau: object, n: int) -> Array:
     arr = np.asarray(tau, dtype=float)
     if arr.shape != (n,):
-        raise InvalidParameterError(f"controller returned torque of shape {arr.shape}, expected ({n},)")
+        raise InvalidParameterError(
+            f"controller returned torque of shape {arr.shape}, expected ({n},)"
+        )
     return arr
 
 
@@ -215,26 +245,48 @@ def _check_state(q: Array, dq: Array, qb: float, vb: float, t: float) -> None:
         bad = ~np.isfinite(x) | (np.abs(x) > bound)
         if np.any(bad):
             j = int(np.argmax(bad))
-            what = "is not finite" if not np.isfinite(x[j]) else f"exceeds the bound {bound:g} {unit}"
+            what = (
+                "is not finite" if not np.isfinite(x[j]) else f"exceeds the bound {bound:g} {unit}"
+            )
             raise SimulationError(
                 f"simulation failed at t = {t:.6g} s: joint {j + 1} {name} = {x[j]:.6g} {what}",
-                time=t, joint=j, result=None,
+                time=t,
+                joint=j,
+                result=None,
             )
 
 
 def _result(
-    t: Array, q: Array, dq: Array, q_ref: Array, dq_ref: Array, ddq_ref: Array, tau: Array,
-    dist: Array, ctime: Array, signals: dict[str, Array], ts: float, ctrl: Controller,
-    steps: int, *, completed: bool,
+    t: Array,
+    q: Array,
+    dq: Array,
+    q_ref: Array,
+    dq_ref: Array,
+    ddq_ref: Array,
+    tau: Array,
+    dist: Array,
+    ctime: Array,
+    signals: dict[str, Array],
+    ts: float,
+    ctrl: Controller,
+    steps: int,
+    *,
+    completed: bool,
 ) -> SimulationResult:
     """Assemble the result from the first ``steps`` intervals."""
     return SimulationResult(
-        t=t[: steps + 1].copy(), q=q[: steps + 1].copy(), dq=dq[: steps + 1].copy(),
-        q_ref=q_ref[: steps + 1].copy(), dq_ref=dq_ref[: steps + 1].copy(),
-        ddq_ref=ddq_ref[: steps + 1].copy(), tau=tau[:steps].copy(), disturbance=dist[:steps].copy(),
+        t=t[: steps + 1].copy(),
+        q=q[: steps + 1].copy(),
+        dq=dq[: steps + 1].copy(),
+        q_ref=q_ref[: steps + 1].copy(),
+        dq_ref=dq_ref[: steps + 1].copy(),
+        ddq_ref=ddq_ref[: steps + 1].copy(),
+        tau=tau[:steps].copy(),
+        disturbance=dist[:steps].copy(),
         controller_time=ctime[:steps].copy(),
         signals={k: v[:steps].copy() for k, v in signals.items()},
-        sample_time=ts, completed=completed,
+        sample_time=ts,
+        completed=completed,
         info={"controller": ctrl.name, "controller_parameters": ctrl.parameters()},
         controller_state=ctrl.state,
     )
