@@ -82,7 +82,8 @@ class BandLimitedNoise:
 
         The nominal torque is τ_nom(t) = M̂(q_d) q̈_d + N̂(q_d, q̇_d), the torque that the
         nominal ``model`` needs to follow ``reference``, sampled every ``sample_time`` over
-        [0, duration]. The paper's "40 % of the input signal" is ``level = 0.4``.
+        [0, duration]. The paper's "40 % of the input signal" is ``level = 0.4``;
+        ``correlation_time`` is the hold time T_n of each noise sample (s).
         """
         as_positive("level", level, allow_zero=True)
         rms = nominal_torque_rms(model, reference, duration, sample_time=sample_time)

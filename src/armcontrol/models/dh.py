@@ -106,7 +106,11 @@ def from_dh(
     ----------
     links : sequence of DHLink
     inertials : sequence of LinkInertial, same length
+    name : str
+        Name of the robot.
     gravity : (3,) array, m/s², in the base frame
+    joint_limits, velocity_limits, poses
+        As in :class:`Manipulator`.
     """
     if len(links) == 0:
         raise ModelError("links: a DH table needs at least one row")

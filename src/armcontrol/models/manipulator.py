@@ -89,6 +89,8 @@ class Manipulator:
         Typical maximum speed of each joint [rad/s]; used for fuzzy rule ranges and sampling.
     poses : dict of name -> (n,) array, optional
         Named configurations (rad).
+    tool_placement : pinocchio.SE3, optional
+        Tool (flange) frame relative to the last joint's frame; default identity.
     """
 
     def __init__(
@@ -295,6 +297,8 @@ class Manipulator:
         payload_com : (3,) array, m, optional
             Where the payload sits, in the last joint's frame; default the tool frame's origin
             (:attr:`tool_placement`).
+        name : str, optional
+            Name of the copy; default "<name> (perturbed)".
         """
         n = self.n_joints
         ms = as_vector("mass_scale", mass_scale, n)

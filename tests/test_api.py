@@ -1,0 +1,103 @@
+"""Package-wide API checks: documented parameters, CLI behaviour, examples."""
+
+from __future__ import annotations
+
+import inspect
+import json
+import runpy
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import armcontrol as ac
+from armcontrol import cli
+from armcontrol.controllers import CONTROLLERS
+
+ROOT = Path(__file__).resolve().parents[1]
+
+PUBLIC_CALLABLES = [
+    *CONTROLLERS.values(),
+    ac.controllers.FuzzyNonlinearEstimator,
+    ac.simulation.simulate,
+    ac.simulation.Plant,
+    ac.models.from_dh,
+    ac.models.Manipulator,
+    ac.models.Manipulator.perturbed,
+    ac.disturbances.BandLimitedNoise,
+    ac.disturbances.BandLimitedNoise.relative_to_nominal,
+    ac.references.Ramp,
+]
+
+
+def _documented(obj: object) -> str:
+    doc = inspect.getdoc(obj) or ""
+    if inspect.isclass(obj):
+        doc += inspect.getdoc(obj.__init__) or ""  # type: ignore[misc]
+    return doc
+
+
+@pytest.mark.parametrize("obj", PUBLIC_CALLABLES, ids=lambda o: o.__qualname__)
+def test_every_parameter_is_documented(obj: object) -> None:
+    target = obj.__init__ if inspect.isclass(obj) else obj  # type: ignore[misc]
+    params = [
+        p for p in inspect.signature(target).parameters if p not in ("self", "cls", "kwargs")
+    ]
+    doc = _documented(obj)
+    missing = [p for p in params if p not in doc]
+    assert not missing, f"{obj.__qualname__}: parameters not in the docstring: {missing}"
+
+
+@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+def test_unknown_keyword_is_a_type_error(name: str) -> None:
+    with pytest.raises(TypeError, match="not_a_parameter"):
+        CONTROLLERS[name](ac.models.two_link_arm(), not_a_parameter=1)
+
+
+def test_cli_simulate_writes_figures_data_and_settings(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    out = tmp_path / "run"
+    code = cli.main(
+        ["simulate", "--robot", "two-link", "--controller", "aidlc", "--duration", "0.3",
+         "--disturbance", "0.4", "--out", str(out), "--no-progress"]
+    )
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "iae" in printed and "rms_error" in printed
+    for name in ("tracking.png", "error.png", "torque.png", "signals.png", "run.npz"):
+        assert (out / name).stat().st_size > 0, name
+    settings = json.loads((out / "settings.json").read_text())
+    assert settings["controller"] == "aidlc" and settings["disturbance"] == 0.4
+    assert len(settings["disturbance_std"]) == 2
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["n_joints"] == 2
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--controller", "pid"], "controller"),
+        (["-p", "kp=-3"], "kp"),
+        (["-p", "kq=3"], "kq"),
+        (["-p", "kp"], "--param"),
+        (["--goal", "1,2"], "--goal"),
+        (["--sample-time", "0"], "sample_time"),
+        (["--robot", "nope"], "robot"),
+        (["--substeps", "0"], "substeps"),
+    ],
+)
+def test_cli_bad_arguments_name_the_argument(argv: list[str], needle: str, tmp_path: Path) -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "armcontrol.cli", "simulate", "--duration", "0.01",
+         "--out", str(tmp_path), "--no-progress", *argv],
+        capture_output=True, text=True, check=False,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert needle in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_example_runs() -> None:
+    module = runpy.run_path(str(ROOT / "examples" / "quickstart.py"))
+    iae = module["main"](0.5)
+    assert set(iae) == {"idc", "aidlc"} and all(v > 0 for v in iae.values())
