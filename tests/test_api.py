@@ -41,9 +41,7 @@ def _documented(obj: object) -> str:
 @pytest.mark.parametrize("obj", PUBLIC_CALLABLES, ids=lambda o: o.__qualname__)
 def test_every_parameter_is_documented(obj: object) -> None:
     target = obj.__init__ if inspect.isclass(obj) else obj  # type: ignore[misc]
-    params = [
-        p for p in inspect.signature(target).parameters if p not in ("self", "cls", "kwargs")
-    ]
+    params = [p for p in inspect.signature(target).parameters if p not in ("self", "cls", "kwargs")]
     doc = _documented(obj)
     missing = [p for p in params if p not in doc]
     assert not missing, f"{obj.__qualname__}: parameters not in the docstring: {missing}"
@@ -58,8 +56,20 @@ def test_unknown_keyword_is_a_type_error(name: str) -> None:
 def test_cli_simulate_writes_figures_data_and_settings(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
     out = tmp_path / "run"
     code = cli.main(
-        ["simulate", "--robot", "two-link", "--controller", "aidlc", "--duration", "0.3",
-         "--disturbance", "0.4", "--out", str(out), "--no-progress"]
+        [
+            "simulate",
+            "--robot",
+            "two-link",
+            "--controller",
+            "aidlc",
+            "--duration",
+            "0.3",
+            "--disturbance",
+            "0.4",
+            "--out",
+            str(out),
+            "--no-progress",
+        ]
     )
     assert code == 0
     printed = capsys.readouterr().out
@@ -88,9 +98,21 @@ def test_cli_simulate_writes_figures_data_and_settings(tmp_path: Path, capsys) -
 )
 def test_cli_bad_arguments_name_the_argument(argv: list[str], needle: str, tmp_path: Path) -> None:
     proc = subprocess.run(
-        [sys.executable, "-m", "armcontrol.cli", "simulate", "--duration", "0.01",
-         "--out", str(tmp_path), "--no-progress", *argv],
-        capture_output=True, text=True, check=False,
+        [
+            sys.executable,
+            "-m",
+            "armcontrol.cli",
+            "simulate",
+            "--duration",
+            "0.01",
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+            *argv,
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert proc.returncode == 2, proc.stderr
     assert needle in proc.stderr

@@ -158,7 +158,8 @@ def simulate(
     bar = _progress(n_steps, progress)
     sub = 0  # integration step counter, for the disturbance grid
 
-    k = 0
+    filled = 0  # intervals whose torque and end state are both logged
+    shape = (n,)
     try:
         for k in range(n_steps):
             t = t_grid[k]
@@ -167,10 +168,20 @@ def simulate(
             else:
                 qm, dqm = q + meas_noise[k, 0], dq + meas_noise[k, 1]
             c0 = perf()
-            tau = compute(t, qm, dqm, q_ref[k], dq_ref[k], ddq_ref[k])
+            try:
+                tau = compute(t, qm, dqm, q_ref[k], dq_ref[k], ddq_ref[k])
+            except Exception as exc:
+                raise SimulationError(
+                    f"simulation failed at t = {t:.6g} s: the controller raised "
+                    f"{type(exc).__name__}: {exc}",
+                    time=float(t),
+                    joint=None,
+                    result=None,
+                ) from exc
             ctime[k] = perf() - c0
+            if getattr(tau, "shape", None) != shape:
+                tau = _check_torque(tau, n, float(t))
             if k == 0:
-                tau = _check_torque(tau, n)
                 if ctrl.logging:
                     signals = {
                         key: np.empty((n_steps, *np.shape(val)))
@@ -186,6 +197,7 @@ def simulate(
                 sub += 1
             q_log[k + 1] = q
             dq_log[k + 1] = dq
+            filled = k + 1
             # One dot product each catches NaN/Inf and, by the 2-norm, most bound violations;
             # only then is the per-joint test run.
             if not (q @ q <= qb2 and dq @ dq <= vb2):
@@ -206,7 +218,7 @@ def simulate(
             signals,
             ts,
             ctrl,
-            k + 1,
+            filled,
             completed=False,
         )
         raise
@@ -231,11 +243,11 @@ def simulate(
     )
 
 
-def _check_torque(tau: object, n: int) -> Array:
+def _check_torque(tau: object, n: int, t: float) -> Array:
     arr = np.asarray(tau, dtype=float)
     if arr.shape != (n,):
         raise InvalidParameterError(
-            f"controller returned torque of shape {arr.shape}, expected ({n},)"
+            f"controller returned torque of shape {arr.shape} at t = {t:.6g} s, expected ({n},)"
         )
     return arr
 

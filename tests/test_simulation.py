@@ -1,0 +1,538 @@
+"""Tests of armcontrol.simulation: energy conservation, RK4 order, the sampled loop's timing and
+zero-order hold, the disturbance, failures and argument validation."""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from armcontrol.controllers.base import Controller
+from armcontrol.controllers.idc import InverseDynamicControl
+from armcontrol.disturbances import BandLimitedNoise, SensorNoise
+from armcontrol.errors import InvalidParameterError, SimulationError
+from armcontrol.models import (
+    DHLink,
+    JointFriction,
+    LinkInertial,
+    from_dh,
+    puma560_3dof,
+    two_link_arm,
+)
+from armcontrol.references import Quintic, Step
+from armcontrol.simulation import Plant, SimulationResult, simulate
+
+# --------------------------------------------------------------------------------------------
+# test controllers and a one-link arm
+# --------------------------------------------------------------------------------------------
+
+
+class ZeroTorque(Controller):
+    name = "zero"
+
+    def compute(self, t, q, dq, q_d, dq_d, ddq_d):
+        return np.zeros(self.n_joints)
+
+
+class ConstantTorque(Controller):
+    name = "constant"
+
+    def __init__(self, model, tau):
+        super().__init__(model)
+        self.tau = np.asarray(tau, dtype=float)
+
+    def compute(self, t, q, dq, q_d, dq_d, ddq_d):
+        return self.tau.copy()
+
+
+class Recorder(Controller):
+    """τ = a + b t (depends on t, so a re-evaluation inside an interval would show); counts its
+    calls in its state and logs the t it was given."""
+
+    name = "recorder"
+
+    def __init__(self, model, a=1.0, b=2.0):
+        super().__init__(model)
+        self.a, self.b = a, b
+        self.calls = 0
+
+    def _reset_state(self) -> None:
+        self.calls = 0
+
+    @property
+    def state(self) -> dict[str, Any]:
+        return {"calls": np.array(self.calls)}
+
+    def compute(self, t, q, dq, q_d, dq_d, ddq_d):
+        self.calls += 1
+        if self.logging:
+            self._signals = {"t": np.array(t), "q": q.copy()}
+        return np.full(self.n_joints, self.a + self.b * t)
+
+
+class Failing(Controller):
+    """Returns ``bad`` from ``t_fail`` on, zeros before."""
+
+    name = "failing"
+
+    def __init__(self, model, t_fail, bad):
+        super().__init__(model)
+        self.t_fail, self.bad = t_fail, np.asarray(bad, dtype=float)
+
+    def compute(self, t, q, dq, q_d, dq_d, ddq_d):
+        return self.bad.copy() if t >= self.t_fail - 1e-12 else np.zeros(self.n_joints)
+
+
+ROD_M, ROD_L = 2.0, 0.5
+ROD_I = ROD_M * ROD_L**2 / 3  # slender rod about its end
+
+
+def one_link(gravity=(0.0, 0.0, 0.0)):
+    return from_dh(
+        [DHLink(d=0.0, a=ROD_L, alpha=0.0)],
+        [
+            LinkInertial(
+                ROD_M, (-ROD_L / 2, 0.0, 0.0), (0.0, ROD_M * ROD_L**2 / 12, ROD_M * ROD_L**2 / 12)
+            )
+        ],
+        gravity=gravity,
+        name="rod",
+    )
+
+
+HOLD = Step([0.0], [0.0])
+
+
+# --------------------------------------------------------------------------------------------
+# energy and integration order
+# --------------------------------------------------------------------------------------------
+
+
+def test_energy_conserved_in_free_motion(two_link):
+    """No friction, zero torque, released from q0 = (1.2, 0.4) rad with q̇0 = (0.5, −1) rad/s.
+
+    The potential is zero at the base origin; this state has E(0) ≈ 24.2 J (≫ 0, mostly
+    potential), so |E(t) − E(0)| / |E(0)| is a well-posed relative drift. The arm swings
+    chaotically (|q̇| reaches ~40 rad/s); RK4 at h = 1 ms drifts ~1e-7 of E(0) over 10 s.
+    """
+    plant = Plant(two_link)
+    q0, dq0 = np.array([1.2, 0.4]), np.array([0.5, -1.0])
+    res = simulate(
+        plant,
+        ZeroTorque(two_link),
+        Step([0.0, 0.0], [0.0, 0.0]),
+        duration=10.0,
+        sample_time=1e-3,
+        substeps=1,
+        q0=q0,
+        dq0=dq0,
+        position_bound=1e6,
+    )
+    assert res.completed
+    E = np.array([plant.energy(q, dq) for q, dq in zip(res.q, res.dq, strict=True)])
+    assert abs(E[0]) > 20.0
+    assert E[0] == pytest.approx(two_link.kinetic_energy(q0, dq0) + two_link.potential_energy(q0))
+    assert np.abs(res.dq).max() > 10.0  # it really moved
+    assert np.abs(E - E[0]).max() < 1e-6 * abs(E[0])
+    np.testing.assert_array_equal(res.tau, 0.0)
+
+
+def test_viscous_friction_dissipates_energy(two_link):
+    friction = JointFriction(viscous=[0.2, 0.1], coulomb_positive=[0, 0], coulomb_negative=[0, 0])
+    plant = Plant(two_link, friction)
+    res = simulate(
+        plant,
+        ZeroTorque(two_link),
+        Step([0.0, 0.0], [0.0, 0.0]),
+        duration=2.0,
+        q0=[1.2, 0.4],
+        dq0=[0.5, -1.0],
+    )
+    E = np.array([plant.energy(q, dq) for q, dq in zip(res.q, res.dq, strict=True)])
+    # dE/dt = −q̇ᵀ B q̇ ≤ 0; per step, RK4 error ~1e-10 J at most
+    assert np.all(np.diff(E) <= 1e-9)
+    assert E[-1] < E[0] - 0.5
+
+
+def _one_link_exact(t, q0, dq0, tau, b):
+    """I q̈ = τ − b q̇: q̇ = τ/b + (q̇0 − τ/b) e^{−λt}, q = q0 + τ t / b + (q̇0 − τ/b)(1 − e^{−λt})/λ,
+    λ = b / I."""
+    lam, vinf = b / ROD_I, tau / b
+    decay = np.exp(-lam * t)
+    return q0 + vinf * t + (dq0 - vinf) * (1 - decay) / lam, vinf + (dq0 - vinf) * decay
+
+
+def test_rk4_fourth_order_linear_closed_form():
+    """One link without gravity, viscous friction b, constant torque: closed-form solution.
+    λh = 0.12 and 0.06 (λ = b/I = 6 /s); the max error over [0, 2] s drops by 16 ± 2 when the
+    step is halved (by 2⁴ = 16 up to O(λh) corrections; measured 16.8)."""
+    arm = one_link()
+    b, tau, q0, dq0 = 1.0, 0.7, 0.1, -0.5
+    plant = Plant(arm, JointFriction(viscous=[b], coulomb_positive=[0.0], coulomb_negative=[0.0]))
+    errors = []
+    for substeps in (1, 2):
+        res = simulate(
+            plant,
+            ConstantTorque(arm, [tau]),
+            HOLD,
+            duration=2.0,
+            sample_time=0.02,
+            substeps=substeps,
+            q0=[q0],
+            dq0=[dq0],
+        )
+        q_ex, dq_ex = _one_link_exact(res.t, q0, dq0, tau, b)
+        errors.append(max(np.abs(res.q[:, 0] - q_ex).max(), np.abs(res.dq[:, 0] - dq_ex).max()))
+    assert errors[0] > 1e-8  # well above rounding, so the ratio means something
+    assert 14.0 <= errors[0] / errors[1] <= 18.0
+
+
+def test_rk4_fourth_order_nonlinear_pendulum():
+    """One link under gravity from q0 = −0.5 rad (1.07 rad from hanging): reference by DOP853
+    at rtol = atol = 1e-13; h = 10, 5, 2.5 ms (substeps 2, 4, 8 of T_s = 20 ms). Measured ratios
+    15.7 and 15.9."""
+    arm = one_link(gravity=(0.0, -9.81, 0.0))
+    plant = Plant(arm)
+
+    def f(_t, x):
+        return [x[1], arm.forward_dynamics([x[0]], [x[1]], [0.0])[0]]
+
+    sol = solve_ivp(
+        f, (0.0, 2.0), [-0.5, 0.0], method="DOP853", rtol=1e-13, atol=1e-13, dense_output=True
+    )
+    errors = []
+    for substeps in (2, 4, 8):
+        res = simulate(
+            plant,
+            ZeroTorque(arm),
+            HOLD,
+            duration=2.0,
+            sample_time=0.02,
+            substeps=substeps,
+            q0=[-0.5],
+            dq0=[0.0],
+        )
+        x = sol.sol(res.t)
+        errors.append(np.hypot(res.q[:, 0] - x[0], res.dq[:, 0] - x[1]).max())
+    assert errors[-1] > 1e-10
+    for coarse, fine in itertools.pairwise(errors):
+        assert 14.0 <= coarse / fine <= 18.0
+
+
+# --------------------------------------------------------------------------------------------
+# the sampled loop: timing and zero-order hold
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("substeps", [1, 4])
+def test_controller_called_once_per_sample_with_held_torque(substeps):
+    """I q̈ = τ_k on [t_k, t_k+1), τ_k = a + b t_k: RK4 is exact for a constant acceleration, so
+    q_{k+1} = q_k + q̇_k T_s + τ_k T_s² / 2I and q̇_{k+1} = q̇_k + τ_k T_s / I to rounding. A
+    τ re-evaluated inside the interval (τ(t) = a + b t) would differ by b T_s² / 2I per step in q̇."""
+    arm = one_link()
+    ts, n = 0.01, 50
+    ctrl = Recorder(arm, a=1.0, b=2.0)
+    res = simulate(
+        Plant(arm),
+        ctrl,
+        HOLD,
+        duration=n * ts,
+        sample_time=ts,
+        substeps=substeps,
+        q0=[0.3],
+        dq0=[-0.2],
+    )
+    assert int(res.controller_state["calls"]) == n
+    assert ctrl.calls == 0 and ctrl.sample_time is None  # the caller's object is untouched
+    np.testing.assert_array_equal(res.signals["t"], np.arange(n) * ts)
+    np.testing.assert_array_equal(res.t, np.arange(n + 1) * ts)
+    np.testing.assert_array_equal(res.t_control, np.arange(n) * ts)
+    assert res.tau.shape == (n, 1) and res.q.shape == (n + 1, 1)
+    np.testing.assert_allclose(res.tau[:, 0], 1.0 + 2.0 * np.arange(n) * ts, rtol=0, atol=1e-15)
+    # the controller saw the true state at each sample (no sensor noise)
+    np.testing.assert_array_equal(res.signals["q"], res.q[:-1])
+    q, dq = 0.3, -0.2
+    q_exp, dq_exp = [q], [dq]
+    for k in range(n):
+        tau = 1.0 + 2.0 * k * ts
+        q, dq = q + dq * ts + tau * ts**2 / (2 * ROD_I), dq + tau * ts / ROD_I
+        q_exp.append(q)
+        dq_exp.append(dq)
+    np.testing.assert_allclose(res.q[:, 0], q_exp, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(res.dq[:, 0], dq_exp, rtol=0, atol=1e-13)
+    # ...and not the continuously applied τ(t): that is b T_s² / 2I = 7.5e-4 rad/s off per step
+    dq_cont = -0.2 + (1.0 * res.t + res.t**2) / ROD_I
+    assert np.abs(res.dq[:, 0] - dq_cont).max() > 1e-2
+
+
+def test_duration_rounds_to_whole_samples(two_link):
+    res = simulate(
+        Plant(two_link),
+        ZeroTorque(two_link),
+        Step([0, 0], [0, 0]),
+        duration=0.01049,
+        sample_time=1e-3,
+    )
+    assert res.tau.shape[0] == 10 and res.t[-1] == pytest.approx(0.010)
+
+
+# --------------------------------------------------------------------------------------------
+# disturbance and sensor noise
+# --------------------------------------------------------------------------------------------
+
+
+def test_band_limited_noise_std():
+    """1e5 samples: the sample std has relative standard error 1/√(2N) ≈ 0.22 %, so ±2 % is
+    ~9 standard errors."""
+    noise = BandLimitedNoise(std=[0.5, 3.0, 0.0], correlation_time=1e-3)
+    x = noise.samples(99.9995, np.random.default_rng(123))
+    assert x.shape == (100_001, 3)  # ceil(duration / T_n) + 1
+    np.testing.assert_allclose(x.std(axis=0)[:2], [0.5, 3.0], rtol=0.02)
+    np.testing.assert_array_equal(x[:, 2], 0.0)
+    assert np.abs(x.mean(axis=0)[:2]).max() < 4 * 3.0 / np.sqrt(x.shape[0])
+    # independent samples: lag-1 autocorrelation ~ N(0, 1/N)
+    c = np.corrcoef(x[:-1, 1], x[1:, 1])[0, 1]
+    assert abs(c) < 5 / np.sqrt(x.shape[0])
+
+
+@pytest.fixture(scope="module")
+def idc_setup():
+    robot = puma560_3dof()
+    ref = Quintic(start=[0.0, 0.3, -0.5], goal=[0.5, 0.8, -1.0], duration=0.5)
+    return robot, Plant(robot), InverseDynamicControl(robot, kp=100.0, kv=20.0), ref
+
+
+def test_disturbance_held_over_correlation_time(idc_setup):
+    _, plant, ctrl, ref = idc_setup
+    ts = 1e-3
+    noise = BandLimitedNoise(std=[2.0, 2.0, 1.0], correlation_time=10 * ts)
+    res = simulate(plant, ctrl, ref, duration=0.3, sample_time=ts, disturbance=noise, seed=7)
+    d = res.disturbance
+    assert d.shape == (300, 3)
+    blocks = d.reshape(30, 10, 3)
+    np.testing.assert_array_equal(blocks, np.repeat(blocks[:, :1], 10, axis=1))
+    assert np.all(np.diff(blocks[:, 0], axis=0) != 0.0)  # a new value every 10 samples
+    # the logged values are the simulator's draws from the seed's first spawned stream
+    rng = np.random.default_rng(np.random.SeedSequence(7).spawn(2)[0])
+    np.testing.assert_array_equal(blocks[:, 0], noise.samples(0.3, rng)[:30])
+
+
+def test_disturbance_enters_plant_input():
+    """One link, no gravity, no friction, zero controller: q̇(t_N) = T_s Σ d_k / I (RK4 exact)."""
+    arm = one_link()
+    ts = 1e-3
+    noise = BandLimitedNoise(std=[1.0], correlation_time=ts)
+    res = simulate(
+        Plant(arm),
+        ZeroTorque(arm),
+        HOLD,
+        duration=0.2,
+        sample_time=ts,
+        substeps=2,
+        disturbance=noise,
+        seed=3,
+        q0=[0.0],
+        dq0=[0.0],
+    )
+    np.testing.assert_allclose(
+        res.dq[1:, 0], np.cumsum(res.disturbance[:, 0]) * ts / ROD_I, rtol=0, atol=1e-13
+    )
+
+
+def test_seed_reproducibility(idc_setup):
+    _, plant, ctrl, ref = idc_setup
+    noise = BandLimitedNoise(std=[2.0, 2.0, 1.0], correlation_time=0.01)
+    sensor = SensorNoise(q_std=1e-3, dq_std=1e-2)
+    kw = {"duration": 0.3, "disturbance": noise}
+
+    a = simulate(plant, ctrl, ref, seed=11, sensor_noise=sensor, **kw)
+    b = simulate(plant, ctrl, ref, seed=11, sensor_noise=sensor, **kw)
+    c = simulate(plant, ctrl, ref, seed=12, sensor_noise=sensor, **kw)
+    quiet = simulate(plant, ctrl, ref, seed=11, **kw)
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.tau, b.tau)
+    np.testing.assert_array_equal(a.disturbance, b.disturbance)
+    assert not np.array_equal(a.q, c.q)
+    assert not np.array_equal(a.disturbance, c.disturbance)
+    # sensor noise draws from its own stream: same disturbance, different closed loop
+    np.testing.assert_array_equal(a.disturbance, quiet.disturbance)
+    assert not np.array_equal(a.tau, quiet.tau)
+
+
+# --------------------------------------------------------------------------------------------
+# failure
+# --------------------------------------------------------------------------------------------
+
+
+def test_huge_torque_raises_with_partial_result(two_link):
+    """1e5 N·m on joint 2 from t = 0.05 s: q̈₂ ≈ (M⁻¹)₂₂ 1e5 ≈ 2e6 rad/s², so |q̇₂| > 1000 rad/s
+    after one 1 ms step, while |q̇₁| ≈ |(M⁻¹)₁₂| 1e5 · 1e-3 ≈ 500 stays below."""
+    ts = 1e-3
+    ctrl = Failing(two_link, t_fail=0.05, bad=[0.0, 1e5])
+    with pytest.raises(SimulationError) as info:
+        simulate(
+            Plant(two_link),
+            ctrl,
+            Step([0.0, 0.0], [0.0, 0.0]),
+            duration=1.0,
+            sample_time=ts,
+            q0=[0.0, 0.0],
+        )
+    exc = info.value
+    assert exc.time == pytest.approx(0.051, abs=1e-12)
+    assert exc.joint == 1
+    assert "t = 0.051" in str(exc) and "joint 2" in str(exc) and "dq" in str(exc)
+    res = exc.result
+    assert isinstance(res, SimulationResult) and res.completed is False
+    assert res.t[-1] == exc.time
+    assert len(res.t) == 52 and res.q.shape == (52, 2) and res.tau.shape == (51, 2)
+    assert res.disturbance.shape == (51, 2) and res.controller_time.shape == (51,)
+    np.testing.assert_array_equal(res.tau[-1], [0.0, 1e5])
+    np.testing.assert_array_equal(res.tau[:-1], 0.0)
+    assert abs(res.dq[-1, 1]) > 1000 and abs(res.dq[-1, 0]) < 1000
+    assert np.all(np.isfinite(res.q))
+
+
+def test_nan_torque_raises(two_link):
+    ts = 1e-3
+    ctrl = Failing(two_link, t_fail=0.02, bad=[np.nan, 0.0])
+    with pytest.raises(
+        SimulationError, match=r"t = 0\.021 s: joint 1 q = nan is not finite"
+    ) as info:
+        simulate(Plant(two_link), ctrl, Step([0.0, 0.0], [0.0, 0.0]), duration=0.1, sample_time=ts)
+    exc = info.value
+    assert exc.joint == 0 and exc.time == pytest.approx(0.021)
+    assert exc.result.completed is False and exc.result.q.shape == (22, 2)
+    assert isinstance(exc, RuntimeError)
+
+
+def test_position_bound(two_link):
+    with pytest.raises(SimulationError) as info:
+        simulate(
+            Plant(two_link),
+            ZeroTorque(two_link),
+            Step([0, 0], [0, 0]),
+            duration=1.0,
+            q0=[0.0, 0.0],
+            dq0=[5.0, 0.0],
+            position_bound=0.5,
+        )
+    exc = info.value
+    assert exc.joint == 0 and "exceeds the bound 0.5 rad" in str(exc)
+    assert np.abs(exc.result.q[-1, 0]) > 0.5 and np.all(np.abs(exc.result.q[:-1, 0]) <= 0.5)
+    assert exc.result.t[-1] == exc.time
+
+
+# --------------------------------------------------------------------------------------------
+# validation
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"sample_time": 0.0}, "sample_time"),
+        ({"sample_time": -1e-3}, "sample_time"),
+        ({"sample_time": np.nan}, "sample_time"),
+        ({"substeps": 0}, "substeps"),
+        ({"substeps": 1.5}, "substeps"),
+        ({"duration": -1.0}, "duration"),
+        ({"duration": 0.0}, "duration"),
+        ({"duration": 1e-4}, "duration"),  # rounds to zero samples
+        ({"seed": -1}, "seed"),
+        ({"seed": 1.0}, "seed"),
+        ({"q0": [0.0, 0.0, 0.0]}, "q0"),
+        ({"dq0": [np.nan, 0.0]}, "dq0"),
+        ({"position_bound": 0.0}, "position_bound"),
+        ({"velocity_bound": -1.0}, "velocity_bound"),
+        (
+            {"disturbance": BandLimitedNoise(std=[1.0, 1.0], correlation_time=1.5e-3)},
+            "correlation_time",
+        ),
+        (
+            {
+                "disturbance": BandLimitedNoise(std=[1.0, 1.0], correlation_time=2.5e-4),
+                "substeps": 2,
+            },
+            "correlation_time",
+        ),
+        ({"disturbance": BandLimitedNoise(std=[1.0, 1.0, 1.0])}, "disturbance"),
+        ({"sensor_noise": SensorNoise(q_std=-1.0)}, "q_std"),
+    ],
+)
+def test_simulate_validation(two_link, kwargs, name):
+    args = {"duration": 0.01, "sample_time": 1e-3, **kwargs}
+    with pytest.raises(InvalidParameterError, match=name):
+        simulate(Plant(two_link), ZeroTorque(two_link), Step([0, 0], [0, 0]), **args)
+
+
+def test_correlation_time_multiple_of_substep_is_accepted(two_link):
+    noise = BandLimitedNoise(std=[1.0, 1.0], correlation_time=5e-4)
+    res = simulate(
+        Plant(two_link),
+        InverseDynamicControl(two_link),
+        Step([0, 0], [0, 0]),
+        duration=0.01,
+        substeps=2,
+        disturbance=noise,
+    )
+    assert res.completed
+
+
+def test_mismatched_joint_counts(two_link):
+    three = puma560_3dof()
+    plant = Plant(two_link)
+    with pytest.raises(InvalidParameterError, match="joint counts"):
+        simulate(plant, ZeroTorque(three), Step([0, 0], [0, 0]), duration=0.01)
+    with pytest.raises(InvalidParameterError, match="joint counts"):
+        simulate(plant, ZeroTorque(two_link), Step([0, 0, 0], [0, 0, 0]), duration=0.01)
+    with pytest.raises(InvalidParameterError, match="friction"):
+        Plant(two_link, JointFriction([0, 0, 0], [0, 0, 0], [0, 0, 0]))
+    with pytest.raises(InvalidParameterError, match="model"):
+        Plant("two-link")  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError, match="plant"):
+        simulate(object(), ZeroTorque(two_link), Step([0, 0], [0, 0]), duration=0.01)  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError, match="controller"):
+        simulate(plant, object(), Step([0, 0], [0, 0]), duration=0.01)  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError, match="reference"):
+        simulate(plant, ZeroTorque(two_link), object(), duration=0.01)  # type: ignore[arg-type]
+
+
+def test_wrong_torque_shape(two_link):
+    with pytest.raises(InvalidParameterError, match="torque of shape"):
+        simulate(
+            Plant(two_link),
+            ConstantTorque(two_link, [0.0, 0.0, 0.0]),
+            Step([0, 0], [0, 0]),
+            duration=0.01,
+        )
+
+
+def test_wrong_torque_shape_later_in_the_run_is_caught() -> None:
+    class Shrinks(Controller):
+        def compute(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+            return np.zeros(2) if t < 0.005 else np.array([1.0])
+
+    robot = two_link_arm()
+    with pytest.raises(InvalidParameterError, match=r"shape \(1,\) at t = 0.005"):
+        simulate(Plant(robot), Shrinks(robot), Step([0, 0], [0, 0]), duration=0.02)
+
+
+def test_controller_exception_keeps_only_completed_intervals() -> None:
+    class Fails(Controller):
+        def compute(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+            if t >= 0.005:
+                raise RuntimeError("sensor lost")
+            return np.zeros(2)
+
+    robot = two_link_arm()
+    with pytest.raises(SimulationError, match=r"t = 0.005 s.*sensor lost") as info:
+        simulate(Plant(robot), Fails(robot), Step([0, 0], [0, 0]), duration=0.02)
+    res = info.value.result
+    assert info.value.time == pytest.approx(0.005)
+    assert not res.completed
+    assert res.t[-1] == pytest.approx(0.005) and res.tau.shape == (5, 2) and res.q.shape == (6, 2)
+    assert np.all(np.isfinite(res.q))
