@@ -52,6 +52,8 @@ def _params(items: Sequence[str], arg: str) -> dict[str, Any]:
 def _joint_vector(text: str, robot: Any, arg: str) -> np.ndarray:
     if text in robot.poses:
         return robot.poses[text].copy()
+    if text == "zero":
+        return np.zeros(robot.n_joints)
     val = _value(text)
     if isinstance(val, str) or val is None or isinstance(val, bool):
         raise _UsageError(
@@ -107,7 +109,12 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--duration", type=float, default=5.0, help="simulated time (s)")
     s.add_argument("--sample-time", type=float, default=1e-3, help="control period T_s (s)")
     s.add_argument("--substeps", type=int, default=1, help="integration steps per T_s")
-    s.add_argument("--plant", default="builtin", choices=["builtin", "mujoco"])
+    s.add_argument(
+        "--plant",
+        default="builtin",
+        choices=["builtin", "mujoco"],
+        help="plant dynamics: built-in RK4 (Pinocchio) or MuJoCo (needs the extra)",
+    )
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--out", default="results/simulate", help="output folder")
     s.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -166,7 +173,15 @@ def _simulate(args: argparse.Namespace) -> int:
     if args.plant == "mujoco":
         from .simulation.mujoco_plant import MujocoPlant
 
-        plant = MujocoPlant(true_model, friction)
+        # The inertia repair is exact (docs/mujoco.md); MuJoCo's frictionloss is symmetric.
+        symmetric = friction is not None and not np.allclose(
+            friction.coulomb_positive, -friction.coulomb_negative
+        )
+        if symmetric:
+            print("note: MuJoCo plant: Coulomb friction made symmetric (mean magnitude)")
+        plant = MujocoPlant(
+            true_model, friction, repair_inertials=True, symmetric_coulomb=symmetric
+        )
     else:
         plant = Plant(true_model, friction)
     params = _params(args.param, "--param")

@@ -5,6 +5,7 @@ from collections.abc import Callable
 from .dh import DHLink, LinkInertial, dh_transform, from_dh
 from .manipulator import JointFriction, Manipulator
 from .robots import puma560, puma560_3dof, puma560_friction, two_link_arm
+from .urdf import from_urdf, shipped_urdf, to_urdf
 
 __all__ = [
     "ROBOTS",
@@ -14,15 +15,22 @@ __all__ = [
     "Manipulator",
     "dh_transform",
     "from_dh",
+    "from_urdf",
     "load_robot",
     "puma560",
     "puma560_3dof",
     "puma560_friction",
+    "shipped_urdf",
+    "to_urdf",
     "two_link_arm",
 ]
 
 #: Shipped robots by name.
-ROBOTS: dict[str, Callable[[], Manipulator]] = {"puma560": puma560, "puma560-3dof": puma560_3dof, "two-link": two_link_arm}
+ROBOTS: dict[str, Callable[[], Manipulator]] = {
+    "puma560": puma560,
+    "puma560-3dof": puma560_3dof,
+    "two-link": two_link_arm,
+}
 
 
 def load_robot(name: str) -> Manipulator:
