@@ -21,7 +21,7 @@ from ..fuzzy import evenly_spaced_gaussians, normalized_gaussian_basis
 from ..models import Manipulator
 from .base import Controller
 from .fidlc import FuzzyNonlinearEstimator
-from .sliding import SlotineLiTerm
+from .sliding import SlotineLiTerm, check_sampled_stability, sliding_variables
 
 Array = NDArray[np.float64]
 
@@ -91,6 +91,9 @@ class AdaptiveFuzzySlidingControl(Controller):
     theta_star : float, (n,) or (n, M) array, optional
         The ideal θ* used in the logged Lyapunov function V (eq 57–64); without it V is
         logged about θ* = 0, i.e. its θ term then measures parameter growth.
+
+    ``reset(sample_time)`` rejects an A that the sampled loop cannot sustain
+    (T_s λ_max(M̂⁻¹A) >= 2, see :func:`~armcontrol.controllers.sliding.check_sampled_stability`).
     """
 
     name = "aidlc"
@@ -126,6 +129,7 @@ class AdaptiveFuzzySlidingControl(Controller):
             raise InvalidParameterError(f"overlap must be in (0, 1), got {overlap}")
         self.overlap = float(overlap)
         self.base = one_of("base", base, BASES)
+        self.estimator_options = dict(estimator_options or {})
         parts = [evenly_spaced_gaussians(-r, r, self.n_sets, overlap) for r in self.s_range]
         self.centers = np.array([c for c, _ in parts])
         self.widths = np.array([w for _, w in parts])
@@ -158,6 +162,7 @@ class AdaptiveFuzzySlidingControl(Controller):
 
     # -- state -----------------------------------------------------------------------------
     def _reset_state(self) -> None:
+        check_sampled_stability(self.model, self.a, self.sample_time, "a")  # type: ignore[arg-type]
         self._theta = self.theta0.copy()
 
     @property
@@ -188,6 +193,8 @@ class AdaptiveFuzzySlidingControl(Controller):
             "sigma": self.sigma,
             "dead_zone": self.dead_zone.tolist(),
             "theta0": self.theta0.tolist(),
+            "theta_star": None if self.theta_star is None else self.theta_star.tolist(),
+            "estimator_options": self.estimator_options or None,
         }
 
     # -- the law -----------------------------------------------------------------------------
@@ -221,11 +228,7 @@ class AdaptiveFuzzySlidingControl(Controller):
     def compute(
         self, t: float, q: Array, dq: Array, q_d: Array, dq_d: Array, ddq_d: Array
     ) -> Array:
-        e = q_d - q
-        de = dq_d - dq
-        S = de + self.lam * e
-        dq_r = dq_d + self.lam * e
-        ddq_r = ddq_d + self.lam * de
+        S, dq_r, ddq_r = sliding_variables(self.lam, q, dq, q_d, dq_d, ddq_d)
         zeta = self.basis(S)
         K = np.einsum("ij,ij->i", self._theta, zeta)
         M = self._term.mass_matrix(q)

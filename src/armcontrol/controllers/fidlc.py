@@ -8,7 +8,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
-from scipy.sparse.linalg import LinearOperator, lsqr
+from scipy import sparse
+from scipy.sparse.linalg import lsqr
 
 from .._validation import as_gain, as_int, as_positive
 from ..errors import InvalidParameterError
@@ -54,8 +55,14 @@ class FuzzyNonlinearEstimator:
         Least-squares refinement of the consequents.
     n_samples : int
         Number of random states for the refinement.
-    seed : int
+    seed : int, >= 0
         Seed of the refinement samples.
+    damping : float, > 0
+        Tikhonov damping of the refinement: it minimises ‖A(θ₀ + δ) − N̂‖² + damping²‖δ‖², so
+        rules that the samples barely fire stay near the model's values θ₀. Refinement needs
+        ``n_samples`` well above the rule count: on the two-link arm (q, q̇ ∈ [−1, 1]) with
+        4 samples per rule it lowers the held-out RMS error by 45 % (m = 5) to 18 % (m = 9),
+        while the maximum error, at the corners of the ranges, can grow.
     rule_base : GridRuleBase, optional
         A user's rule base over the 2n inputs (q, q̇) with n outputs; replaces the construction.
     """
@@ -71,9 +78,17 @@ class FuzzyNonlinearEstimator:
         refine: bool = False,
         n_samples: int = 4000,
         seed: int = 0,
+        damping: float = 0.2,
         rule_base: GridRuleBase | None = None,
     ) -> None:
         n = model.n_joints
+        self.n_samples = as_int("n_samples", n_samples)
+        self.seed = as_int("seed", seed, minimum=0)
+        self.damping = as_positive("damping", damping)
+        self.overlap = as_positive("overlap", overlap)
+        if not overlap < 1:
+            raise InvalidParameterError(f"overlap must be in (0, 1), got {overlap}")
+        self.refined = bool(refine)
         self.model = model
         self.q_range = _ranges("q_range", q_range, model.joint_limits, n)
         vel = np.column_stack([-model.velocity_limits, model.velocity_limits])
@@ -92,9 +107,6 @@ class FuzzyNonlinearEstimator:
             self.sets_per_input = int(rule_base.grid_shape[0])
             return
         self.sets_per_input = as_int("sets_per_input", sets_per_input, minimum=2)
-        as_positive("overlap", overlap)
-        if not overlap < 1:
-            raise InvalidParameterError(f"overlap must be in (0, 1), got {overlap}")
         low = np.concatenate([self.q_range[:, 0], self.dq_range[:, 0]])
         high = np.concatenate([self.q_range[:, 1], self.dq_range[:, 1]])
         grid = GridRuleBase.evenly_spaced(low, high, self.sets_per_input, overlap=overlap)
@@ -102,7 +114,7 @@ class FuzzyNonlinearEstimator:
         theta = self._nominal(centres)
         self.rule_base = grid.with_consequents(theta)
         if refine:
-            self.rule_base = self._refine(as_int("n_samples", n_samples), seed)
+            self.rule_base = self._refine(self.n_samples, self.seed)
 
     @property
     def n_rules(self) -> int:
@@ -123,28 +135,25 @@ class FuzzyNonlinearEstimator:
         return rng.uniform(low, high, size=(n_samples, low.shape[0]))
 
     def _refine(self, n_samples: int, seed: int, chunk: int = 256) -> GridRuleBase:
+        """Damped least squares on random states; the design matrix is kept sparse.
+
+        Gaussian firing strengths fall off fast, so each sample fires few rules noticeably;
+        entries below 1e-10 are dropped (their share of any output is below 1e-10 of θ).
+        """
         x = self.sample_states(n_samples, seed)
         y = self._nominal(x)
         rb = self.rule_base
+        blocks = []
+        for i in range(0, n_samples, chunk):
+            z = rb.firing_strengths(x[i : i + chunk])
+            z[z < 1e-10] = 0.0
+            blocks.append(sparse.csr_matrix(z))
+        design = sparse.vstack(blocks).tocsr()
         theta0 = rb.theta.reshape(rb.n_rules, -1)
-        zetas = [rb.firing_strengths(x[i : i + chunk]) for i in range(0, n_samples, chunk)]
-
-        def matvec(v: Array) -> Array:
-            return np.concatenate([z @ v.ravel() for z in zetas])
-
-        def rmatvec(r: Array) -> Array:
-            r = r.ravel()
-            out = np.zeros(rb.n_rules)
-            for i, z in enumerate(zetas):
-                out += z.T @ r[i * chunk : i * chunk + z.shape[0]]
-            return out
-
-        op = LinearOperator((n_samples, rb.n_rules), matvec=matvec, rmatvec=rmatvec)
         theta = theta0.copy()
         for j in range(theta0.shape[1]):
-            resid = y[:, j] - matvec(theta0[:, j])
-            # Damping keeps rules that the samples barely fire close to the model's values.
-            delta = lsqr(op, resid, damp=1e-3, atol=1e-10, btol=1e-10, iter_lim=200)[0]
+            resid = y[:, j] - design @ theta0[:, j]
+            delta = lsqr(design, resid, damp=self.damping, atol=1e-10, btol=1e-10, iter_lim=500)[0]
             theta[:, j] += delta
         return rb.with_consequents(theta.reshape(rb.theta.shape))
 
@@ -190,7 +199,7 @@ class FuzzyInverseDynamicControl(Controller):
         The same error-dynamics gains as IDC.
     estimator : FuzzyNonlinearEstimator, optional
         A ready estimator; otherwise one is built from the remaining arguments.
-    sets_per_input, q_range, dq_range, overlap, refine, n_samples, seed
+    sets_per_input, q_range, dq_range, overlap, refine, n_samples, seed, damping
         Passed to :class:`FuzzyNonlinearEstimator`.
     """
 
@@ -210,6 +219,7 @@ class FuzzyInverseDynamicControl(Controller):
         refine: bool = False,
         n_samples: int = 4000,
         seed: int = 0,
+        damping: float = 0.2,
     ) -> None:
         super().__init__(model)
         n = self.n_joints
@@ -225,13 +235,13 @@ class FuzzyInverseDynamicControl(Controller):
                 refine=refine,
                 n_samples=n_samples,
                 seed=seed,
+                damping=damping,
             )
         elif not isinstance(estimator, FuzzyNonlinearEstimator):
             raise InvalidParameterError(
                 f"estimator must be a FuzzyNonlinearEstimator, got {type(estimator).__name__}"
             )
         self.estimator = estimator
-        self._refine = refine
         self._term = SlotineLiTerm(model)
 
     @property
@@ -244,10 +254,13 @@ class FuzzyInverseDynamicControl(Controller):
             "kp": self.kp.tolist(),
             "kv": self.kv.tolist(),
             "sets_per_input": self.estimator.sets_per_input,
-            "n_rules": self.n_rules,
             "q_range": self.estimator.q_range.tolist(),
             "dq_range": self.estimator.dq_range.tolist(),
-            "refine": self._refine,
+            "overlap": self.estimator.overlap,
+            "refine": self.estimator.refined,
+            "n_samples": self.estimator.n_samples,
+            "seed": self.estimator.seed,
+            "damping": self.estimator.damping,
         }
 
     def compute(

@@ -9,14 +9,25 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ..errors import InvalidParameterError
 from ..models import Manipulator
 
 Array = NDArray[np.float64]
 
 
-def sliding_surface(lam: Array, e: Array, de: Array) -> Array:
-    """S = ė + Λe (eq 18), with e = q_d − q."""
-    return de + lam * e
+def sliding_variables(
+    lam: Array, q: Array, dq: Array, q_d: Array, dq_d: Array, ddq_d: Array
+) -> tuple[Array, Array, Array]:
+    """S = ė + Λe (eq 18), q̇_r = q̇_d + Λe and q̈_r = q̈_d + Λė, with e = q_d − q.
+
+    Returns
+    -------
+    S, dq_r, ddq_r : (n,) arrays
+    """
+    e = q_d - q
+    de = dq_d - dq
+    lam_e = lam * e
+    return de + lam_e, dq_d + lam_e, ddq_d + lam * de
 
 
 def _crba_fills_lower() -> bool:
@@ -64,3 +75,20 @@ class SlotineLiTerm:
     def gravity(self, q: Array) -> Array:
         """Ĝ(q)."""
         return pin.computeGeneralizedGravity(self._model, self._data, q)
+
+
+def check_sampled_stability(model: Manipulator, gain: Array, sample_time: float, what: str) -> None:
+    """Reject a torque-level feedback gain that the sampled loop cannot sustain.
+
+    A feedback τ = g·S on a joint of inertia M makes, sampled every T_s with zero-order hold,
+    S_{k+1} ≈ (I − T_s M⁻¹ G) S_k, which diverges once T_s λ_max(M⁻¹ G) ≥ 2. The check uses
+    M̂ at q = 0 (a necessary condition there, not a proof of stability elsewhere).
+    """
+    M = model.mass_matrix(np.zeros(model.n_joints))
+    lam_max = float(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(M, np.diag(gain))))))
+    if sample_time * lam_max >= 2.0:
+        raise InvalidParameterError(
+            f"{what} is too large for sample_time = {sample_time:g} s on {model.name}: "
+            f"T_s·λ_max(M̂⁻¹·gain) = {sample_time * lam_max:.3g} >= 2 makes the sampled loop "
+            f"diverge; lower it (per joint, in proportion to the joint inertia) or the sample time"
+        )

@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._validation import as_gain, one_of
 from ..models import Manipulator
 from .base import Controller
-from .sliding import SlotineLiTerm
+from .sliding import SlotineLiTerm, check_sampled_stability, sliding_variables
 
 Array = NDArray[np.float64]
 
@@ -40,6 +40,10 @@ class SlidingModeControl(Controller):
         Boundary-layer saturation (default) or the discontinuous sign function.
     boundary_layer : float or (n,) array, > 0
         Φ (rad/s), used with ``switching="sat"``.
+
+    ``reset(sample_time)`` rejects gains the sampled loop cannot sustain: inside the boundary
+    layer the feedback gain is A + K/Φ, and T_s λ_max(M̂⁻¹(A + K/Φ)) must stay below 2 (see
+    :func:`~armcontrol.controllers.sliding.check_sampled_stability`).
     """
 
     name = "smc"
@@ -51,7 +55,7 @@ class SlidingModeControl(Controller):
         a: float | ArrayLike = 20.0,
         k: float | ArrayLike = 10.0,
         switching: str = "sat",
-        boundary_layer: float | ArrayLike = 0.05,
+        boundary_layer: float | ArrayLike = 0.2,
     ) -> None:
         super().__init__(model)
         n = self.n_joints
@@ -71,6 +75,11 @@ class SlidingModeControl(Controller):
             "boundary_layer": self.boundary_layer.tolist(),
         }
 
+    def _reset_state(self) -> None:
+        gain = self.a if self.switching == "sgn" else self.a + self.k / self.boundary_layer
+        what = "a" if self.switching == "sgn" else "a + k / boundary_layer"
+        check_sampled_stability(self.model, gain, self.sample_time, what)  # type: ignore[arg-type]
+
     def switching_term(self, S: Array) -> Array:
         """K sgn(S) or K sat(S/Φ)."""
         if self.switching == "sgn":
@@ -80,11 +89,7 @@ class SlidingModeControl(Controller):
     def compute(
         self, t: float, q: Array, dq: Array, q_d: Array, dq_d: Array, ddq_d: Array
     ) -> Array:
-        e = q_d - q
-        de = dq_d - dq
-        S = de + self.lam * e
-        dq_r = dq_d + self.lam * e
-        ddq_r = ddq_d + self.lam * de
+        S, dq_r, ddq_r = sliding_variables(self.lam, q, dq, q_d, dq_d, ddq_d)
         tau = self._term.full(q, dq, dq_r, ddq_r) + self.a * S + self.switching_term(S)
         if self.logging:
             self._signals = {"sliding_surface": S}

@@ -1,0 +1,557 @@
+"""Controllers: conformance of every registered controller on every shipped robot, parameter
+validation, sliding mode control (C2) and the fuzzy-estimator controller FIDLC (C3).
+
+AIDLC (C4) has its own file, tests/test_aidlc.py.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import json
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pytest
+
+from armcontrol.controllers import (
+    CONTROLLERS,
+    FuzzyInverseDynamicControl,
+    FuzzyNonlinearEstimator,
+    InverseDynamicControl,
+    SlidingModeControl,
+    make_controller,
+)
+from armcontrol.disturbances import BandLimitedNoise, ConstantDisturbance
+from armcontrol.errors import InvalidParameterError
+from armcontrol.models import Manipulator, puma560, puma560_3dof, two_link_arm
+from armcontrol.references import Quintic
+from armcontrol.simulation import Plant, SimulationResult, simulate
+
+TS = 1e-3  # control period T_s used throughout (the library's default)
+
+ROBOT_FACTORIES: dict[str, Callable[[], Manipulator]] = {
+    "two_link": two_link_arm,
+    "puma560_3dof": puma560_3dof,
+    "puma560": puma560,
+}
+
+
+@functools.cache
+def robot(name: str) -> Manipulator:
+    """Each shipped robot, built once (a Manipulator is never modified)."""
+    return ROBOT_FACTORIES[name]()
+
+
+def home(model: Manipulator) -> np.ndarray:
+    """A configuration away from singular or symmetric poses."""
+    if model.n_joints == 2:
+        return np.array([0.3, -0.4])
+    return model.poses["ready"].copy()
+
+
+def inertia_weights(model: Manipulator) -> np.ndarray:
+    """diag M̂(home) / M̂_11(home): per-joint scale of the inertia a torque gain acts on."""
+    w = np.diag(model.mass_matrix(home(model)))
+    return w / w[0]
+
+
+def conformance_kwargs(name: str, robot_name: str, model: Manipulator) -> dict[str, Any]:
+    """Defaults, except a small rule base for FIDLC and wrist-scaled gains on the 6-joint PUMA.
+
+    * FIDLC: the default grid is m^(2n) rules (5^4 = 625, 5^6 = 15625, 5^12 ≈ 2.4e8). Use m = 3
+      for n <= 3 (81 and 729 rules) and m = 2 for n = 6 (2^12 = 4096 rules), so building and
+      running stay well under a second.
+    * SMC and AIDLC act with torque-unit gains (a, k, γ in N·m per rad/s). On the 6-joint PUMA
+      the wrist inertias are tiny (M̂_66 = 4e-5 kg·m²), so the defaults give
+      T_s · λ_max(M̂⁻¹) · a ≈ 500 ≫ 2: the sampled loop is unstable and the run diverges in
+      3 ms; reset() now refuses them (test_default_gains_too_stiff_for_the_six_joint_puma_are_rejected). Here the gains are
+      scaled joint by joint with diag(M̂)/M̂_11, which leaves joint 1 at the default.
+    """
+    if name == "fidlc":
+        return {"sets_per_input": 2 if model.n_joints == 6 else 3}
+    if robot_name == "puma560" and name in ("smc", "aidlc"):
+        w = inertia_weights(model)
+        if name == "smc":
+            return {"a": 20.0 * w, "k": 10.0 * w}
+        return {"a": 20.0 * w, "adaptation_rate": 50.0 * w}
+    return {}
+
+
+def run_pair_equal(a: SimulationResult, b: SimulationResult) -> None:
+    for field in ("t", "q", "dq", "tau", "disturbance", "q_ref", "dq_ref", "ddq_ref"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
+    assert a.signals.keys() == b.signals.keys()
+    for key in a.signals:
+        np.testing.assert_array_equal(a.signals[key], b.signals[key], err_msg=key)
+
+
+def state_copy(ctrl: Any) -> dict[str, np.ndarray]:
+    return {k: np.array(v, copy=True) for k, v in ctrl.state.items()}
+
+
+# -------------------------------------------------------------------------------------------
+# Conformance: every registered controller x every shipped robot
+# -------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("robot_name", sorted(ROBOT_FACTORIES))
+@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+def test_conformance(name: str, robot_name: str) -> None:
+    model = robot(robot_name)
+    n = model.n_joints
+    kwargs = conformance_kwargs(name, robot_name, model)
+    ctrl = make_controller(name, model, **kwargs)
+    assert isinstance(ctrl, CONTROLLERS[name])
+    assert ctrl.name == name
+    assert ctrl.n_joints == n
+
+    # Unknown keyword arguments: TypeError, like any Python callable.
+    with pytest.raises(TypeError):
+        make_controller(name, model, not_a_parameter=1.0, **kwargs)
+    with pytest.raises(TypeError):
+        CONTROLLERS[name](model, not_a_parameter=1.0, **kwargs)
+
+    # Called on its own, with lists, after reset.
+    q_home = home(model)
+    ref = Quintic(q_home, q_home + 0.2, duration=0.5)
+    q_d, dq_d, ddq_d = ref.evaluate(0.1)
+    rng = np.random.default_rng(1)
+    q = q_d + rng.uniform(-0.02, 0.02, n)
+    dq = dq_d + rng.uniform(-0.1, 0.1, n)
+    ctrl.reset(sample_time=TS / 2)
+    tau = ctrl(0.1, q.tolist(), dq.tolist(), q_d.tolist(), dq_d.tolist(), ddq_d.tolist())
+    assert isinstance(tau, np.ndarray)
+    assert tau.shape == (n,)
+    assert tau.dtype == np.float64
+    assert np.all(np.isfinite(tau))
+
+    # `state` is a copy and JSON-serialisable after .tolist(); so is parameters().
+    state = ctrl.state
+    json.dumps({k: np.asarray(v).tolist() for k, v in state.items()})
+    for v in state.values():
+        np.asarray(v)[...] = 1e9
+    for k, v in ctrl.state.items():
+        assert not np.any(np.asarray(v) == 1e9), f"state[{k!r}] is not a copy"
+    params = ctrl.parameters()
+    assert json.loads(json.dumps(params)) == params
+
+    # simulate(): finite 0.2 s run on the nominal plant; the seed fixes the noise bit for bit.
+    before = state_copy(ctrl)
+    scale = np.diag(model.mass_matrix(q_home))  # noise of ~0.05 rad/s² on every joint
+    noise = BandLimitedNoise(std=0.05 * scale, correlation_time=0.01)
+    q0 = q_home + 0.01
+    runs = [
+        simulate(Plant(model), ctrl, ref, duration=0.2, disturbance=noise, seed=s, q0=q0)
+        for s in (7, 7, 8)
+    ]
+    r1, r2, r3 = runs
+    assert r1.completed
+    assert r1.tau.shape == (200, n)
+    for arr in (r1.q, r1.dq, r1.tau):
+        assert np.all(np.isfinite(arr))
+    assert np.max(np.abs(r1.error)) < 0.1  # every controller holds a 0.2 rad move near q_d
+    run_pair_equal(r1, r2)
+    assert not np.array_equal(r1.q, r3.q), "the seed must change the noise"
+    json.dumps({k: np.asarray(v).tolist() for k, v in r1.controller_state.items()})
+    json.dumps(r1.info)
+
+    # The caller's object is left untouched: state, sample time, logging flag.
+    assert ctrl.sample_time == TS / 2
+    assert ctrl.logging is False
+    after = state_copy(ctrl)
+    assert after.keys() == before.keys()
+    for k in before:
+        np.testing.assert_array_equal(after[k], before[k])
+
+    # The simulator's first torque is the law evaluated at the initial state.
+    fresh = copy.deepcopy(ctrl)
+    fresh.reset(sample_time=TS)
+    q_d0, dq_d0, ddq_d0 = ref.evaluate(0.0)
+    tau0 = fresh(0.0, q0, dq_d0, q_d0, dq_d0, ddq_d0)  # simulate starts at dq0 = q̇_d(0)
+    np.testing.assert_array_equal(tau0, r1.tau[0])
+
+
+@pytest.mark.parametrize("name", ["smc", "aidlc"])
+def test_default_gains_too_stiff_for_the_six_joint_puma_are_rejected(name: str) -> None:
+    """The default A (torque units) on the PUMA's wrist (M̂_66 = 4e-5 kg·m²) gives
+    T_s·λ_max(M̂⁻¹A) ≈ 500 ≫ 2: the sampled loop would diverge, so reset() refuses it
+    before the run starts."""
+    model = robot("puma560")
+    q_home = home(model)
+    ref = Quintic(q_home, q_home + 0.2, duration=0.5)
+    with pytest.raises(InvalidParameterError, match="too large for sample_time"):
+        simulate(Plant(model), make_controller(name, model), ref, duration=0.2)
+
+
+@pytest.mark.parametrize(
+    "name, kwargs",
+    [
+        ("idc", {"kp": [50.0, 80.0], "kv": [14.0, 18.0], "ki": [1.0, 0.0]}),
+        ("smc", {"lam": [5.0, 8.0], "a": 3.0, "k": [0.0, 2.0], "switching": "sgn"}),
+        ("aidlc", {"lam": 4.0, "n_sets": 5, "theta_bound": 9.0, "sigma": 0.1, "dead_zone": 0.01}),
+        ("fidlc", {"sets_per_input": 3, "overlap": 0.4, "seed": 3}),
+        ("aidlc", {"base": "fuzzy", "estimator_options": {"sets_per_input": 2}, "theta_star": 1.0}),
+    ],
+)
+def test_parameters_rebuild_the_same_controller(name: str, kwargs: dict[str, Any]) -> None:
+    """parameters() is 'the constructor parameters' for a run's settings file: rebuilding from
+    them gives the same law (same torque, bit for bit, over a few adapted samples)."""
+    model = robot("two_link")
+    a = make_controller(name, model, **kwargs)
+    b = make_controller(name, model, **json.loads(json.dumps(a.parameters())))
+    assert b.parameters() == a.parameters()
+    rng = np.random.default_rng(5)
+    for c in (a, b):
+        c.reset(sample_time=TS)
+    for k in range(5):
+        args = (k * TS, *rng.normal(size=(5, 2)))
+        np.testing.assert_array_equal(a(*args), b(*args))
+
+
+# -------------------------------------------------------------------------------------------
+# Validation: (controller, parameter, bad value) -> InvalidParameterError naming the parameter
+# -------------------------------------------------------------------------------------------
+
+NAN = float("nan")
+
+BAD_PARAMETERS: list[Any] = [
+    # IDC
+    ("idc", "kp", -1.0),
+    ("idc", "kp", 0.0),
+    ("idc", "kp", NAN),
+    ("idc", "kp", [1.0, 2.0, 3.0]),
+    ("idc", "kp", [[1.0, 2.0]]),
+    ("idc", "kp", "stiff"),
+    ("idc", "kv", 0.0),
+    ("idc", "kv", [20.0, -1.0]),
+    ("idc", "kv", float("inf")),
+    ("idc", "ki", -0.5),
+    ("idc", "ki", NAN),
+    ("idc", "ki", [1.0]),
+    # SMC
+    ("smc", "lam", 0.0),
+    ("smc", "lam", [10.0, NAN]),
+    ("smc", "lam", np.ones(3)),
+    ("smc", "a", -20.0),
+    ("smc", "a", 0.0),
+    ("smc", "k", -1.0),
+    ("smc", "k", NAN),
+    ("smc", "k", np.ones((2, 2))),
+    ("smc", "boundary_layer", 0.0),
+    ("smc", "boundary_layer", -0.1),
+    ("smc", "boundary_layer", [0.1, NAN]),
+    ("smc", "switching", "tanh"),
+    ("smc", "switching", None),
+    # FIDLC
+    ("fidlc", "kp", 0.0),
+    ("fidlc", "kv", [NAN, 1.0]),
+    ("fidlc", "sets_per_input", 1),
+    ("fidlc", "sets_per_input", 2.5),
+    ("fidlc", "sets_per_input", True),
+    ("fidlc", "q_range", [[-1.0, 1.0]]),
+    ("fidlc", "q_range", [[1.0, -1.0], [-1.0, 1.0]]),
+    ("fidlc", "q_range", [[-1.0, NAN], [-1.0, 1.0]]),
+    ("fidlc", "dq_range", [[0.0, 0.0], [-1.0, 1.0]]),
+    ("fidlc", "dq_range", np.zeros(4)),
+    ("fidlc", "overlap", 0.0),
+    ("fidlc", "overlap", 1.0),
+    ("fidlc", "overlap", NAN),
+    ("fidlc", "estimator", "fuzzy"),
+    # AIDLC
+    ("aidlc", "lam", -1.0),
+    ("aidlc", "a", [20.0]),
+    ("aidlc", "a", NAN),
+    ("aidlc", "adaptation_rate", 0.0),
+    ("aidlc", "adaptation_rate", [50.0, -50.0]),
+    ("aidlc", "n_sets", 1),
+    ("aidlc", "n_sets", 7.0),
+    ("aidlc", "s_range", 0.0),
+    ("aidlc", "s_range", [1.0, 1.0, 1.0]),
+    ("aidlc", "overlap", 1.5),
+    ("aidlc", "overlap", NAN),
+    ("aidlc", "base", "slotine"),
+    ("aidlc", "theta0", NAN),
+    ("aidlc", "theta0", np.zeros((2, 3))),
+    ("aidlc", "theta_bound", 0.0),
+    ("aidlc", "theta_bound", [1.0, NAN]),
+    ("aidlc", "sigma", -0.1),
+    ("aidlc", "sigma", NAN),
+    ("aidlc", "dead_zone", -0.01),
+    ("aidlc", "dead_zone", float("inf")),
+    ("aidlc", "theta_star", [1.0, 2.0, 3.0]),
+    ("aidlc", "theta_star", NAN),
+    ("aidlc", "base_estimator", "fuzzy"),  # with the default base="model"
+]
+
+
+@pytest.mark.parametrize("name, param, value", BAD_PARAMETERS)
+def test_bad_parameter_is_rejected_by_name(name: str, param: str, value: Any) -> None:
+    model = robot("two_link")
+    with pytest.raises(InvalidParameterError, match=param) as info:
+        make_controller(name, model, **{param: value})
+    assert isinstance(info.value, ValueError)
+
+
+@pytest.mark.parametrize(
+    "kwargs, param",
+    [
+        ({"refine": True, "sets_per_input": 2, "n_samples": 0}, "n_samples"),
+        ({"refine": True, "sets_per_input": 2, "seed": -1}, "seed"),
+        ({"sets_per_input": 2, "seed": -1}, "seed"),
+        ({"sets_per_input": 2, "n_samples": 0}, "n_samples"),
+        ({"refine": True, "sets_per_input": 2, "damping": 0.0}, "damping"),
+    ],
+)
+def test_bad_refinement_parameter_is_rejected_by_name(kwargs: dict[str, Any], param: str) -> None:
+    with pytest.raises(InvalidParameterError, match=param):
+        FuzzyInverseDynamicControl(robot("two_link"), **kwargs)
+
+
+def test_aidlc_theta0_outside_the_projection_bound_is_rejected() -> None:
+    with pytest.raises(InvalidParameterError, match="theta0"):
+        make_controller("aidlc", robot("two_link"), theta0=2.0, theta_bound=1.0)
+
+
+@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+def test_call_and_reset_validate_their_arguments(name: str) -> None:
+    model = robot("two_link")
+    ctrl = make_controller(name, model, **conformance_kwargs(name, "two_link", model))
+    z = np.zeros(2)
+    with pytest.raises(InvalidParameterError, match="sample_time"):
+        ctrl(0.0, z, z, z, z, z)  # not reset yet
+    for bad in (0.0, -1e-3, NAN):
+        with pytest.raises(InvalidParameterError, match="sample_time"):
+            ctrl.reset(sample_time=bad)
+    ctrl.reset(sample_time=TS)
+    for i, arg in enumerate(("q", "dq", "q_d", "dq_d", "ddq_d")):
+        for bad in (np.zeros(3), [0.0, NAN]):
+            args = [z] * 5
+            args[i] = bad
+            with pytest.raises(InvalidParameterError, match=arg):
+                ctrl(0.0, *args)
+    with pytest.raises(InvalidParameterError, match="Manipulator"):
+        make_controller(name, "two-link")  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError, match="controller"):
+        make_controller("pid", model)
+
+
+# -------------------------------------------------------------------------------------------
+# SMC (C2): boundary layer reached and kept; sgn chatters
+# -------------------------------------------------------------------------------------------
+
+#: Two-link arm, plant 10 % heavier than the model, constant load d, start 0.1 rad off.
+SMC_D = np.array([1.0, -0.5])
+SMC_Q0 = np.array([0.1, -0.1])
+#: Φ = 0.2 rad/s: inside the layer the law is linear, M Ṡ ≈ −(A + K/Φ) S, and the sampled loop
+#: is stable only if T_s · λ_max(M⁻¹) · (a + k/Φ) < 2 (checked in the test: ≈ 1.47). The
+#: default Φ = 0.05 gives ≈ 3.7–4.8 on this arm and a period-2 limit cycle (|S_2| jumps between
+#: 0.15 and −0.06 every sample, torque total variation ≈ 7e4 N·m in 3 s against ≈ 60).
+SMC_PHI = 0.2
+
+
+@functools.cache
+def smc_runs() -> dict[str, tuple[SlidingModeControl, SimulationResult, Manipulator]]:
+    nominal = robot("two_link")
+    true = nominal.perturbed(mass_scale=1.1)
+    ref = Quintic(np.zeros(2), np.array([1.0, -0.5]), duration=1.5)
+    out = {}
+    for switching in ("sat", "sgn"):
+        ctrl = SlidingModeControl(nominal, switching=switching, boundary_layer=SMC_PHI)
+        res = simulate(
+            Plant(true), ctrl, ref, duration=3.0, disturbance=ConstantDisturbance(SMC_D), q0=SMC_Q0
+        )
+        out[switching] = (ctrl, res, true)
+    return out
+
+
+def model_error(
+    nominal: Manipulator, true: Manipulator, res: SimulationResult, lam: np.ndarray, d: np.ndarray
+) -> np.ndarray:
+    """Δf = (M − M̂) q̈_r + (C − Ĉ) q̇_r + (G − Ĝ) − τ_dist at the sample instants (method.md C2)."""
+    n_s = res.tau.shape[0]
+    e, de = res.error[:n_s], res.error_rate[:n_s]
+    dq_r = res.dq_ref[:n_s] + lam * e
+    ddq_r = res.ddq_ref[:n_s] + lam * de
+    out = np.empty((n_s, res.n_joints))
+    for k in range(n_s):
+        q, dq = res.q[k], res.dq[k]
+        out[k] = (
+            (true.mass_matrix(q) - nominal.mass_matrix(q)) @ ddq_r[k]
+            + (true.coriolis_matrix(q, dq) - nominal.coriolis_matrix(q, dq)) @ dq_r[k]
+            + true.gravity_torque(q)
+            - nominal.gravity_torque(q)
+            - d
+        )
+    return out
+
+
+def test_smc_sat_reaches_and_keeps_the_boundary_layer() -> None:
+    ctrl, res, true = smc_runs()["sat"]
+    nominal = ctrl.model
+    phi = ctrl.boundary_layer
+    # Preconditions of the claim: uncertainty within K, and a stable sampled boundary layer.
+    df = model_error(nominal, true, res, ctrl.lam, SMC_D)
+    assert np.all(np.max(np.abs(df), axis=0) < 0.6 * ctrl.k)  # measured max |Δf| ≈ (2.5, 1.2) N·m
+    worst = max(
+        np.max(np.linalg.eigvals(np.linalg.inv(true.mass_matrix(q))).real) for q in res.q[::50]
+    )
+    assert TS * worst * np.max(ctrl.a + ctrl.k / phi) < 2.0
+
+    S = res.signals["sliding_surface"]
+    assert np.all(np.abs(S[0]) > phi)  # starts outside the layer: |S(0)| = λ·0.1 = 1 rad/s
+    outside = np.nonzero(np.any(np.abs(S) > phi, axis=1))[0]
+    k_reach = int(outside[-1]) + 1
+    t_reach = res.t[k_reach]
+    assert t_reach < 0.5  # measured 0.052 s
+    assert np.all(np.abs(S[k_reach:]) <= phi)  # ... and never leaves it again
+    assert np.max(np.abs(S[1000:])) < 0.1 * np.max(phi)  # measured (0.0094, 0.013) after 1 s
+
+    # Inside the layer the error is a first-order filter of S: ė = −Λe + S, so
+    # |e_j(t)| <= |e_j(t_r)| exp(−λ_j (t − t_r)) + Φ_j/λ_j for all t >= t_r.
+    e = res.error[k_reach:-1]
+    t = res.t[k_reach:-1] - t_reach
+    bound = np.abs(e[0]) * np.exp(-ctrl.lam * t[:, None]) + phi / ctrl.lam
+    assert np.all(np.abs(e) <= 1.001 * bound)
+
+
+def total_variation(tau: np.ndarray) -> np.ndarray:
+    """Σ_k |τ_{k+1} − τ_k| per joint, N·m: the chattering measure of method.md."""
+    return np.sum(np.abs(np.diff(tau, axis=0)), axis=0)
+
+
+def test_smc_sgn_chatters_more_than_sat() -> None:
+    runs = smc_runs()
+    tv_sat = total_variation(runs["sat"][1].tau)
+    tv_sgn = total_variation(runs["sgn"][1].tau)
+    # Measured over 3 s: sat ≈ (67, 64) N·m, sgn ≈ (6.1e4, 7.5e4) N·m. With sgn the switching
+    # term alone flips by 2k = 20 N·m whenever S_j changes sign, which it does every sample
+    # once on the surface; a ratio of 100 is far inside the measured ≈ 1000.
+    assert np.all(tv_sgn > 100.0 * tv_sat)
+    S_sgn = runs["sgn"][1].signals["sliding_surface"][1000:]
+    flips = np.mean(np.diff(np.sign(S_sgn), axis=0) != 0, axis=0)
+    assert np.all(flips > 0.3)  # measured: the sign of S_j flips at every sample (sat: never)
+    S_sat = runs["sat"][1].signals["sliding_surface"][1000:]
+    assert np.all(np.mean(np.diff(np.sign(S_sat), axis=0) != 0, axis=0) < 0.01)
+
+
+def test_smc_switching_term_and_torque_formula() -> None:
+    model = robot("two_link")
+    S = np.array([0.03, -0.4])
+    sat = SlidingModeControl(model, k=[4.0, 6.0], boundary_layer=[0.1, 0.2])
+    np.testing.assert_allclose(sat.switching_term(S), [4.0 * 0.3, -6.0], rtol=1e-15)
+    sgn = SlidingModeControl(model, k=[4.0, 6.0], switching="sgn")
+    np.testing.assert_array_equal(sgn.switching_term(S), [4.0, -6.0])
+    # τ = M̂ q̈_r + Ĉ q̇_r + Ĝ + A S + K sat(S/Φ), from the model's own matrices.
+    rng = np.random.default_rng(2)
+    q, dq, q_d, dq_d, ddq_d = rng.normal(size=(5, 2))
+    sat.reset(sample_time=TS)
+    tau = sat(0.0, q, dq, q_d, dq_d, ddq_d)
+    e, de = q_d - q, dq_d - dq
+    S = de + sat.lam * e
+    want = (
+        model.mass_matrix(q) @ (ddq_d + sat.lam * de)
+        + model.coriolis_matrix(q, dq) @ (dq_d + sat.lam * e)
+        + model.gravity_torque(q)
+        + sat.a * S
+        + sat.switching_term(S)
+    )
+    np.testing.assert_allclose(tau, want, rtol=1e-12, atol=1e-12)
+
+
+# -------------------------------------------------------------------------------------------
+# FIDLC (C3)
+# -------------------------------------------------------------------------------------------
+
+RANGE = [[-1.0, 1.0], [-1.0, 1.0]]  # q_range (rad) and dq_range (rad/s) of the two-link tests
+
+
+@functools.cache
+def estimator(m: int, refine: bool) -> FuzzyNonlinearEstimator:
+    return FuzzyNonlinearEstimator(
+        robot("two_link"), m, q_range=RANGE, dq_range=RANGE, refine=refine
+    )
+
+
+@pytest.mark.parametrize("robot_name, m", [("two_link", 2), ("two_link", 5), ("puma560_3dof", 2)])
+def test_fidlc_rule_count_is_m_to_the_2n(robot_name: str, m: int) -> None:
+    model = robot(robot_name)
+    ctrl = FuzzyInverseDynamicControl(model, sets_per_input=m)
+    assert ctrl.n_rules == ctrl.estimator.n_rules == m ** (2 * model.n_joints)
+
+
+def test_fidlc_default_consequents_and_torque_formula() -> None:
+    """Default rule base: θ^l = N̂(centre of rule l) (method.md C3); the law is
+    τ = M̂(q)[q̈_d + K_v ė + K_p e] + N̂_F(q, q̇) with N̂_F = Σ_l ε_l θ^l (eq 44)."""
+    model = robot("two_link")
+    est = estimator(3, False)
+    centres = est.rule_base.rule_centers()
+    theta = est.rule_base.theta.reshape(est.n_rules, -1)
+    want = np.array([model.nonlinear_effects(c[:2], c[2:]) for c in centres])
+    np.testing.assert_allclose(theta, want, rtol=1e-12, atol=1e-12)
+
+    ctrl = FuzzyInverseDynamicControl(model, kp=[60.0, 90.0], kv=[15.0, 19.0], estimator=est)
+    assert ctrl.estimator is est
+    ctrl.reset(sample_time=TS)
+    rng = np.random.default_rng(3)
+    q, dq, q_d, dq_d, ddq_d = rng.uniform(-0.8, 0.8, size=(5, 2))
+    tau = ctrl(0.0, q, dq, q_d, dq_d, ddq_d)
+    x = np.concatenate([q, dq])
+    n_f = est.rule_base.firing_strengths(x) @ theta
+    v = ddq_d + ctrl.kv * (dq_d - dq) + ctrl.kp * (q_d - q)
+    np.testing.assert_allclose(tau, model.mass_matrix(q) @ v + n_f, rtol=1e-12, atol=1e-12)
+
+
+def test_fidlc_approximation_error_falls_with_sets_per_input() -> None:
+    # Held-out RMS error (N·m), measured: m=2 6.56, m=3 1.70, m=5 0.465 (RMS of N̂ 15.2).
+    errs = {m: estimator(m, False).approximation_error() for m in (2, 3, 5)}
+    rms = [errs[m]["rms"] for m in (2, 3, 5)]
+    worst = [errs[m]["max_abs"] for m in (2, 3, 5)]
+    assert rms[0] > 2.0 * rms[1] > 4.0 * rms[2]  # each refinement at least halves it
+    assert worst[0] > worst[1] > worst[2]
+    assert errs[5]["relative_rms"] < 0.05
+    for e in errs.values():
+        assert e["rms_of_N"] == errs[2]["rms_of_N"]  # the same held-out states
+
+
+@pytest.mark.parametrize("m", [2, 3, 5])
+def test_fidlc_refinement_lowers_the_rms_error(m: int) -> None:
+    # Measured RMS (N·m) without / with refine: m=2 6.56/2.51, m=3 1.70/0.63, m=5 0.465/0.259.
+    # (For m >= 7, 2401+ rules on the default 4000 samples, refinement overfits and the
+    # held-out error rises: m=7 0.235 -> 0.476, m=9 0.153 -> 0.457; not asserted here.)
+    plain = estimator(m, False).approximation_error()["rms"]
+    refined = estimator(m, True).approximation_error()["rms"]
+    assert refined < 0.75 * plain
+
+
+def test_fidlc_tracks_like_idc_up_to_its_estimation_error() -> None:
+    """On the nominal plant, IDC's error obeys ë + K_v ė + K_p e = 0, FIDLC's obeys
+    ë + K_v ė + K_p e = −w with w = M⁻¹(N̂_F − N). With K_p = 100, K_v = 20 (critically
+    damped) the impulse response t·e^{−10t} is non-negative with integral 1/K_p, so from zero
+    initial error |e_j(t)| <= sup|w_j| / K_p,j: FIDLC is IDC plus an error bounded by what its
+    estimator gets wrong, and that bound falls as the rule base gets finer."""
+    model = robot("two_link")
+    ref = Quintic(np.array([-0.5, 0.5]), np.array([0.5, -0.3]), duration=1.5)
+    idc = simulate(Plant(model), InverseDynamicControl(model), ref, duration=2.0)
+    e_idc = np.max(np.abs(idc.error), axis=0)
+    assert np.all(e_idc < 2e-4)  # sampling error of computed torque, measured ≈ (6.5e-5, 1.3e-4)
+    rms = {}
+    for m in (3, 5, 7):
+        ctrl = FuzzyInverseDynamicControl(model, sets_per_input=m, q_range=RANGE, dq_range=RANGE)
+        res = simulate(Plant(model), ctrl, ref, duration=2.0)
+        nf = res.signals["nonlinear_estimate"]
+        w = np.array(
+            [
+                np.linalg.solve(model.mass_matrix(q), f - model.nonlinear_effects(q, dq))
+                for q, dq, f in zip(res.q, res.dq, nf, strict=False)
+            ]
+        )
+        bound = np.max(np.abs(w), axis=0) / ctrl.kp
+        e_max = np.max(np.abs(res.error), axis=0)
+        assert np.all(e_max <= bound + e_idc)  # measured e_max / bound ≈ 0.57 ... 0.93
+        rms[m] = np.sqrt(np.mean(res.error**2, axis=0))
+    # RMS error (rad), measured: m=3 (3.8e-3, 4.3e-2), m=5 (1.8e-3, 1.0e-2), m=7 (8.2e-4, 5.3e-3);
+    # IDC (3.3e-5, 6.2e-5).
+    assert np.all(rms[3] > rms[5]) and np.all(rms[5] > rms[7])
+    assert np.all(rms[7] < 0.01 * np.abs(ref.goal - ref.start))  # < 1 % of the move
