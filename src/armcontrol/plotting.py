@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from .simulation.result import SimulationResult
 
 
-def _joint_axes(n: int, title: str) -> tuple[Figure, list]:  # type: ignore[type-arg]
+def _joint_axes(n: int, title: str) -> tuple[Figure, list[Axes]]:
     fig = Figure(figsize=(8, 2.2 * n + 0.6), constrained_layout=True)
     axes = list(np.atleast_1d(fig.subplots(n, 1, sharex=True)))
     fig.suptitle(title)
@@ -18,53 +19,70 @@ def _joint_axes(n: int, title: str) -> tuple[Figure, list]:  # type: ignore[type
     return fig, axes
 
 
+def _runs(results: dict[str, SimulationResult] | SimulationResult) -> dict[str, SimulationResult]:
+    return {"": results} if isinstance(results, SimulationResult) else dict(results)
+
+
+def _per_joint(
+    results: dict[str, SimulationResult] | SimulationResult,
+    title: str,
+    ylabel: str,
+    draw: Callable[[Axes, str, SimulationResult, int], object],
+    reference: bool = False,
+) -> Figure:
+    """One panel per joint; ``draw(ax, label, result, j)`` plots one run on joint j."""
+    runs = _runs(results)
+    first = next(iter(runs.values()))
+    fig, axes = _joint_axes(first.n_joints, title)
+    for j, ax in enumerate(axes):
+        if reference:
+            ax.plot(first.t, first.q_ref[:, j], "k--", lw=1.2, label="reference")
+        for label, r in runs.items():
+            draw(ax, label, r, j)
+        ax.set_ylabel(ylabel.format(j=j + 1))
+        ax.grid(alpha=0.3)
+    if len(runs) > 1 or reference:
+        axes[0].legend(loc="best", fontsize=8)
+    return fig
+
+
 def plot_tracking(
     results: dict[str, SimulationResult] | SimulationResult, title: str = "Joint tracking"
 ) -> Figure:
     """q_j(t) of one or several runs against the reference q_d,j(t), one panel per joint (rad)."""
-    runs = {"q": results} if isinstance(results, SimulationResult) else results
-    first = next(iter(runs.values()))
-    fig, axes = _joint_axes(first.n_joints, title)
-    for j, ax in enumerate(axes):
-        ax.plot(first.t, first.q_ref[:, j], "k--", lw=1.2, label="reference")
-        for label, r in runs.items():
-            ax.plot(r.t, r.q[:, j], lw=1.0, label=label)
-        ax.set_ylabel(f"q{j + 1} [rad]")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="best", fontsize=8)
-    return fig
+    return _per_joint(
+        results,
+        title,
+        "q{j} [rad]",
+        lambda ax, label, r, j: ax.plot(r.t, r.q[:, j], lw=1.0, label=label or "q"),
+        reference=True,
+    )
 
 
 def plot_error(
     results: dict[str, SimulationResult] | SimulationResult, title: str = "Tracking error"
 ) -> Figure:
     """e_j(t) = q_d,j − q_j of one or several runs, one panel per joint (rad)."""
-    runs = {"e": results} if isinstance(results, SimulationResult) else results
-    first = next(iter(runs.values()))
-    fig, axes = _joint_axes(first.n_joints, title)
-    for j, ax in enumerate(axes):
-        for label, r in runs.items():
-            ax.plot(r.t, r.error[:, j], lw=1.0, label=label)
-        ax.set_ylabel(f"e{j + 1} [rad]")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="best", fontsize=8)
-    return fig
+    return _per_joint(
+        results,
+        title,
+        "e{j} [rad]",
+        lambda ax, label, r, j: ax.plot(r.t, r.error[:, j], lw=1.0, label=label),
+    )
 
 
 def plot_torque(
     results: dict[str, SimulationResult] | SimulationResult, title: str = "Joint torque"
 ) -> Figure:
     """Held torque τ_j(t) (step plot, zero-order hold), one panel per joint (N·m)."""
-    runs = {"tau": results} if isinstance(results, SimulationResult) else results
-    first = next(iter(runs.values()))
-    fig, axes = _joint_axes(first.n_joints, title)
-    for j, ax in enumerate(axes):
-        for label, r in runs.items():
-            ax.step(r.t_control, r.tau[:, j], where="post", lw=0.8, label=label)
-        ax.set_ylabel(f"τ{j + 1} [N·m]")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="best", fontsize=8)
-    return fig
+    return _per_joint(
+        results,
+        title,
+        "τ{j} [N·m]",
+        lambda ax, label, r, j: ax.step(
+            r.t_control, r.tau[:, j], where="post", lw=0.8, label=label
+        ),
+    )
 
 
 def plot_signals(

@@ -158,6 +158,25 @@ def simulate(
     bar = _progress(n_steps, progress)
     sub = 0  # integration step counter, for the disturbance grid
 
+    def finish(steps: int, *, completed: bool) -> SimulationResult:
+        """The result made of the first ``steps`` logged intervals."""
+        return SimulationResult(
+            t=t_grid[: steps + 1].copy(),
+            q=q_log[: steps + 1].copy(),
+            dq=dq_log[: steps + 1].copy(),
+            q_ref=q_ref[: steps + 1].copy(),
+            dq_ref=dq_ref[: steps + 1].copy(),
+            ddq_ref=ddq_ref[: steps + 1].copy(),
+            tau=tau_log[:steps].copy(),
+            disturbance=dist_log[:steps].copy(),
+            controller_time=ctime[:steps].copy(),
+            signals={key: v[:steps].copy() for key, v in signals.items()},
+            sample_time=ts,
+            completed=completed,
+            info={"controller": ctrl.name, "controller_parameters": ctrl.parameters()},
+            controller_state=ctrl.state,
+        )
+
     filled = 0  # intervals whose torque and end state are both logged
     shape = (n,)
     try:
@@ -205,42 +224,12 @@ def simulate(
             if bar is not None and k % 100 == 0:
                 bar.update(min(100, n_steps - k))
     except SimulationError as exc:
-        exc.result = _result(
-            t_grid,
-            q_log,
-            dq_log,
-            q_ref,
-            dq_ref,
-            ddq_ref,
-            tau_log,
-            dist_log,
-            ctime,
-            signals,
-            ts,
-            ctrl,
-            filled,
-            completed=False,
-        )
+        exc.result = finish(filled, completed=False)
         raise
     finally:
         if bar is not None:
             bar.close()
-    return _result(
-        t_grid,
-        q_log,
-        dq_log,
-        q_ref,
-        dq_ref,
-        ddq_ref,
-        tau_log,
-        dist_log,
-        ctime,
-        signals,
-        ts,
-        ctrl,
-        n_steps,
-        completed=True,
-    )
+    return finish(n_steps, completed=True)
 
 
 def _check_torque(tau: object, n: int, t: float) -> Array:
@@ -266,42 +255,6 @@ def _check_state(q: Array, dq: Array, qb: float, vb: float, t: float) -> None:
                 joint=j,
                 result=None,
             )
-
-
-def _result(
-    t: Array,
-    q: Array,
-    dq: Array,
-    q_ref: Array,
-    dq_ref: Array,
-    ddq_ref: Array,
-    tau: Array,
-    dist: Array,
-    ctime: Array,
-    signals: dict[str, Array],
-    ts: float,
-    ctrl: Controller,
-    steps: int,
-    *,
-    completed: bool,
-) -> SimulationResult:
-    """Assemble the result from the first ``steps`` intervals."""
-    return SimulationResult(
-        t=t[: steps + 1].copy(),
-        q=q[: steps + 1].copy(),
-        dq=dq[: steps + 1].copy(),
-        q_ref=q_ref[: steps + 1].copy(),
-        dq_ref=dq_ref[: steps + 1].copy(),
-        ddq_ref=ddq_ref[: steps + 1].copy(),
-        tau=tau[:steps].copy(),
-        disturbance=dist[:steps].copy(),
-        controller_time=ctime[:steps].copy(),
-        signals={k: v[:steps].copy() for k, v in signals.items()},
-        sample_time=ts,
-        completed=completed,
-        info={"controller": ctrl.name, "controller_parameters": ctrl.parameters()},
-        controller_state=ctrl.state,
-    )
 
 
 def _progress(total: int, enabled: bool):  # type: ignore[no-untyped-def]
