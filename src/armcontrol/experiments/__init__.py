@@ -1,0 +1,84 @@
+"""Experiments: the paper's Section 4 as data, run in parallel, reported.
+
+An experiment is one readable file (TOML; YAML if PyYAML is installed) holding every number of a
+reproduction; the shipped one, ``paper.toml``, is Section 4 of Piltan et al. (2011) on the
+3-joint PUMA 560. ``armcontrol reproduce [file]`` runs it::
+
+    from armcontrol.experiments import load_experiment, run_experiment
+
+    definition = load_experiment()                  # or load_experiment("my-experiment.toml")
+    repro = run_experiment(definition, out="results/reproduce", jobs=0)
+    repro.report["claims"]                          # each claim with holds: bool
+
+See docs/reproduction.md for the choices the paper leaves open and how they were made.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .definition import (
+    ExperimentDefinition,
+    load_experiment,
+    paper_experiment_path,
+    parse_experiment,
+    validate_experiment,
+)
+from .report import PAPER, evaluate_claims, evaluate_findings
+from .runner import Reproduction, run_experiment
+from .tuning import equivalent_pid, match_sliding_gains
+
+__all__ = [
+    "PAPER",
+    "ExperimentDefinition",
+    "Reproduction",
+    "equivalent_pid",
+    "evaluate_claims",
+    "evaluate_findings",
+    "load_experiment",
+    "match_sliding_gains",
+    "paper_experiment_path",
+    "parse_experiment",
+    "run_experiment",
+    "run_experiment_file",
+    "validate_experiment",
+]
+
+
+def run_experiment_file(
+    path: str | Path | None,
+    *,
+    out: str | Path,
+    jobs: int = 0,
+    duration_scale: float = 1.0,
+    progress: bool = True,
+) -> Reproduction:
+    """Load, validate and run an experiment file (None: the shipped ``paper.toml``).
+
+    The whole file is validated before anything runs; an unknown or wrong key raises
+    :class:`~armcontrol.errors.ExperimentFileError` naming the key and the file. Writes
+    ``report.md``, ``results.json``, CSV tables and PNG figures into ``out`` and prints where.
+
+    Parameters
+    ----------
+    path : path or None
+        The experiment file.
+    out : path
+        Output folder.
+    jobs : int
+        Worker processes (0 = every core, 1 = in this process).
+    duration_scale : float
+        Multiplies every simulated horizon (a quick check when < 1).
+    progress : bool
+        Show a progress bar.
+    """
+    definition = load_experiment(path)
+    repro = run_experiment(
+        definition, out=out, jobs=jobs, duration_scale=duration_scale, progress=progress
+    )
+    held = sum(c["holds"] for c in repro.report["claims"])
+    print(
+        f"{definition.name}: {held} of {len(repro.report['claims'])} claims of the paper hold; "
+        f"{repro.runtime:.1f} s; wrote {Path(out) / 'report.md'}"
+    )
+    return repro

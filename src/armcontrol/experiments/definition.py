@@ -1,0 +1,1169 @@
+"""Experiment definitions: the data of a reproduction, loaded from TOML (or YAML) and validated.
+
+An experiment file describes everything a reproduction runs — robot, trajectory, plants,
+disturbance, scenarios, shared gains, controllers and their tuning search spaces, the tuning
+procedure, the studies of sensitivity and parameter drift — and nothing else: no code path
+holds a number of its own. :func:`load_experiment` reads a file, checks every key (an unknown
+or wrong key raises :class:`~armcontrol.errors.ExperimentFileError` naming the key and the
+file), checks every controller parameter name against the constructor's signature (with
+:mod:`inspect`) and builds each controller once with the nominal model, so that a bad value
+fails here, before anything runs.
+
+The shipped definition is ``paper.toml`` next to this module (:func:`paper_experiment_path`).
+"""
+
+from __future__ import annotations
+
+import difflib
+import inspect
+import math
+import tomllib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..controllers import CONTROLLERS, FuzzyNonlinearEstimator
+from ..errors import ArmControlError, DependencyNotInstalled, ExperimentFileError
+from ..models import ROBOTS, Manipulator, load_robot
+
+__all__ = [
+    "BaseStudySpec",
+    "ClaimSettings",
+    "ControllerSpec",
+    "DisturbanceSpec",
+    "DriftSpec",
+    "EffortSpec",
+    "ExperimentDefinition",
+    "FuzzyRangeSpec",
+    "PlantSpec",
+    "ReferenceSpec",
+    "ReportSpec",
+    "ScenarioSpec",
+    "SearchDimension",
+    "SensitivitySpec",
+    "SweepSpec",
+    "TuningSpec",
+    "load_experiment",
+    "paper_experiment_path",
+    "parse_experiment",
+]
+
+#: Which shared gains a controller takes: ``pd`` -> kp, kv of [gains]; ``sliding`` -> lam, a
+#: matched to that PD (see :func:`armcontrol.experiments.tuning.match_sliding_gains`).
+SHARED_GAINS: dict[str, tuple[str, ...]] = {"pd": ("kp", "kv"), "sliding": ("lam", "a"), "none": ()}
+
+#: Plant quantities a sensitivity sweep may vary, plus the trajectory amplitude.
+SWEEP_PARAMETERS = (
+    "mass_scale",
+    "inertia_scale",
+    "mass_inertia_scale",
+    "payload_mass",
+    "friction_scale",
+    "amplitude",
+    "disturbance_level",
+)
+
+#: Controller parameters whose value may be the string "auto" (rule ranges laid over the
+#: working range of the trajectory, see [fuzzy_ranges]).
+AUTO_RANGE_PARAMETERS = ("q_range", "dq_range")
+
+_MISSING: Any = object()
+
+
+def paper_experiment_path() -> Path:
+    """Path of the shipped experiment definition (``paper.toml``)."""
+    return Path(__file__).with_name("paper.toml")
+
+
+# ------------------------------------------------------------------------------------------
+# the definition (plain, picklable data)
+# ------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ReferenceSpec:
+    """A ramp from ``start_deg`` to ``goal_deg`` over ``move_time`` (s) from ``t_start``, then
+    hold; ``blend`` (s) > 0 replaces the corners by parabolic blends, 0 takes q̈_d = 0 there
+    (the paper's Simulink ramp). Angles in degrees in the file, radians everywhere else."""
+
+    start_deg: tuple[float, ...]
+    goal_deg: tuple[float, ...]
+    move_time: float
+    t_start: float = 0.0
+    blend: float = 0.0
+
+    @property
+    def start(self) -> np.ndarray:
+        """Start configuration, rad."""
+        return np.deg2rad(np.array(self.start_deg, dtype=float))
+
+    @property
+    def goal(self) -> np.ndarray:
+        """Goal configuration, rad."""
+        return np.deg2rad(np.array(self.goal_deg, dtype=float))
+
+    def scaled(self, amplitude: float) -> ReferenceSpec:
+        """The same ramp with the move (goal − start) times ``amplitude``."""
+        start, goal = np.array(self.start_deg), np.array(self.goal_deg)
+        new_goal = start + amplitude * (goal - start)
+        return replace(self, goal_deg=tuple(float(x) for x in new_goal))
+
+    def build(self) -> Any:
+        """The :class:`~armcontrol.references.Ramp`."""
+        from ..references import Ramp
+
+        return Ramp(
+            self.start, self.goal, duration=self.move_time, t_start=self.t_start, blend=self.blend
+        )
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """How a plant differs from the nominal model: masses and inertias times a factor, a point
+    payload (kg) at the tool frame, and the published PUMA 560 link-side friction
+    (:func:`~armcontrol.models.puma560_friction`) times ``friction_scale`` (0 = none)."""
+
+    name: str
+    mass_scale: float = 1.0
+    inertia_scale: float = 1.0
+    payload_mass: float = 0.0
+    friction_scale: float = 0.0
+
+
+@dataclass(frozen=True)
+class DisturbanceSpec:
+    """Band-limited torque noise: per-joint std = ``level`` × RMS of the nominal torque along
+    the scenario's trajectory, each sample held for ``correlation_time`` (s)."""
+
+    level: float = 0.4
+    correlation_time: float = 0.01
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """One test condition: a plant, with or without the disturbance; optional own seed,
+    horizon (s) and trajectory (defaults: the experiment's)."""
+
+    name: str
+    plant: str
+    disturbance: bool
+    seed: int | None = None
+    duration: float | None = None
+    reference: ReferenceSpec | None = None
+
+
+@dataclass(frozen=True)
+class SearchDimension:
+    """One tuned parameter: ``low``..``high`` on a ``linear`` or ``log`` scale, or a list of
+    ``choices``. With ``times_inertia`` the drawn value is in acceleration units and each
+    joint's parameter is that value times the joint's representative inertia M̂_jj."""
+
+    name: str
+    low: float | None = None
+    high: float | None = None
+    scale: str = "linear"
+    choices: tuple[Any, ...] | None = None
+    times_inertia: bool = False
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A controller of the comparison: registry ``type``, shared gains, fixed ``params``, the
+    search space ``tune`` of the gains of its own, or ``equivalent_of`` (the linear PID
+    equivalent of an adaptive controller near S = 0, IDC type only)."""
+
+    key: str
+    type: str
+    label: str
+    shared: str = "none"
+    params: Mapping[str, Any] = field(default_factory=dict)
+    tune: tuple[SearchDimension, ...] = ()
+    equivalent_of: str | None = None
+
+
+@dataclass(frozen=True)
+class FuzzyRangeSpec:
+    """``"auto"`` fuzzy rule ranges: the trajectory's range of q (and q̇) widened on each side by
+    ``q_margin`` × its span, at least ``q_margin_min_deg`` (and ``dq_margin`` × span, at least
+    ``dq_margin_min`` rad/s)."""
+
+    q_margin: float = 0.2
+    q_margin_min_deg: float = 5.0
+    dq_margin: float = 0.5
+    dq_margin_min: float = 0.2
+
+
+@dataclass(frozen=True)
+class EffortSpec:
+    """The control-effort budget of the tuning, the same for every controller: a candidate is
+    feasible if its peak |τ| is at most ``peak_torque_factor`` times, and its torque total
+    variation (chattering) at most ``torque_variation_factor`` times, those of the
+    ``reference`` controller on the tuning scenario."""
+
+    reference: str
+    peak_torque_factor: float
+    torque_variation_factor: float
+
+
+@dataclass(frozen=True)
+class TuningSpec:
+    """The tuning procedure: ``evaluations`` points of a Latin-hypercube random search per
+    controller (the same budget for every controller), minimising the ``objective`` (total
+    IAE) on a tuning ``scenario`` that differs from the test scenarios, within the ``effort``
+    budget."""
+
+    evaluations: int
+    seed: int
+    scenario: ScenarioSpec
+    objective: str = "iae"
+    sampler: str = "latin-hypercube"
+    effort: EffortSpec | None = None
+
+
+@dataclass(frozen=True)
+class BaseStudySpec:
+    """AIDLC with each N̂_base on the named scenarios (same gains). Criterion: the lowest total
+    IAE summed over them; bases within ``tie`` (a fraction) of the lowest count as equal, and
+    of those the one that computes least wins (order: none, gravity, model, fuzzy)."""
+
+    controller: str
+    bases: tuple[str, ...]
+    scenarios: tuple[str, ...]
+    tie: float = 0.05
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """One sensitivity sweep: ``parameter`` takes each of ``values`` on ``plant``."""
+
+    name: str
+    parameter: str
+    values: tuple[float, ...]
+    plant: str
+    disturbance: bool = False
+
+
+@dataclass(frozen=True)
+class SensitivitySpec:
+    """Sweeps run with ``controllers`` over a horizon of ``duration`` s."""
+
+    controllers: tuple[str, ...]
+    duration: float
+    sweeps: tuple[SweepSpec, ...]
+
+
+@dataclass(frozen=True)
+class DriftSpec:
+    """A long noisy run of the adaptive ``controller`` with each safeguard ``variant``
+    (name -> constructor overrides, e.g. ``{"sigma": 0.1}``; ``{}`` is the plain law)."""
+
+    controller: str
+    duration: float
+    plant: str
+    disturbance: bool
+    variants: Mapping[str, Mapping[str, Any]]
+    trace_step: float = 0.05
+
+
+@dataclass(frozen=True)
+class ClaimSettings:
+    """Tolerances with which the paper's claims are judged.
+
+    ``ratio_factor``: a measured ratio "matches" the paper's if within this factor of it;
+    ``rise_time_tolerance``: "about the same rise time" means within this fraction;
+    ``zero_overshoot``: an overshoot (%) at most this counts as the paper's "0 %";
+    ``advantage``: a controller "beats" another if its IAE is at most (1 − this) times.
+    """
+
+    ratio_factor: float = 1.5
+    rise_time_tolerance: float = 0.2
+    zero_overshoot: float = 0.5
+    advantage: float = 0.1
+
+
+@dataclass(frozen=True)
+class ReportSpec:
+    """Which plant the figures show, which controllers appear in Fig. 6–8, and their dpi."""
+
+    figures_plant: str
+    figure_controllers: tuple[str, ...]
+    dpi: int = 100
+
+
+@dataclass(frozen=True)
+class ExperimentDefinition:
+    """Everything a reproduction runs, as plain data (see ``paper.toml`` for each key)."""
+
+    name: str
+    description: str
+    robot: str
+    seed: int
+    sample_time: float
+    substeps: int
+    duration: float
+    reference: ReferenceSpec
+    disturbance: DisturbanceSpec
+    plants: Mapping[str, PlantSpec]
+    scenarios: tuple[ScenarioSpec, ...]
+    kp: tuple[float, ...]
+    kv: tuple[float, ...]
+    controllers: Mapping[str, ControllerSpec]
+    fuzzy_ranges: FuzzyRangeSpec
+    tuning: TuningSpec
+    base_study: BaseStudySpec | None
+    sensitivity: SensitivitySpec | None
+    drift: DriftSpec | None
+    claims: ClaimSettings
+    report: ReportSpec
+    source: str = "<memory>"
+    text: str = ""
+
+    def scenario(self, name: str) -> ScenarioSpec:
+        """The scenario called ``name``."""
+        for s in self.scenarios:
+            if s.name == name:
+                return s
+        raise KeyError(name)
+
+
+# ------------------------------------------------------------------------------------------
+# reading tables with key checks
+# ------------------------------------------------------------------------------------------
+
+
+class _Table:
+    """A table of the file; every key read is remembered and :meth:`finish` rejects the rest."""
+
+    def __init__(self, data: Any, path: str, source: str) -> None:
+        self.path = path
+        self.source = source
+        if not isinstance(data, Mapping):
+            raise self.error_at(path, f"must be a table, got {type(data).__name__}")
+        self.data: dict[str, Any] = dict(data)
+        self._used: set[str] = set()
+
+    def key(self, name: str) -> str:
+        return f"{self.path}.{name}" if self.path else name
+
+    def error_at(self, dotted: str, message: str) -> ExperimentFileError:
+        return ExperimentFileError(f"{self.source}: key '{dotted}': {message}")
+
+    def error(self, name: str, message: str) -> ExperimentFileError:
+        return self.error_at(self.key(name), message)
+
+    def has(self, name: str) -> bool:
+        return name in self.data
+
+    def get(self, name: str, conv: Callable[[Any], Any], default: Any = _MISSING) -> Any:
+        self._used.add(name)
+        if name not in self.data:
+            if default is _MISSING:
+                raise self.error(name, "is required" + self._misspelt(name))
+            return default
+        try:
+            return conv(self.data[name])
+        except ExperimentFileError:
+            raise
+        except (TypeError, ValueError) as exc:
+            raise self.error(name, str(exc)) from None
+
+    def _misspelt(self, name: str) -> str:
+        """A hint naming a present key that looks like a misspelling of ``name``."""
+        close = difflib.get_close_matches(
+            name, [k for k in self.data if k not in self._used], n=1, cutoff=0.6
+        )
+        return f" (the table has '{self.key(close[0])}': misspelt?)" if close else ""
+
+    def table(self, name: str, *, required: bool = True) -> _Table | None:
+        self._used.add(name)
+        if name not in self.data:
+            if required:
+                raise self.error(name, "is required (a table)" + self._misspelt(name))
+            return None
+        return _Table(self.data[name], self.key(name), self.source)
+
+    def tables(self, name: str) -> list[_Table]:
+        """An array of tables ([[name]])."""
+        self._used.add(name)
+        raw = self.data.get(name)
+        if not isinstance(raw, list) or not raw:
+            raise self.error(name, "is required (an array of tables, [[" + self.key(name) + "]])")
+        return [_Table(item, f"{self.key(name)}[{i}]", self.source) for i, item in enumerate(raw)]
+
+    def raw(self, name: str, default: Any = _MISSING) -> Any:
+        self._used.add(name)
+        if name not in self.data:
+            if default is _MISSING:
+                raise self.error(name, "is required")
+            return default
+        return self.data[name]
+
+    def finish(self) -> None:
+        unknown = sorted(set(self.data) - self._used)
+        if unknown:
+            name = unknown[0]
+            raise self.error(name, "unknown key" + _suggest(name, sorted(self._used)))
+
+
+def _suggest(name: str, known: Sequence[str]) -> str:
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+    allowed = ", ".join(known)
+    hint = f" (did you mean '{close[0]}'?)" if close else ""
+    return f"{hint}; allowed here: {allowed}" if allowed else hint
+
+
+# converters -----------------------------------------------------------------------------
+
+
+def _number(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"must be a number, got {value!r}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise ValueError(f"must be finite, got {value!r}")
+    return x
+
+
+def _positive(value: Any) -> float:
+    x = _number(value)
+    if x <= 0:
+        raise ValueError(f"must be > 0, got {value!r}")
+    return x
+
+
+def _nonneg(value: Any) -> float:
+    x = _number(value)
+    if x < 0:
+        raise ValueError(f"must be >= 0, got {value!r}")
+    return x
+
+
+def _fraction(value: Any) -> float:
+    x = _number(value)
+    if not 0 < x < 1:
+        raise ValueError(f"must lie in (0, 1), got {value!r}")
+    return x
+
+
+def _integer(minimum: int) -> Callable[[Any], int]:
+    def conv(value: Any) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise TypeError(f"must be an integer, got {value!r}")
+        if value < minimum:
+            raise ValueError(f"must be an integer >= {minimum}, got {value!r}")
+        return int(value)
+
+    return conv
+
+
+def _boolean(value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise TypeError(f"must be true or false, got {value!r}")
+    return value
+
+
+def _string(value: Any) -> str:
+    if not isinstance(value, str) or not value:
+        raise TypeError(f"must be a non-empty string, got {value!r}")
+    return value
+
+
+def _one_of(choices: Sequence[str]) -> Callable[[Any], str]:
+    def conv(value: Any) -> str:
+        if value not in choices:
+            raise ValueError(f"must be one of {list(choices)}, got {value!r}")
+        return str(value)
+
+    return conv
+
+
+def _numbers(value: Any) -> tuple[float, ...]:
+    if not isinstance(value, list) or not value:
+        raise TypeError(f"must be a non-empty list of numbers, got {value!r}")
+    return tuple(_number(v) for v in value)
+
+
+def _positives(value: Any) -> tuple[float, ...]:
+    out = _numbers(value)
+    if any(v <= 0 for v in out):
+        raise ValueError(f"must all be > 0, got {value!r}")
+    return out
+
+
+def _gain_vector(value: Any) -> tuple[float, ...]:
+    """A positive scalar or list (broadcast to the joints later)."""
+    if isinstance(value, list):
+        return _positives(value)
+    return (_positive(value),)
+
+
+def _strings(value: Any) -> tuple[str, ...]:
+    if not isinstance(value, list) or not value:
+        raise TypeError(f"must be a non-empty list of strings, got {value!r}")
+    return tuple(_string(v) for v in value)
+
+
+def _choices(value: Any) -> tuple[Any, ...]:
+    if not isinstance(value, list) or not value:
+        raise TypeError(f"must be a non-empty list, got {value!r}")
+    return tuple(_plain(v) for v in value)
+
+
+def _plain(value: Any) -> Any:
+    """TOML value as plain Python data (tables -> dicts, arrays -> lists)."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value
+
+
+# ------------------------------------------------------------------------------------------
+# parsing
+# ------------------------------------------------------------------------------------------
+
+
+def _reference(t: _Table) -> ReferenceSpec:
+    spec = ReferenceSpec(
+        start_deg=t.get("start_deg", _numbers),
+        goal_deg=t.get("goal_deg", _numbers),
+        move_time=t.get("move_time", _positive),
+        t_start=t.get("t_start", _nonneg, 0.0),
+        blend=t.get("blend", _nonneg, 0.0),
+    )
+    t.finish()
+    if len(spec.start_deg) != len(spec.goal_deg):
+        raise t.error("goal_deg", f"must have as many entries as start_deg ({len(spec.start_deg)})")
+    if 2 * spec.blend > spec.move_time:
+        raise t.error("blend", f"must be <= move_time / 2 = {spec.move_time / 2:g}")
+    return spec
+
+
+def _scenario(t: _Table, default_name: str | None = None) -> ScenarioSpec:
+    ref_table = t.table("reference", required=False)
+    spec = ScenarioSpec(
+        name=t.get("name", _string) if default_name is None else default_name,
+        plant=t.get("plant", _string),
+        disturbance=t.get("disturbance", _boolean),
+        seed=t.get("seed", _integer(0), None),
+        duration=t.get("duration", _positive, None),
+        reference=None if ref_table is None else _reference(ref_table),
+    )
+    t.finish()
+    return spec
+
+
+def _dimension(name: str, t: _Table) -> SearchDimension:
+    if t.has("choices"):
+        dim = SearchDimension(
+            name=name,
+            choices=t.get("choices", _choices),
+            times_inertia=t.get("times_inertia", _boolean, False),
+        )
+        t.finish()
+        return dim
+    dim = SearchDimension(
+        name=name,
+        low=t.get("low", _number),
+        high=t.get("high", _number),
+        scale=t.get("scale", _one_of(("linear", "log")), "linear"),
+        times_inertia=t.get("times_inertia", _boolean, False),
+    )
+    t.finish()
+    assert dim.low is not None and dim.high is not None
+    if not dim.low < dim.high:
+        raise t.error("high", f"must be > low ({dim.low:g}), got {dim.high:g}")
+    if dim.scale == "log" and dim.low <= 0:
+        raise t.error("low", f"must be > 0 on a log scale, got {dim.low:g}")
+    return dim
+
+
+def _controller(key: str, t: _Table) -> ControllerSpec:
+    ctype = t.get("type", _one_of(sorted(CONTROLLERS)))
+    params_t = t.table("params", required=False)
+    params = {} if params_t is None else {k: _plain(v) for k, v in params_t.data.items()}
+    tune_t = t.table("tune", required=False)
+    tune: list[SearchDimension] = []
+    if tune_t is not None:
+        for name in tune_t.data:
+            sub = tune_t.table(name)
+            assert sub is not None
+            tune.append(_dimension(name, sub))
+    spec = ControllerSpec(
+        key=key,
+        type=ctype,
+        label=t.get("label", _string, key.upper()),
+        shared=t.get("shared", _one_of(tuple(SHARED_GAINS)), "none"),
+        params=params,
+        tune=tuple(tune),
+        equivalent_of=t.get("equivalent_of", _string, None),
+    )
+    t.finish()
+    return spec
+
+
+def _sweep(t: _Table) -> SweepSpec:
+    spec = SweepSpec(
+        name=t.get("name", _string),
+        parameter=t.get("parameter", _one_of(SWEEP_PARAMETERS)),
+        values=t.get("values", _numbers),
+        plant=t.get("plant", _string),
+        disturbance=t.get("disturbance", _boolean, False),
+    )
+    t.finish()
+    bad = [
+        v
+        for v in spec.values
+        if v < 0
+        or (
+            v == 0 and spec.parameter not in ("payload_mass", "friction_scale", "disturbance_level")
+        )
+    ]
+    if bad:
+        raise t.error(
+            "values",
+            f"must be > 0 for {spec.parameter} (>= 0 for payload, friction "
+            f"and noise level), got {list(spec.values)}",
+        )
+    return spec
+
+
+def parse_experiment(
+    data: Mapping[str, Any], source: str = "<memory>", text: str = ""
+) -> ExperimentDefinition:
+    """Build an :class:`ExperimentDefinition` from a parsed file (dict), checking every key.
+
+    This checks the file's structure and the type and sign of every value; the cross-checks
+    that need the robot and the controllers (joint counts, joint limits, controller parameter
+    names and values) are done by :func:`validate_experiment`, which :func:`load_experiment`
+    calls.
+    """
+    top = _Table(data, "", source)
+    exp = top.table("experiment")
+    assert exp is not None
+    name = exp.get("name", _string)
+    description = exp.get("description", _string, "")
+    robot = exp.get("robot", _string)
+    exp.get("units", _one_of(("rad",)), "rad")
+    seed = exp.get("seed", _integer(0))
+    sample_time = exp.get("sample_time", _positive)
+    substeps = exp.get("substeps", _integer(1), 1)
+    duration = exp.get("duration", _positive)
+    exp.finish()
+
+    ref_t = top.table("reference")
+    assert ref_t is not None
+    reference = _reference(ref_t)
+
+    dist_t = top.table("disturbance")
+    assert dist_t is not None
+    disturbance = DisturbanceSpec(
+        level=dist_t.get("level", _nonneg),
+        correlation_time=dist_t.get("correlation_time", _positive),
+    )
+    dist_t.finish()
+
+    plants_t = top.table("plants")
+    assert plants_t is not None
+    plants: dict[str, PlantSpec] = {}
+    for pname in plants_t.data:
+        p = plants_t.table(pname)
+        assert p is not None
+        plants[pname] = PlantSpec(
+            name=pname,
+            mass_scale=p.get("mass_scale", _positive, 1.0),
+            inertia_scale=p.get("inertia_scale", _positive, 1.0),
+            payload_mass=p.get("payload_mass", _nonneg, 0.0),
+            friction_scale=p.get("friction_scale", _nonneg, 0.0),
+        )
+        p.finish()
+    if not plants:
+        raise plants_t.error_at("plants", "must define at least one plant")
+
+    scenarios = tuple(_scenario(s) for s in top.tables("scenarios"))
+
+    gains_t = top.table("gains")
+    assert gains_t is not None
+    kp = gains_t.get("kp", _gain_vector)
+    kv = gains_t.get("kv", _gain_vector)
+    gains_t.finish()
+
+    ctrl_t = top.table("controllers")
+    assert ctrl_t is not None
+    controllers: dict[str, ControllerSpec] = {}
+    for key in ctrl_t.data:
+        sub = ctrl_t.table(key)
+        assert sub is not None
+        controllers[key] = _controller(key, sub)
+
+    fr_t = top.table("fuzzy_ranges", required=False)
+    fuzzy_ranges = FuzzyRangeSpec()
+    if fr_t is not None:
+        fuzzy_ranges = FuzzyRangeSpec(
+            q_margin=fr_t.get("q_margin", _nonneg, 0.2),
+            q_margin_min_deg=fr_t.get("q_margin_min_deg", _nonneg, 5.0),
+            dq_margin=fr_t.get("dq_margin", _nonneg, 0.5),
+            dq_margin_min=fr_t.get("dq_margin_min", _nonneg, 0.2),
+        )
+        fr_t.finish()
+
+    tun_t = top.table("tuning")
+    assert tun_t is not None
+    tscen_t = tun_t.table("scenario")
+    assert tscen_t is not None
+    eff_t = tun_t.table("effort", required=False)
+    effort = None
+    if eff_t is not None:
+        effort = EffortSpec(
+            reference=eff_t.get("reference", _string),
+            peak_torque_factor=eff_t.get("peak_torque_factor", _positive),
+            torque_variation_factor=eff_t.get("torque_variation_factor", _positive),
+        )
+        eff_t.finish()
+    tuning = TuningSpec(
+        evaluations=tun_t.get("evaluations", _integer(1)),
+        seed=tun_t.get("seed", _integer(0)),
+        objective=tun_t.get("objective", _one_of(("iae", "ise", "itae")), "iae"),
+        sampler=tun_t.get("sampler", _one_of(("latin-hypercube",)), "latin-hypercube"),
+        scenario=_scenario(tscen_t, default_name="tuning"),
+        effort=effort,
+    )
+    tun_t.finish()
+
+    bs_t = top.table("base_study", required=False)
+    base_study = None
+    if bs_t is not None:
+        base_study = BaseStudySpec(
+            controller=bs_t.get("controller", _string),
+            bases=bs_t.get("bases", _strings),
+            scenarios=bs_t.get("scenarios", _strings),
+            tie=bs_t.get("tie", _nonneg, 0.05),
+        )
+        bs_t.finish()
+
+    sens_t = top.table("sensitivity", required=False)
+    sensitivity = None
+    if sens_t is not None:
+        sensitivity = SensitivitySpec(
+            controllers=sens_t.get("controllers", _strings),
+            duration=sens_t.get("duration", _positive),
+            sweeps=tuple(_sweep(s) for s in sens_t.tables("sweeps")),
+        )
+        sens_t.finish()
+
+    drift_t = top.table("drift", required=False)
+    drift = None
+    if drift_t is not None:
+        var_t = drift_t.table("variants")
+        assert var_t is not None
+        variants: dict[str, dict[str, Any]] = {}
+        for vname in var_t.data:
+            vt = var_t.table(vname)
+            assert vt is not None
+            variants[vname] = {k: _plain(v) for k, v in vt.data.items()}
+        if not variants:
+            raise drift_t.error("variants", "must name at least one variant")
+        drift = DriftSpec(
+            controller=drift_t.get("controller", _string),
+            duration=drift_t.get("duration", _positive),
+            plant=drift_t.get("plant", _string),
+            disturbance=drift_t.get("disturbance", _boolean),
+            variants=variants,
+            trace_step=drift_t.get("trace_step", _positive, 0.05),
+        )
+        drift_t.finish()
+
+    cl_t = top.table("claims", required=False)
+    claims = ClaimSettings()
+    if cl_t is not None:
+        claims = ClaimSettings(
+            ratio_factor=cl_t.get("ratio_factor", _positive, 1.5),
+            rise_time_tolerance=cl_t.get("rise_time_tolerance", _positive, 0.2),
+            zero_overshoot=cl_t.get("zero_overshoot", _nonneg, 0.5),
+            advantage=cl_t.get("advantage", _fraction, 0.1),
+        )
+        if claims.ratio_factor < 1:
+            raise cl_t.error("ratio_factor", f"must be >= 1, got {claims.ratio_factor:g}")
+        cl_t.finish()
+
+    rep_t = top.table("report")
+    assert rep_t is not None
+    report = ReportSpec(
+        figures_plant=rep_t.get("figures_plant", _string),
+        figure_controllers=rep_t.get("figure_controllers", _strings),
+        dpi=rep_t.get("dpi", _integer(30), 100),
+    )
+    rep_t.finish()
+    top.finish()
+
+    return ExperimentDefinition(
+        name=name,
+        description=description,
+        robot=robot,
+        seed=seed,
+        sample_time=sample_time,
+        substeps=substeps,
+        duration=duration,
+        reference=reference,
+        disturbance=disturbance,
+        plants=plants,
+        scenarios=scenarios,
+        kp=kp,
+        kv=kv,
+        controllers=controllers,
+        fuzzy_ranges=fuzzy_ranges,
+        tuning=tuning,
+        base_study=base_study,
+        sensitivity=sensitivity,
+        drift=drift,
+        claims=claims,
+        report=report,
+        source=source,
+        text=text,
+    )
+
+
+# ------------------------------------------------------------------------------------------
+# cross-checks against the robot and the controllers
+# ------------------------------------------------------------------------------------------
+
+
+def constructor_parameters(cls: type) -> list[str]:
+    """Keyword parameters of a controller's (or estimator's) constructor, without ``model``."""
+    sig = inspect.signature(cls.__init__)  # type: ignore[misc]
+    return [
+        name
+        for name, p in sig.parameters.items()
+        if name not in ("self", "model")
+        and p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    ]
+
+
+def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
+    """Cross-check a parsed definition; return the nominal robot model.
+
+    Checks: the robot exists and the trajectories match its joint count and stay within its
+    joint limits (for every amplitude of a sweep); every named plant, scenario and controller
+    exists; friction is only asked of the PUMA 560; every controller parameter (fixed, tuned,
+    drift override, ``estimator_options``) is a parameter of its constructor (by
+    :func:`inspect.signature`) and not also set by the shared gains; and every controller can be
+    built with the nominal model at its fixed parameters and at both ends of its search space.
+
+    Raises
+    ------
+    ExperimentFileError
+        Naming the file and the key.
+    """
+    src = defn.source
+
+    def err(key: str, message: str) -> ExperimentFileError:
+        return ExperimentFileError(f"{src}: key '{key}': {message}")
+
+    if defn.robot not in ROBOTS:
+        raise err("experiment.robot", f"must be one of {sorted(ROBOTS)}, got {defn.robot!r}")
+    robot = load_robot(defn.robot)
+    n = robot.n_joints
+    lim = np.rad2deg(robot.joint_limits)
+
+    def check_reference(ref: ReferenceSpec, key: str, amplitudes: Sequence[float] = (1.0,)) -> None:
+        if len(ref.start_deg) != n:
+            raise err(f"{key}.start_deg", f"must have {n} entries (one per joint of {defn.robot})")
+        for amp in amplitudes:
+            r = ref.scaled(amp)
+            for what, vec in (("start_deg", r.start_deg), ("goal_deg", r.goal_deg)):
+                for j, v in enumerate(vec):
+                    if not lim[j, 0] <= v <= lim[j, 1]:
+                        scale = "" if amp == 1.0 else f" at amplitude {amp:g}"
+                        raise err(
+                            f"{key}.{what}",
+                            f"joint {j + 1} = {v:g} deg{scale} is outside "
+                            f"the joint limits [{lim[j, 0]:g}, {lim[j, 1]:g}] deg",
+                        )
+
+    amps = [1.0]
+    if defn.sensitivity is not None:
+        for sw in defn.sensitivity.sweeps:
+            if sw.parameter == "amplitude":
+                amps.extend(sw.values)
+    check_reference(defn.reference, "reference", amps)
+    for gname, g in (("kp", defn.kp), ("kv", defn.kv)):
+        if len(g) not in (1, n):
+            raise err(f"gains.{gname}", f"must be a number or a list of {n}, got {len(g)} values")
+
+    kp_v = np.broadcast_to(np.array(defn.kp), (n,))
+    kv_v = np.broadcast_to(np.array(defn.kv), (n,))
+    if any(c.shared == "sliding" for c in defn.controllers.values()) and np.any(
+        kv_v**2 < 4 * kp_v - 1e-12
+    ):
+        raise err(
+            "gains.kv",
+            "λ and A are matched to the PD only if kv² >= 4 kp (real poles); "
+            f"got kp = {list(defn.kp)}, kv = {list(defn.kv)}",
+        )
+    is_puma = defn.robot.startswith("puma")
+    for pname, p in defn.plants.items():
+        if p.friction_scale > 0 and not is_puma:
+            raise err(
+                f"plants.{pname}.friction_scale",
+                "plant friction uses the PUMA 560 data; it must be 0 for " + defn.robot,
+            )
+
+    def check_plant(name: str, key: str) -> None:
+        if name not in defn.plants:
+            raise err(key, f"unknown plant {name!r}; defined: {sorted(defn.plants)}")
+
+    names = [s.name for s in defn.scenarios]
+    if len(set(names)) != len(names):
+        raise err("scenarios", f"scenario names must be unique, got {names}")
+    for i, s in enumerate(defn.scenarios):
+        check_plant(s.plant, f"scenarios[{i}].plant")
+        if s.reference is not None:
+            check_reference(s.reference, f"scenarios[{i}].reference")
+    check_plant(defn.tuning.scenario.plant, "tuning.scenario.plant")
+    if defn.tuning.scenario.reference is not None:
+        check_reference(defn.tuning.scenario.reference, "tuning.scenario.reference")
+
+    ctrls = defn.controllers
+    if not ctrls:
+        raise err("controllers", "must define at least one controller")
+    for c in ctrls.values():
+        _check_controller(defn, c, robot, err)
+
+    def check_ctrl(name: str, key: str, ctype: str | None = None) -> None:
+        if name not in ctrls:
+            raise err(key, f"unknown controller {name!r}; defined: {sorted(ctrls)}")
+        if ctype is not None and ctrls[name].type != ctype:
+            raise err(
+                key, f"controller {name!r} must be of type {ctype!r}, is {ctrls[name].type!r}"
+            )
+
+    if not any(c.type == "idc" and not c.tune and c.equivalent_of is None for c in ctrls.values()):
+        raise err("controllers", "the comparison needs a plain IDC (type 'idc', nothing tuned)")
+    if not any(c.type == "aidlc" for c in ctrls.values()):
+        raise err("controllers", "the comparison needs a controller of type 'aidlc'")
+
+    rep = defn.report
+    check_plant(rep.figures_plant, "report.figures_plant")
+    for k in rep.figure_controllers:
+        check_ctrl(k, "report.figure_controllers")
+    if not any(
+        s.plant == rep.figures_plant and not s.disturbance for s in defn.scenarios
+    ) or not any(s.plant == rep.figures_plant and s.disturbance for s in defn.scenarios):
+        raise err(
+            "report.figures_plant",
+            f"needs a scenario on plant {rep.figures_plant!r} without and one with disturbance",
+        )
+
+    eff = defn.tuning.effort
+    if eff is not None:
+        check_ctrl(eff.reference, "tuning.effort.reference")
+        if defn.controllers[eff.reference].tune or defn.controllers[eff.reference].equivalent_of:
+            raise err("tuning.effort.reference", "must be a controller with nothing tuned")
+
+    if defn.base_study is not None:
+        bs = defn.base_study
+        check_ctrl(bs.controller, "base_study.controller", "aidlc")
+        from ..controllers.aidlc import BASES
+
+        for b in bs.bases:
+            if b not in BASES:
+                raise err("base_study.bases", f"must be among {list(BASES)}, got {b!r}")
+        for sname in bs.scenarios:
+            if sname not in names:
+                raise err("base_study.scenarios", f"unknown scenario {sname!r}; defined: {names}")
+        if "fuzzy" in bs.bases and not any(c.type == "fidlc" for c in ctrls.values()):
+            raise err("base_study.bases", "base 'fuzzy' uses the FIDLC estimator: define a fidlc")
+
+    if defn.sensitivity is not None:
+        for k in defn.sensitivity.controllers:
+            check_ctrl(k, "sensitivity.controllers")
+        for i, sw in enumerate(defn.sensitivity.sweeps):
+            check_plant(sw.plant, f"sensitivity.sweeps[{i}].plant")
+            if sw.parameter == "disturbance_level" and not sw.disturbance:
+                raise err(
+                    f"sensitivity.sweeps[{i}].disturbance",
+                    "a sweep of disturbance_level needs disturbance = true",
+                )
+            if sw.parameter == "friction_scale" and not is_puma and any(sw.values):
+                raise err(f"sensitivity.sweeps[{i}].values", "friction needs the PUMA 560")
+
+    if defn.drift is not None:
+        d = defn.drift
+        check_ctrl(d.controller, "drift.controller", "aidlc")
+        check_plant(d.plant, "drift.plant")
+        allowed = constructor_parameters(CONTROLLERS["aidlc"])
+        base_params = _fixed_params(ctrls[d.controller], robot)
+        for vname, over in d.variants.items():
+            for pk in over:
+                if pk not in allowed:
+                    raise err(
+                        f"drift.variants.{vname}.{pk}",
+                        f"unknown parameter of AdaptiveFuzzySlidingControl{_suggest(pk, allowed)}",
+                    )
+            _try_build(
+                ctrls[d.controller], {**base_params, **over}, robot, err, f"drift.variants.{vname}"
+            )
+    return robot
+
+
+def _fixed_params(c: ControllerSpec, robot: Manipulator) -> dict[str, Any]:
+    """Fixed params with placeholder shared gains and ranges, for a trial build."""
+    n = robot.n_joints
+    out: dict[str, Any] = {k: v for k, v in c.params.items()}
+    for k in SHARED_GAINS[c.shared]:
+        out[k] = 10.0
+    for k in AUTO_RANGE_PARAMETERS:
+        if out.get(k) == "auto":
+            out[k] = np.column_stack([-np.ones(n), np.ones(n)])
+    est = out.get("estimator_options")
+    if isinstance(est, dict):
+        est = dict(est)
+        for k in AUTO_RANGE_PARAMETERS:
+            if est.get(k) == "auto":
+                est[k] = np.column_stack([-np.ones(n), np.ones(n)])
+        est.setdefault("sets_per_input", 2)
+        out["estimator_options"] = est
+    return out
+
+
+def _try_build(
+    c: ControllerSpec,
+    params: dict[str, Any],
+    robot: Manipulator,
+    err: Callable[[str, str], ExperimentFileError],
+    key: str,
+) -> None:
+    """Build the controller once with the nominal model; a rejection names ``key``."""
+    try:
+        CONTROLLERS[c.type](robot, **params)
+    except (ArmControlError, TypeError, ValueError) as exc:
+        raise err(key, f"controller {c.type!r} rejects these values: {exc}") from None
+
+
+def _check_controller(
+    defn: ExperimentDefinition,
+    c: ControllerSpec,
+    robot: Manipulator,
+    err: Callable[[str, str], ExperimentFileError],
+) -> None:
+    key = f"controllers.{c.key}"
+    cls = CONTROLLERS[c.type]
+    allowed = constructor_parameters(cls)
+    shared = SHARED_GAINS[c.shared]
+    if c.type in ("idc", "fidlc") and c.shared == "sliding":
+        raise err(f"{key}.shared", f"type {c.type!r} takes the PD gains: use shared = 'pd'")
+    if c.type in ("smc", "aidlc") and c.shared == "pd":
+        raise err(f"{key}.shared", f"type {c.type!r} takes lam and a: use shared = 'sliding'")
+    for pk in list(c.params) + [d.name for d in c.tune]:
+        where = f"{key}.params.{pk}" if pk in c.params else f"{key}.tune.{pk}"
+        if pk not in allowed:
+            raise err(where, f"unknown parameter of {cls.__name__}{_suggest(pk, allowed)}")
+        if pk in shared:
+            raise err(where, f"{pk} is set by [gains] (shared = {c.shared!r}); remove it here")
+    tuned = [d.name for d in c.tune]
+    both = sorted(set(tuned) & set(c.params))
+    if both:
+        raise err(f"{key}.tune.{both[0]}", "is also fixed in params; keep one of the two")
+    for pk, v in c.params.items():
+        if v == "auto" and pk not in AUTO_RANGE_PARAMETERS:
+            raise err(f"{key}.params.{pk}", "only q_range and dq_range may be 'auto'")
+    est = c.params.get("estimator_options")
+    if est is not None:
+        if not isinstance(est, dict):
+            raise err(f"{key}.params.estimator_options", "must be a table")
+        eallowed = constructor_parameters(FuzzyNonlinearEstimator)
+        for ek in est:
+            if ek not in eallowed:
+                raise err(
+                    f"{key}.params.estimator_options.{ek}",
+                    f"unknown parameter of FuzzyNonlinearEstimator{_suggest(ek, eallowed)}",
+                )
+    if c.equivalent_of is not None:
+        if c.type != "idc":
+            raise err(f"{key}.equivalent_of", "only an 'idc' controller can be a PID equivalent")
+        if (
+            c.equivalent_of not in defn.controllers
+            or defn.controllers[c.equivalent_of].type != "aidlc"
+        ):
+            raise err(
+                f"{key}.equivalent_of",
+                f"must name a controller of type 'aidlc', got {c.equivalent_of!r}",
+            )
+        if c.tune or c.shared != "none" or any(k in c.params for k in ("kp", "kv", "ki")):
+            raise err(
+                f"{key}.equivalent_of",
+                "an equivalent PID takes kp, kv, ki from the adaptive "
+                "law: no tune, shared = 'none', no kp/kv/ki in params",
+            )
+    elif c.type == "idc" and c.shared != "pd" and not {"kp", "kv"} <= set(c.params):
+        raise err(f"{key}.shared", "an IDC needs kp and kv: use shared = 'pd'")
+
+    base = _fixed_params(c, robot)
+    if c.equivalent_of is not None:
+        base.update(kp=10.0, kv=10.0, ki=1.0)
+
+    def middle(d: SearchDimension) -> Any:
+        if d.choices is not None:
+            return d.choices[0]
+        assert d.low is not None and d.high is not None
+        return math.sqrt(d.low * d.high) if d.scale == "log" else 0.5 * (d.low + d.high)
+
+    mid = {d.name: middle(d) for d in c.tune}
+    _try_build(c, {**base, **mid}, robot, err, f"{key}.params")
+    for d in c.tune:
+        ends = [d.choices[0], d.choices[-1]] if d.choices is not None else [d.low, d.high]
+        for v in ends:
+            _try_build(c, {**base, **mid, d.name: v}, robot, err, f"{key}.tune.{d.name}")
+
+
+# ------------------------------------------------------------------------------------------
+# loading
+# ------------------------------------------------------------------------------------------
+
+
+def _read(path: Path) -> tuple[dict[str, Any], str]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ExperimentFileError(f"{path}: cannot read the experiment file: {exc}") from None
+    suffix = path.suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        try:
+            import yaml  # type: ignore[import-untyped]
+        except ImportError:
+            raise DependencyNotInstalled(
+                f"{path}: reading a YAML experiment needs PyYAML (pip install pyyaml); "
+                "or write the experiment in TOML"
+            ) from None
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ExperimentFileError(f"{path}: not valid YAML: {exc}") from None
+        if not isinstance(data, dict):
+            raise ExperimentFileError(f"{path}: the top level must be a mapping")
+        return data, text
+    if suffix != ".toml":
+        raise ExperimentFileError(f"{path}: experiment files are .toml (or .yaml with PyYAML)")
+    try:
+        return tomllib.loads(text), text
+    except tomllib.TOMLDecodeError as exc:
+        raise ExperimentFileError(f"{path}: not valid TOML: {exc}") from None
+
+
+def load_experiment(path: str | Path | None = None) -> ExperimentDefinition:
+    """Read, parse and validate an experiment file (default: the shipped ``paper.toml``).
+
+    Raises
+    ------
+    ExperimentFileError
+        For an unreadable file, invalid TOML/YAML, or an unknown, missing or invalid key; the
+        message names the file and the key.
+    """
+    p = paper_experiment_path() if path is None else Path(path)
+    data, text = _read(p)
+    defn = parse_experiment(data, source=str(p), text=text)
+    validate_experiment(defn)
+    return defn

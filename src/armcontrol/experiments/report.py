@@ -1,0 +1,1508 @@
+"""The reproduction's output: figures, the paper's tables beside the measured numbers, the
+claims judged from those numbers, and a Markdown report (plus CSV and JSON for scripts).
+
+Everything the report says is computed here from the runs: a claim's verdict is a comparison of
+measured numbers (:func:`evaluate_claims`), never text written in advance.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .runner import FigureTask, Reproduction
+
+__all__ = ["PAPER", "evaluate_claims", "evaluate_findings", "render_figure", "write_report"]
+
+#: The paper's reported numbers (Section 4: text, Table 1, Table 2). No units are given.
+PAPER: dict[str, Any] = {
+    "overshoot": {"clean": {"idc": 1.0, "aidlc": 0.0}, "noise": {"idc": 10.0, "aidlc": 0.0}},
+    "rms_error": {
+        "clean": {"idc": 1.8e-3, "aidlc": 1e-4},
+        "noise": {"idc": 0.012, "aidlc": 1.3e-4},
+    },
+    "iae": {"idc": 490.1, "fidlc": 411.0, "aidlc": 202.0},
+}
+
+#: Metrics of the full per-scenario table: (name in Metrics.totals, header).
+_TABLE_METRICS = (
+    ("iae", "IAE [rad·s]"),
+    ("rms_error", "RMS e [rad]"),
+    ("overshoot", "overshoot [%]"),
+    ("rise_time", "rise [s]"),
+    ("settling_time", "settling [s]"),
+    ("steady_state_error", "e_ss [rad]"),
+    ("torque_rms", "τ RMS [N·m]"),
+    ("peak_torque", "τ peak [N·m]"),
+    ("torque_variation", "τ TV [N·m]"),
+)
+
+
+# ------------------------------------------------------------------------------------------
+# figures (drawn in a worker process)
+# ------------------------------------------------------------------------------------------
+
+
+def render_figure(task: FigureTask) -> None:
+    """Draw one figure of the report with Matplotlib's Agg canvas and save it as PNG."""
+    from matplotlib.figure import Figure
+
+    from .. import plotting
+
+    fig: Figure
+    if task.kind == "tracking":
+        fig = plotting.plot_tracking(dict(task.runs), title=task.title)
+    elif task.kind == "error":
+        fig = plotting.plot_error(dict(task.runs), title=task.title)
+    elif task.kind == "torque":
+        fig = plotting.plot_torque(dict(task.runs), title=task.title)
+    elif task.kind == "signals":
+        (result,) = task.runs.values()
+        fig = plotting.plot_signals(result, ["theta", "lyapunov"], title=task.title)
+        axes = fig.get_axes()
+        axes[0].set_ylabel("θ [N·m]")
+        axes[1].set_ylabel("V (θ* = 0)")
+    elif task.kind == "sweeps":
+        sweeps = task.data["sweeps"]
+        fig = Figure(figsize=(4.2 * len(sweeps), 3.6), constrained_layout=True)
+        grid = np.atleast_1d(fig.subplots(1, len(sweeps)))
+        for ax, sw in zip(grid, sweeps, strict=True):
+            for label, ys in sw["iae"].items():
+                ax.plot(sw["values"], ys, "o-", lw=1.2, label=label)
+            ax.set_yscale("log")
+            ax.set_xlabel(sw["parameter"])
+            ax.set_title(sw["name"])
+            ax.grid(alpha=0.3, which="both")
+        grid[0].set_ylabel("total IAE [rad·s]")
+        grid[0].legend(fontsize=8)
+        fig.suptitle(task.title)
+    elif task.kind == "drift":
+        fig = Figure(figsize=(8, 3.6), constrained_layout=True)
+        ax = fig.subplots()
+        for name, tr in task.data["traces"].items():
+            if tr:
+                ax.plot(tr["t"], tr["theta_max_abs"], lw=1.0, label=name)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("max |θ| [N·m]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.suptitle(task.title)
+    else:
+        raise ValueError(f"unknown figure kind {task.kind!r}")
+    fig.savefig(task.path, dpi=task.dpi)
+
+
+# ------------------------------------------------------------------------------------------
+# numbers
+# ------------------------------------------------------------------------------------------
+
+
+def _num(x: Any) -> float:
+    return float("nan") if x is None else float(x)
+
+
+def _fmt(x: Any, digits: int = 3) -> str:
+    v = _num(x)
+    if not math.isfinite(v):
+        return "n/a"
+    return f"{v:.{digits}g}"
+
+
+def _span(values: Any, digits: int = 3) -> str:
+    """ "a" if all values print alike, else "a–b" (min to max)."""
+    arr = np.asarray(values, dtype=float)
+    lo, hi = _fmt(float(np.min(arr)), digits), _fmt(float(np.max(arr)), digits)
+    return lo if lo == hi else f"{lo}–{hi}"
+
+
+def _pct(x: Any) -> str:
+    v = _num(x)
+    return "n/a" if not math.isfinite(v) else f"{v:.2f} %"
+
+
+def _ratio(a: Any, b: Any) -> float:
+    x, y = _num(a), _num(b)
+    return x / y if math.isfinite(x) and math.isfinite(y) and y != 0 else float("nan")
+
+
+def roles(definition: Any) -> dict[str, str]:
+    """Which controller key plays which part in the paper's comparison."""
+    out: dict[str, str] = {}
+    for key, c in definition.controllers.items():
+        if c.type == "idc" and c.equivalent_of is not None:
+            out.setdefault("idc_pid_equivalent", key)
+        elif c.type == "idc" and (c.tune or "ki" in c.params):
+            out.setdefault("idc_pid", key)
+        elif c.type == "idc":
+            out.setdefault("idc", key)
+        else:
+            out.setdefault(c.type, key)
+    return out
+
+
+def _get(main: Mapping[str, Any], scen: str, ctrl: str | None, metric: str) -> float:
+    if ctrl is None:
+        return float("nan")
+    run = main.get(scen, {}).get(ctrl)
+    if run is None or not run.get("completed", False):
+        return float("nan")
+    return _num(run.get("total", {}).get(metric))
+
+
+def _claim(
+    cid: str, text: str, paper: str, measured: Mapping[str, float], holds: bool, group: str
+) -> dict[str, Any]:
+    determined = all(math.isfinite(v) for v in measured.values())
+    return {
+        "id": cid,
+        "group": group,
+        "text": text,
+        "paper": paper,
+        "measured": {k: (v if math.isfinite(v) else None) for k, v in measured.items()},
+        "determined": determined,
+        "holds": bool(holds) and determined,
+    }
+
+
+def evaluate_claims(
+    main: Mapping[str, Any],
+    role: Mapping[str, str],
+    pairs: Sequence[tuple[str, str, str]],
+    settings: Mapping[str, float],
+) -> list[dict[str, Any]]:
+    """The paper's claims judged from the measured totals.
+
+    Parameters
+    ----------
+    main : scenario -> controller key -> {"completed", "total": {metric: value}}
+    role : part ("idc", "fidlc", "aidlc", ...) -> controller key
+    pairs : (plant, scenario without noise, scenario with noise) for each plant
+    settings : ``ratio_factor``, ``rise_time_tolerance``, ``zero_overshoot``
+
+    Returns
+    -------
+    list of dict
+        ``id`` (``<claim>@<plant>``), text, the paper's figure, the measured numbers, and
+        ``holds`` (False also when a number is undefined; then ``determined`` is False).
+    """
+    f = settings["ratio_factor"]
+    tol = settings["rise_time_tolerance"]
+    z = settings["zero_overshoot"]
+    idc, fid, ada = role.get("idc"), role.get("fidlc"), role.get("aidlc")
+    p = PAPER
+    out: list[dict[str, Any]] = []
+    for plant, c, n in pairs:
+
+        def g(s: str, k: str | None, m: str) -> float:
+            return _get(main, s, k, m)
+
+        oi_c, oa_c = g(c, idc, "overshoot"), g(c, ada, "overshoot")
+        oi_n, oa_n = g(n, idc, "overshoot"), g(n, ada, "overshoot")
+        out.append(
+            _claim(
+                f"overshoot_clean@{plant}",
+                "Without disturbance IDC overshoots more than AIDLC",
+                "1 % vs 0 %",
+                {"idc": oi_c, "aidlc": oa_c},
+                oi_c > oa_c,
+                plant,
+            )
+        )
+        out.append(
+            _claim(
+                f"overshoot_noise@{plant}",
+                "With disturbance IDC overshoots more than AIDLC",
+                "10 % vs 0 %",
+                {"idc": oi_n, "aidlc": oa_n},
+                oi_n > oa_n,
+                plant,
+            )
+        )
+        out.append(
+            _claim(
+                f"aidlc_no_overshoot@{plant}",
+                f"AIDLC has no overshoot (<= {z:g} %), without and with disturbance",
+                "0 %, 0 %",
+                {"clean": oa_c, "noise": oa_n},
+                oa_c <= z and oa_n <= z,
+                plant,
+            )
+        )
+        out.append(
+            _claim(
+                f"idc_overshoot_grows@{plant}",
+                "The disturbance raises IDC's overshoot",
+                "1 % -> 10 %",
+                {"clean": oi_c, "noise": oi_n},
+                oi_n > oi_c,
+                plant,
+            )
+        )
+        ri, ra = g(c, idc, "rise_time"), g(c, ada, "rise_time")
+        out.append(
+            _claim(
+                f"same_rise_time@{plant}",
+                f"IDC and AIDLC have about the same rise time (within {tol:.0%}), "
+                "without disturbance",
+                "about the same",
+                {"idc": ri, "aidlc": ra},
+                abs(ra - ri) <= tol * ri,
+                plant,
+            )
+        )
+        for cond, s in (("clean", c), ("noise", n)):
+            words = "without" if cond == "clean" else "with"
+            ei, ea = g(s, idc, "rms_error"), g(s, ada, "rms_error")
+            pi, pa = p["rms_error"][cond]["idc"], p["rms_error"][cond]["aidlc"]
+            out.append(
+                _claim(
+                    f"rms_{cond}@{plant}",
+                    f"AIDLC's RMS error is lower than IDC's {words} disturbance",
+                    f"{pa:g} vs {pi:g}",
+                    {"idc": ei, "aidlc": ea},
+                    ea < ei,
+                    plant,
+                )
+            )
+            r, pr = _ratio(ea, ei), pa / pi
+            out.append(
+                _claim(
+                    f"rms_ratio_{cond}@{plant}",
+                    f"AIDLC/IDC RMS error ratio {words} disturbance matches the paper's "
+                    f"(within a factor {f:g})",
+                    f"{pr:.3g}",
+                    {"ratio": r},
+                    pr / f <= r <= pr * f,
+                    plant,
+                )
+            )
+        ei_c, ea_c = g(c, idc, "rms_error"), g(c, ada, "rms_error")
+        ei_n, ea_n = g(n, idc, "rms_error"), g(n, ada, "rms_error")
+        gi, ga = _ratio(ei_n, ei_c), _ratio(ea_n, ea_c)
+        out.append(
+            _claim(
+                f"noise_hurts_idc_more@{plant}",
+                "The disturbance raises IDC's RMS error by a larger factor than AIDLC's",
+                "x6.7 vs x1.3",
+                {"idc": gi, "aidlc": ga},
+                gi > ga,
+                plant,
+            )
+        )
+        for cond, s in (("clean", c), ("noise", n)):
+            words = "without" if cond == "clean" else "with"
+            ii, iff, ia = g(s, idc, "iae"), g(s, fid, "iae"), g(s, ada, "iae")
+            out.append(
+                _claim(
+                    f"iae_order_{cond}@{plant}",
+                    f"IAE ordering AIDLC < FIDLC < IDC ({words} disturbance)",
+                    "202 < 411 < 490.1",
+                    {"aidlc": ia, "fidlc": iff, "idc": ii},
+                    ia < iff < ii,
+                    plant,
+                )
+            )
+            for who, paper_r in (
+                ("aidlc", p["iae"]["aidlc"] / p["iae"]["idc"]),
+                ("fidlc", p["iae"]["fidlc"] / p["iae"]["idc"]),
+            ):
+                r = _ratio(ia if who == "aidlc" else iff, ii)
+                out.append(
+                    _claim(
+                        f"iae_ratio_{who}_{cond}@{plant}",
+                        f"{who.upper()}/IDC IAE ratio {words} disturbance matches the paper's "
+                        f"(within a factor {f:g})",
+                        f"{paper_r:.2f}",
+                        {"ratio": r},
+                        paper_r / f <= r <= paper_r * f,
+                        plant,
+                    )
+                )
+    return out
+
+
+def evaluate_findings(
+    main: Mapping[str, Any],
+    role: Mapping[str, str],
+    scenarios: Sequence[str],
+    settings: Mapping[str, float],
+) -> list[dict[str, Any]]:
+    """Where the adaptive controller's advantage comes from: AIDLC against its linear PID
+    equivalent, the tuned IDC-PID and SMC, per scenario ("beats" = IAE at most 1 − advantage
+    times the other's)."""
+    adv = settings["advantage"]
+    ada = role.get("aidlc")
+    out = []
+    for s in scenarios:
+        ia = _get(main, s, ada, "iae")
+        for other, text in (
+            ("idc", "IDC"),
+            ("idc_pid_equivalent", "its PID equivalent"),
+            ("idc_pid", "the tuned IDC-PID"),
+            ("smc", "SMC"),
+            ("fidlc", "FIDLC"),
+        ):
+            if other not in role:
+                continue
+            io = _get(main, s, role[other], "iae")
+            out.append(
+                _claim(
+                    f"aidlc_beats_{other}@{s}",
+                    f"AIDLC beats {text} (IAE at least {adv:.0%} lower)",
+                    "-",
+                    {"aidlc": ia, other: io},
+                    ia <= (1 - adv) * io,
+                    s,
+                )
+            )
+    return out
+
+
+#: N̂_base choices from least to most computation per call (for the base-study tie rule).
+BASE_COST_ORDER = ("none", "gravity", "model", "fuzzy")
+
+
+def choose_base(rows: Sequence[Mapping[str, Any]], tie: float, default: str) -> dict[str, Any]:
+    """The base-study criterion: lowest summed IAE; bases within ``tie`` of it are equal and
+    the one that computes least (:data:`BASE_COST_ORDER`) of those is chosen."""
+    finite = [r for r in rows if r["iae_sum"] is not None]
+    if not finite:
+        return {
+            "lowest": None,
+            "tied": [],
+            "chosen": None,
+            "default_meets_criterion": False,
+            "criterion": "no base completed",
+        }
+    lowest = min(finite, key=lambda r: r["iae_sum"])
+    tied = [r["base"] for r in finite if r["iae_sum"] <= (1 + tie) * lowest["iae_sum"]]
+    chosen = min(tied, key=lambda b: BASE_COST_ORDER.index(b) if b in BASE_COST_ORDER else 99)
+    return {
+        "lowest": lowest["base"],
+        "tied": tied,
+        "chosen": chosen,
+        "default_meets_criterion": chosen == default,
+        "criterion": (
+            f"lowest total IAE summed over the scenarios; bases within {tie:.0%} of "
+            "it count as equal, and of those the one that computes least wins "
+            f"({' < '.join(BASE_COST_ORDER)})"
+        ),
+    }
+
+
+def _ordering(values: Mapping[str, float]) -> str:
+    """Labels from best (lowest) to worst; failed runs last."""
+    items = sorted(values.items(), key=lambda kv: (not math.isfinite(kv[1]), kv[1]))
+    return " < ".join(k for k, _ in items)
+
+
+# ------------------------------------------------------------------------------------------
+# collecting the numbers
+# ------------------------------------------------------------------------------------------
+
+
+def _run_total(o: Any, metric: str) -> float:
+    """A total metric of one run (nan if it failed or the metric is undefined)."""
+    if not o.completed:
+        return float("nan")
+    return _num((o.metrics or {}).get("total", {}).get(metric))
+
+
+def _run_entry(o: Any) -> dict[str, Any]:
+    m = o.metrics or {}
+    return {
+        "label": o.label,
+        "completed": o.completed,
+        "message": o.message,
+        "total": m.get("total", {}),
+        "per_joint": m.get("per_joint", {}),
+        "controller_time_mean": m.get("controller_time", {}).get("mean"),
+        "info": o.info,
+        "wall_time": o.wall_time,
+    }
+
+
+def collect(repro: Reproduction) -> dict[str, Any]:
+    """Every number of the reproduction as JSON-ready data (what ``results.json`` holds)."""
+    defn = repro.definition
+    role = roles(defn)
+    label = {k: c.label for k, c in defn.controllers.items()}
+    main: dict[str, dict[str, Any]] = {}
+    for key, o in repro.runs.items():
+        if key.startswith("main/"):
+            _, s, c = key.split("/")
+            main.setdefault(s, {})[c] = _run_entry(o)
+    main = {s.name: main.get(s.name, {}) for s in defn.scenarios}
+    pairs = []
+    for plant in defn.plants:
+        clean = next(
+            (s.name for s in defn.scenarios if s.plant == plant and not s.disturbance), None
+        )
+        noisy = next((s.name for s in defn.scenarios if s.plant == plant and s.disturbance), None)
+        if clean and noisy:
+            pairs.append((plant, clean, noisy))
+    cs = defn.claims
+    settings = {
+        "ratio_factor": cs.ratio_factor,
+        "rise_time_tolerance": cs.rise_time_tolerance,
+        "zero_overshoot": cs.zero_overshoot,
+        "advantage": cs.advantage,
+    }
+    claims = evaluate_claims(main, role, pairs, settings)
+    findings = evaluate_findings(main, role, [s.name for s in defn.scenarios], settings)
+
+    tuning = {}
+    for key, tr in repro.tuning.items():
+        spec = defn.controllers[key]
+        tuning[key] = {
+            "label": spec.label,
+            "budget": len(tr.evaluations),
+            "best_index": tr.best,
+            "best_params": tr.best_params,
+            "best_objective": tr.best_objective,
+            "at_edge": tr.at_edge(spec),
+            "limits": dict(tr.limits),
+            "feasible_found": tr.feasible_found,
+            "feasible": sum(e.feasible for e in tr.evaluations),
+            "failed": sum(not e.completed for e in tr.evaluations),
+            "space": [
+                {
+                    "name": d.name,
+                    "low": d.low,
+                    "high": d.high,
+                    "scale": d.scale,
+                    "choices": list(d.choices) if d.choices else None,
+                    "times_inertia": d.times_inertia,
+                }
+                for d in spec.tune
+            ],
+            "evaluations": [
+                {
+                    "index": e.index,
+                    "params": dict(e.params),
+                    "objective": e.objective if math.isfinite(e.objective) else None,
+                    "completed": e.completed,
+                    "feasible": e.feasible,
+                    "peak_torque": e.peak_torque,
+                    "torque_variation": e.torque_variation,
+                    "message": e.message,
+                }
+                for e in tr.evaluations
+            ],
+        }
+
+    base_study = _base_study(repro)
+    sensitivity = _sensitivity(repro, label)
+    drift = _drift(repro)
+    growing = _growing_gain(repro)
+
+    return {
+        "growing_gain": growing,
+        "experiment": {
+            "name": defn.name,
+            "description": defn.description,
+            "source": defn.source,
+            "robot": defn.robot,
+            "seed": defn.seed,
+            "sample_time": defn.sample_time,
+            "substeps": defn.substeps,
+            "duration": defn.duration,
+        },
+        "duration_scale": repro.duration_scale,
+        "jobs": repro.jobs,
+        "runtime_s": repro.runtime,
+        "claim_settings": settings,
+        "roles": role,
+        "controllers": {
+            k: {"label": c.label, "type": c.type, "params": repro.params.get(k)}
+            for k, c in defn.controllers.items()
+        },
+        "design": repro.design.as_dict(),
+        "equivalent_pid": {k: v.as_dict() for k, v in repro.equivalents.items()},
+        "noise_std": repro.noise_std,
+        "tuning": tuning,
+        "main": main,
+        "pairs": [list(p) for p in pairs],
+        "claims": claims,
+        "findings": findings,
+        "base_study": base_study,
+        "sensitivity": sensitivity,
+        "drift": drift,
+        "figures": {k: p.name for k, p in repro.figures.items()},
+        "assumptions": assumptions(repro),
+    }
+
+
+def _base_study(repro: Reproduction) -> dict[str, Any] | None:
+    """AIDLC with every N̂_base on the base-study scenarios, and the criterion's choice."""
+    import inspect
+
+    from ..controllers import AdaptiveFuzzySlidingControl
+
+    defn = repro.definition
+    if defn.base_study is None:
+        return None
+    bs = defn.base_study
+    fallback = inspect.signature(AdaptiveFuzzySlidingControl.__init__).parameters["base"].default
+    default = defn.controllers[bs.controller].params.get("base", fallback)
+    rows: list[dict[str, Any]] = []
+    for base in bs.bases:
+        per: dict[str, float] = {}
+        times = []
+        for s in bs.scenarios:
+            o = repro.runs[f"main/{s}/{bs.controller}" if base == default else f"base/{s}/{base}"]
+            per[s] = _run_total(o, "iae")
+            times.append(_num((o.metrics or {}).get("controller_time", {}).get("mean")))
+        total = float(sum(per.values()))
+        rows.append(
+            {
+                "base": base,
+                "iae": per,
+                "iae_sum": total if math.isfinite(total) else None,
+                "controller_time_mean": float(np.nanmean(times)) if times else None,
+            }
+        )
+    return {
+        "controller": bs.controller,
+        "scenarios": list(bs.scenarios),
+        "default": default,
+        "tie": bs.tie,
+        "rows": rows,
+        **choose_base(rows, bs.tie, default),
+    }
+
+
+def _sensitivity(repro: Reproduction, label: Mapping[str, str]) -> dict[str, Any] | None:
+    """Total IAE of every sweep value and controller, and the ordering at each value."""
+    sens = repro.definition.sensitivity
+    if sens is None:
+        return None
+    sweeps = []
+    for sw in sens.sweeps:
+        rows: list[dict[str, Any]] = []
+        for i, v in enumerate(sw.values):
+            iae = {
+                k: _run_total(repro.runs[f"sweep/{sw.name}/{i}/{k}"], "iae")
+                for k in sens.controllers
+            }
+            rows.append(
+                {
+                    "value": v,
+                    "iae": {k: (x if math.isfinite(x) else None) for k, x in iae.items()},
+                    "ordering": _ordering({label[k]: x for k, x in iae.items()}),
+                }
+            )
+        sweeps.append(
+            {
+                "name": sw.name,
+                "parameter": sw.parameter,
+                "plant": sw.plant,
+                "disturbance": sw.disturbance,
+                "rows": rows,
+            }
+        )
+    return {
+        "controllers": list(sens.controllers),
+        "duration": sens.duration * repro.duration_scale,
+        "sweeps": sweeps,
+    }
+
+
+def _drift(repro: Reproduction) -> dict[str, Any] | None:
+    """The long noisy runs of the adaptive law with each safeguard."""
+    dr = repro.definition.drift
+    if dr is None:
+        return None
+    rows: list[dict[str, Any]] = []
+    for vname, over in dr.variants.items():
+        o = repro.runs[f"drift/{vname}"]
+        rows.append(
+            {
+                "variant": vname,
+                "overrides": dict(over),
+                "completed": o.completed,
+                "iae": _run_total(o, "iae"),
+                "rms_error": _run_total(o, "rms_error"),
+                "rms_error_last_fifth": o.info.get("rms_error_last_fifth"),
+                "theta_max_abs": o.info.get("theta_max_abs"),
+                "theta_final_max_abs": o.info.get("theta_final_max_abs"),
+                "torque_variation": _run_total(o, "torque_variation"),
+            }
+        )
+    return {
+        "controller": dr.controller,
+        "duration": dr.duration * repro.duration_scale,
+        "plant": dr.plant,
+        "disturbance": dr.disturbance,
+        "rows": rows,
+    }
+
+
+def _growing_gain(repro: Reproduction) -> dict[str, Any]:
+    """γ d ∫S² dt of each adaptive controller at the end of the noisy figure scenario."""
+    defn = repro.definition
+    noisy = next(
+        (s.name for s in defn.scenarios if s.plant == defn.report.figures_plant and s.disturbance),
+        None,
+    )
+    out = {}
+    for key, eq in repro.equivalents.items():
+        run = repro.runs.get(f"main/{noisy}/{key}")
+        if run is not None and "integral_S2" in run.info:
+            s2 = np.array(run.info["integral_S2"])
+            out[key] = {
+                "scenario": noisy,
+                "integral_S2": s2.tolist(),
+                "gain": eq.growing_gain(s2).tolist(),
+            }
+    return out
+
+
+def assumptions(repro: Reproduction) -> list[dict[str, str]]:
+    """Every choice the paper left open, with the numbers used (printed beside the tables)."""
+    defn = repro.definition
+    d = repro.design
+    r = defn.reference
+
+    def vec(x: Iterable[float], digits: int = 3) -> str:
+        return "(" + ", ".join(_fmt(v, digits) for v in x) + ")"
+
+    plants = "; ".join(
+        f"{p.name}: masses ×{p.mass_scale:g}, inertias ×{p.inertia_scale:g}, payload "
+        f"{p.payload_mass:g} kg, friction ×{p.friction_scale:g}"
+        for p in defn.plants.values()
+    )
+    fr = ""
+    if any(p.friction_scale > 0 for p in defn.plants.values()) and defn.robot.startswith("puma"):
+        from ..models import puma560_friction
+
+        f = puma560_friction(3 if "3dof" in defn.robot else 6)
+        fr = (
+            f"published PUMA 560 link-side friction at scale 1: viscous {vec(f.viscous)} "
+            f"N·m·s/rad, Coulomb + {vec(f.coulomb_positive)} / − {vec(f.coulomb_negative)} N·m"
+        )
+    noise = "; ".join(f"{k}: std {vec(v)} N·m" for k, v in repro.noise_std.items())
+    out = [
+        (
+            "units",
+            "rad, rad/s, N·m; e = q_d − q; IAE and ITAE in rad·s summed over the joints; "
+            "RMS error over all joints and samples; overshoot and rise time: the largest "
+            "over the joints. The paper states no units, so only ratios compare.",
+        ),
+        (
+            "robot",
+            f"{defn.robot}: link-only dynamics (no rotor inertia); the controllers' model "
+            "is the nominal robot",
+        ),
+        (
+            "trajectory",
+            f"ramp from {vec(r.start_deg)} to {vec(r.goal_deg)} deg over "
+            f"{r.move_time:g} s from t = {r.t_start:g} s, then hold; "
+            + (
+                "q̈_d = 0 at the corners (Simulink ramp)"
+                if r.blend == 0
+                else f"parabolic corner blends of {r.blend:g} s"
+            ),
+        ),
+        (
+            "horizon",
+            f"{defn.duration * repro.duration_scale:g} s"
+            + (
+                ""
+                if repro.duration_scale == 1
+                else f" (duration_scale {repro.duration_scale:g}: a quick check, not the "
+                "reproduction's numbers)"
+            ),
+        ),
+        (
+            "sampling",
+            f"digital control at T_s = {defn.sample_time * 1e3:g} ms with zero-order "
+            f"hold, RK4 with {defn.substeps} step(s) per sample",
+        ),
+        ("plants", plants),
+        (
+            "disturbance",
+            f"band-limited Gaussian torque noise at the plant input, std = "
+            f"{defn.disturbance.level:.0%} of the RMS nominal torque along the "
+            f"trajectory, held {defn.disturbance.correlation_time * 1e3:g} ms; seed "
+            f"{defn.seed}; {noise}",
+        ),
+        (
+            "shared gains",
+            f"kp = {vec(d.kp)} 1/s², kv = {vec(d.kv)} 1/s (IDC, IDC-PID, FIDLC); "
+            f"λ = {vec(d.lam)} 1/s, a = {vec(d.a)} N·m·s/rad (SMC, AIDLC) matched "
+            f"with M̂_jj = {vec(d.inertia)} kg·m² (mean along the trajectory)",
+        ),
+        (
+            "tuning",
+            f"Latin-hypercube random search, {defn.tuning.evaluations} evaluations per "
+            f"controller, minimising total {defn.tuning.objective.upper()} on the tuning "
+            f"scenario (plant {defn.tuning.scenario.plant}, "
+            f"{'with' if defn.tuning.scenario.disturbance else 'without'} noise, seed "
+            f"{defn.tuning.scenario.seed}, its own trajectory)",
+        ),
+    ]
+    if fr:
+        out.insert(6, ("friction", fr))
+    for key, p in repro.params.items():
+        c = defn.controllers[key]
+        if c.type == "fidlc":
+            out.append(
+                (
+                    "FIDLC rules",
+                    f"{p.get('sets_per_input')} sets per input over "
+                    f"q ∈ {_ranges(p.get('q_range'))} rad, q̇ ∈ {_ranges(p.get('dq_range'))} "
+                    "rad/s (the trajectory's working range plus margin), consequents from "
+                    "the nominal model",
+                )
+            )
+        if c.type == "aidlc":
+            out.append(
+                (
+                    "AIDLC",
+                    f"N̂_base = {p.get('base')}, {p.get('n_sets', 7)} sets on S_j, "
+                    "θ(0) = 0, plain adaptation law (no projection, σ or dead zone) in the "
+                    "test scenarios",
+                )
+            )
+    return [{"name": k, "value": v} for k, v in out]
+
+
+def _ranges(r: Any) -> str:
+    if not isinstance(r, list):
+        return str(r)
+    return "[" + ", ".join(f"[{a:.2f}, {b:.2f}]" for a, b in r) + "]"
+
+
+# ------------------------------------------------------------------------------------------
+# tables
+# ------------------------------------------------------------------------------------------
+
+
+def _md_table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"]
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def tables(res: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """Table 1 (RMS), Table 2 (IAE), Table 3 (overshoot, rise time): header + rows each."""
+    main, role = res["main"], res["roles"]
+    label = {k: v["label"] for k, v in res["controllers"].items()}
+    others = [role[r] for r in ("smc", "idc_pid", "idc_pid_equivalent") if r in role]
+    idc, fid, ada = role.get("idc"), role.get("fidlc"), role.get("aidlc")
+
+    def g(s: str, k: str | None, m: str) -> float:
+        return _get(main, s, k, m)
+
+    t1_header = [
+        "condition",
+        "plant",
+        "paper IDC",
+        "paper AIDLC",
+        "paper AIDLC/IDC",
+        "IDC",
+        "AIDLC",
+        "AIDLC/IDC",
+        *([label[fid]] if fid else []),
+        *[label[k] for k in others],
+    ]
+    t1 = []
+    for cond, words in (("clean", "without noise"), ("noise", "with noise")):
+        for plant, c, n in res["pairs"]:
+            s = c if cond == "clean" else n
+            pi, pa = PAPER["rms_error"][cond]["idc"], PAPER["rms_error"][cond]["aidlc"]
+            ei, ea = g(s, idc, "rms_error"), g(s, ada, "rms_error")
+            t1.append(
+                [
+                    words,
+                    plant,
+                    _fmt(pi),
+                    _fmt(pa),
+                    _fmt(pa / pi),
+                    _fmt(ei),
+                    _fmt(ea),
+                    _fmt(_ratio(ea, ei)),
+                    *([_fmt(g(s, fid, "rms_error"))] if fid else []),
+                    *[_fmt(g(s, k, "rms_error")) for k in others],
+                ]
+            )
+    t2_header = [
+        "scenario",
+        "IDC",
+        "FIDLC",
+        "AIDLC",
+        "FIDLC/IDC",
+        "AIDLC/IDC",
+        *[label[k] for k in others],
+    ]
+    pi = PAPER["iae"]
+    t2 = [
+        [
+            "paper (Table 2)",
+            _fmt(pi["idc"], 4),
+            _fmt(pi["fidlc"]),
+            _fmt(pi["aidlc"]),
+            _fmt(pi["fidlc"] / pi["idc"], 2),
+            _fmt(pi["aidlc"] / pi["idc"], 2),
+            *["–" for _ in others],
+        ]
+    ]
+    for s in main:
+        ii, iff, ia = g(s, idc, "iae"), g(s, fid, "iae"), g(s, ada, "iae")
+        t2.append(
+            [
+                s,
+                _fmt(ii),
+                _fmt(iff),
+                _fmt(ia),
+                _fmt(_ratio(iff, ii), 2),
+                _fmt(_ratio(ia, ii), 2),
+                *[_fmt(g(s, k, "iae")) for k in others],
+            ]
+        )
+    t3_header = [
+        "scenario",
+        "overshoot IDC",
+        "overshoot AIDLC",
+        "rise time IDC [s]",
+        "rise time AIDLC [s]",
+        *[f"overshoot {label[k]}" for k in ([fid] if fid else []) + others],
+    ]
+    t3 = [
+        [
+            "paper, no disturbance",
+            "1 %",
+            "0 %",
+            "about the same",
+            "about the same",
+            *["–" for _ in ([fid] if fid else []) + others],
+        ],
+        [
+            "paper, with disturbance",
+            "10 %",
+            "0 %",
+            "–",
+            "–",
+            *["–" for _ in ([fid] if fid else []) + others],
+        ],
+    ]
+    for s in main:
+        t3.append(
+            [
+                s,
+                _pct(g(s, idc, "overshoot")),
+                _pct(g(s, ada, "overshoot")),
+                _fmt(g(s, idc, "rise_time")),
+                _fmt(g(s, ada, "rise_time")),
+                *[_pct(g(s, k, "overshoot")) for k in ([fid] if fid else []) + others],
+            ]
+        )
+    return {
+        "table1_rms": {"header": t1_header, "rows": t1},
+        "table2_iae": {"header": t2_header, "rows": t2},
+        "table3_overshoot_rise": {"header": t3_header, "rows": t3},
+    }
+
+
+def _write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        for r in rows:
+            w.writerow(["" if v is None else v for v in r])
+
+
+def _json_safe(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(float(x)) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.ndarray):
+        return _json_safe(x.tolist())
+    return x
+
+
+# ------------------------------------------------------------------------------------------
+# the Markdown report
+# ------------------------------------------------------------------------------------------
+
+
+def _verdict(c: Mapping[str, Any]) -> str:
+    if not c["determined"]:
+        return "**undecided** (a number is undefined)"
+    return "**holds**" if c["holds"] else "**does not hold**"
+
+
+def _measured(m: Mapping[str, Any]) -> str:
+    return ", ".join(f"{k} {_fmt(v)}" for k, v in m.items())
+
+
+def _advantage_text(res: Mapping[str, Any]) -> list[str]:
+    """Where AIDLC's advantage over IDC comes from, per scenario, from the numbers."""
+    main, role = res["main"], res["roles"]
+    adv = res["claim_settings"]["advantage"]
+    if not {"idc", "aidlc", "idc_pid_equivalent"} <= set(role):
+        return []
+    lines = []
+    eq = res["equivalent_pid"].get(role["aidlc"])
+    if eq is not None:
+        kp = np.asarray(res["design"]["kp"], dtype=float)
+        kp_ratio = np.asarray(eq["kp"]) / kp
+        text = (
+            f"- The adaptation gain acts as stiffness and integral action: Kp_eq = "
+            f"{_span(kp_ratio, 2)}× the shared kp, Ki_eq = {_span(eq['ki'])} 1/s³"
+        )
+        pid = res["roles"].get("idc_pid")
+        ki = (res["controllers"][pid]["params"] or {}).get("ki") if pid else None
+        if ki is not None:
+            text += (
+                f", against the tuned IDC-PID's ki = {_span(np.atleast_1d(ki))} 1/s³ on the "
+                "shared kp"
+            )
+        grow = res.get("growing_gain", {}).get(role["aidlc"])
+        if grow:
+            ratio = np.asarray(grow["gain"]) / np.asarray(eq["a"])
+            text += (
+                f"; the second-order gain γd∫S² reaches {_span(ratio, 2)}× a_j by the end of "
+                f"{grow['scenario']}"
+            )
+        lines.append(text + ".")
+    for s in main:
+        ii = _get(main, s, role["idc"], "iae")
+        ia = _get(main, s, role["aidlc"], "iae")
+        ie = _get(main, s, role["idc_pid_equivalent"], "iae")
+        r_ai, r_ae = _ratio(ia, ii), _ratio(ia, ie)
+        if not (math.isfinite(r_ai) and math.isfinite(r_ae)):
+            lines.append(f"- **{s}**: undecided (a number is undefined).")
+            continue
+        if r_ai > 1 - adv:
+            what = "AIDLC has no clear advantage over IDC here"
+        elif abs(r_ae - 1) <= adv:
+            what = (
+                "its advantage over IDC is what its linear PID equivalent also gives: the "
+                "integral action of the adaptive law near S = 0"
+            )
+        elif r_ae < 1:
+            what = (
+                "it beats its linear PID equivalent too: beyond the PID action, the law's "
+                "nonlinear part (the growing gain on S, the sets away from S = 0) adds to it"
+            )
+        else:
+            what = (
+                "its linear PID equivalent does even better: the advantage is the integral "
+                "action, and the adaptive law's nonlinearity costs some of it"
+            )
+        lines.append(
+            f"- **{s}**: IAE AIDLC/IDC = {_fmt(r_ai, 2)}, AIDLC/PID-equivalent = "
+            f"{_fmt(r_ae, 2)}: {what}."
+        )
+    return lines
+
+
+def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> str:
+    """The report as Markdown (figures linked relatively)."""
+    exp = res["experiment"]
+    label = {k: v["label"] for k, v in res["controllers"].items()}
+    figs = res["figures"]
+    L: list[str] = []
+    add = L.append
+
+    def fig(key: str, caption: str) -> None:
+        if key in figs:
+            add(f"![{caption}]({figs[key]})\n")
+            add(f"*{caption}*\n")
+
+    add(f"# Reproduction of Piltan et al. (2011), Section 4 — `{exp['name']}`\n")
+    add(f"{exp['description']}\n")
+    add(
+        f"Experiment file: `{Path(exp['source']).name}` (copied to `experiment.toml` here). "
+        f"Runtime {res['runtime_s']:.1f} s with {res['jobs']} worker(s).\n"
+    )
+    if res["duration_scale"] != 1:
+        add(
+            f"> **Quick check:** every horizon was scaled by {res['duration_scale']:g}. The numbers "
+            "below are not the reproduction's; run with `--duration-scale 1`.\n"
+        )
+
+    claims = res["claims"]
+    add("## Summary: which of the paper's claims hold\n")
+    for plant in dict.fromkeys(c["group"] for c in claims):
+        cs = [c for c in claims if c["group"] == plant]
+        ok = [c for c in cs if c["holds"]]
+        add(
+            f"- **{plant} plant**: {len(ok)} of {len(cs)} claims hold"
+            + (": " + "; ".join(c["text"] for c in ok) if ok else "")
+            + "."
+        )
+    add("")
+    add(
+        "Every verdict is a comparison of the measured numbers below (tolerances in "
+        f"`[claims]`: ratios within a factor {res['claim_settings']['ratio_factor']:g}, rise "
+        f'times within {res["claim_settings"]["rise_time_tolerance"]:.0%}, "0 %" overshoot '
+        f"= at most {res['claim_settings']['zero_overshoot']:g} %). The paper gives no units, "
+        "trajectory, gains or uncertainty, so its absolute numbers cannot be matched; its "
+        "orderings and ratios can.\n"
+    )
+
+    add("## Assumptions\n")
+    add("The paper leaves these open; each is a key of the experiment file.\n")
+    for a in res["assumptions"]:
+        add(f"- **{a['name']}**: {a['value']}")
+    add("")
+
+    add("## Table 1 — RMS error [rad]\n")
+    t = tabs["table1_rms"]
+    add(_md_table(t["header"], t["rows"]) + "\n")
+    add("## Table 2 — IAE [rad·s, summed over the 3 joints]\n")
+    t = tabs["table2_iae"]
+    add(_md_table(t["header"], t["rows"]) + "\n")
+    add("## Overshoot and rise time (text of Section 4)\n")
+    add(
+        "Overshoot: the largest over the joints, % of the move; rise time 10–90 % of the move, "
+        "the largest over the joints.\n"
+    )
+    t = tabs["table3_overshoot_rise"]
+    add(_md_table(t["header"], t["rows"]) + "\n")
+
+    add("## Figures\n")
+    fig("fig6_tracking", "Fig. 6 — tracking of joints 1–3 without disturbance")
+    fig("fig7_tracking_disturbance", "Fig. 7 — tracking with disturbance")
+    fig("fig8_error_disturbance", "Fig. 8 — tracking error with disturbance")
+    fig("torque_disturbance", "Joint torque with disturbance")
+    for k in figs:
+        if k.endswith("_theta_lyapunov"):
+            fig(
+                k,
+                f"{label.get(k.rsplit('_theta', 1)[0], 'AIDLC')}: adapted θ(t) (all joints and "
+                "sets) and V(t) = ½SᵀM̂S + Σ|θ_j|²/(2γ_j), logged about θ* = 0, so its θ part "
+                "measures parameter growth",
+            )
+    fig("error_pid_comparison", "AIDLC against IDC, the tuned IDC-PID and its PID equivalent")
+
+    add("## The paper's claims, judged\n")
+    for plant in dict.fromkeys(c["group"] for c in claims):
+        add(f"### {plant} plant\n")
+        add(
+            _md_table(
+                ["id", "claim", "paper", "measured", "verdict"],
+                [
+                    [f"`{c['id']}`", c["text"], c["paper"], _measured(c["measured"]), _verdict(c)]
+                    for c in claims
+                    if c["group"] == plant
+                ],
+            )
+            + "\n"
+        )
+
+    add("## Where the adaptive controller's advantage comes from\n")
+    add(
+        "Near S = 0 the adaptive law is a PID (docs/reproduction.md): with "
+        "c_j = Σ_i ζ_ji(0)², K_j ≈ γ_j c_j ∫S_j dt, so per joint in acceleration units "
+        "Kp_eq = (a_j λ_j + γ_j c_j)/M̂_jj, Kv_eq = λ_j + a_j/M̂_jj, Ki_eq = γ_j c_j λ_j/M̂_jj. "
+        "The comparison runs an IDC-PID with exactly these gains.\n"
+    )
+    pid_key = res["roles"].get("idc_pid")
+    pid_ki = (res["controllers"][pid_key]["params"] or {}).get("ki") if pid_key else None
+    for key, eq in res["equivalent_pid"].items():
+        grow = res.get("growing_gain", {}).get(key, {})
+        gscen, gval = grow.get("scenario"), grow.get("gain")
+        rows = []
+        for j in range(len(eq["kp"])):
+            rows.append(
+                [
+                    j + 1,
+                    _fmt(eq["inertia"][j]),
+                    _fmt(eq["lam"][j]),
+                    _fmt(eq["a"][j]),
+                    _fmt(eq["gamma"][j]),
+                    _fmt(eq["c"][j]),
+                    _fmt(eq["d"][j]),
+                    _fmt(eq["kp"][j]),
+                    _fmt(eq["kv"][j]),
+                    _fmt(eq["ki"][j]),
+                    _fmt(res["design"]["kp"][j]),
+                    _fmt(res["design"]["kv"][j]),
+                    _fmt(_index(pid_ki, j)),
+                    _fmt(None if gval is None else gval[j]),
+                ]
+            )
+        add(
+            f"Equivalent PID of {label[key]} (γ, a in N·m units; Kp, Kv, Ki in acceleration "
+            "units, comparable with IDC's):\n"
+        )
+        add(
+            _md_table(
+                [
+                    "joint",
+                    "M̂_jj [kg·m²]",
+                    "λ [1/s]",
+                    "a [N·m·s/rad]",
+                    "γ",
+                    "c",
+                    "d",
+                    "Kp_eq [1/s²]",
+                    "Kv_eq [1/s]",
+                    "Ki_eq [1/s³]",
+                    "IDC kp",
+                    "IDC kv",
+                    "tuned IDC-PID ki",
+                    f"γ d ∫S² dt at the end of {gscen or '-'} [N·m·s/rad]",
+                ],
+                rows,
+            )
+            + "\n"
+        )
+        coup = res["design"]["coupling"]
+        worst = int(np.argmax(coup))
+        add(
+            "The division by M̂_jj neglects the coupling of the joints: the PID acts through the "
+            "full M̂, the adaptive term directly on each joint's torque. Along the trajectory "
+            f"(M̂⁻¹)_jj·M̂_jj = ({', '.join(_fmt(c) for c in coup)}) (1 = uncoupled), so the "
+            f"equivalence is coarsest for joint {worst + 1}.\n"
+        )
+        add(
+            "To second order the law has one more term, γ_j d_j (∫S_j² dt) S_j with "
+            "d_j = Σ_i ζ_ji'(0)²: a gain on S that only grows. It is not in the PID equivalent; "
+            "the last column gives its size at the end of a run, to compare with a_j. Under "
+            "persistent noise ∫S² grows without bound: the parameter drift of the plain law.\n"
+        )
+    adv = _advantage_text(res)
+    if adv:
+        add("\n".join(adv) + "\n")
+    findings = res["findings"]
+    scen = list(dict.fromkeys(f["group"] for f in findings))
+    texts = list(dict.fromkeys(f["text"] for f in findings))
+    rows = []
+    for text in texts:
+        row = [text]
+        for s in scen:
+            f = next((f for f in findings if f["text"] == text and f["group"] == s), None)
+            row.append(
+                "–" if f is None else f"`{f['id']}` {_verdict(f)} ({_measured(f['measured'])})"
+            )
+        rows.append(row)
+    add(_md_table(["finding", *scen], rows) + "\n")
+
+    add("## All metrics\n")
+    for s, runs in res["main"].items():
+        add(f"### {s}\n")
+        rows = []
+        for k, e in runs.items():
+            tot = e["total"]
+            rows.append(
+                [
+                    label[k] + ("" if e["completed"] else " (failed)"),
+                    *[_fmt(tot.get(m)) for m, _ in _TABLE_METRICS],
+                    _fmt(_num(e["controller_time_mean"]) * 1e6),
+                ]
+            )
+        add(
+            _md_table(["controller", *[h for _, h in _TABLE_METRICS], "time/call [µs]"], rows)
+            + "\n"
+        )
+    rules = [
+        (label[k], e["info"])
+        for s, runs in res["main"].items()
+        for k, e in runs.items()
+        if "estimator_error" in e["info"]
+    ]
+    if rules:
+        name, info = rules[0]
+        err = info["estimator_error"]
+        add(
+            f"{name}: {info.get('n_rules')} rules; its estimate of N̂ has an RMS error of "
+            f"{_fmt(err['rms'])} N·m ({_fmt(100 * err['relative_rms'])} % of N̂'s RMS) on random "
+            "states of its ranges.\n"
+        )
+
+    add("## Tuning\n")
+    tun = res["tuning"]
+    if tun:
+        budgets = {v["budget"] for v in tun.values()}
+        add(
+            f"One procedure for every controller with gains of its own: a Latin-hypercube random "
+            f"search of {', '.join(str(b) for b in sorted(budgets))} evaluations per controller "
+            "(the same budget for all), each a run of the tuning scenario, keeping the lowest "
+            "total IAE. The tuning scenario is not a test scenario (other trajectory and noise "
+            "seed). Shared gains are not tuned. Evaluations: `tuning.csv`.\n"
+        )
+        lim = next((v["limits"] for v in tun.values() if v["limits"]), None)
+        if lim:
+            add(
+                f"Effort budget (the same for all): peak |τ| <= {_fmt(lim['peak_torque'])} N·m "
+                f"and torque total variation <= {_fmt(lim['torque_variation'])} N·m, i.e. "
+                f"{_fmt(lim['peak_torque'] / lim['reference_peak_torque'])}× and "
+                f"{_fmt(lim['torque_variation'] / lim['reference_torque_variation'])}× those of "
+                f"the plain IDC on the tuning scenario ({_fmt(lim['reference_peak_torque'])} and "
+                f"{_fmt(lim['reference_torque_variation'])} N·m). Points beyond it cannot win.\n"
+            )
+        rows = []
+        for v in tun.values():
+            space = "; ".join(
+                (
+                    f"{d['name']} ∈ {d['choices']}"
+                    if d["choices"]
+                    else f"{d['name']} ∈ [{d['low']:g}, {d['high']:g}] {d['scale']}"
+                )
+                + (" ×M̂_jj" if d["times_inertia"] else "")
+                for d in v["space"]
+            )
+            best = "; ".join(f"{p} = {_fmt_param(x)}" for p, x in v["best_params"].items())
+            rows.append(
+                [
+                    v["label"],
+                    space,
+                    v["budget"],
+                    f"{v['feasible']} ({v['failed']} failed)",
+                    best,
+                    _fmt(v["best_objective"])
+                    + ("" if v["feasible_found"] else " (no point within the budget)"),
+                    ", ".join(v["at_edge"]) or "–",
+                ]
+            )
+        add(
+            _md_table(
+                [
+                    "controller",
+                    "search space",
+                    "evaluations",
+                    "within budget",
+                    "best",
+                    "tuning IAE",
+                    "best at the edge of the space",
+                ],
+                rows,
+            )
+            + "\n"
+        )
+
+    bs = res.get("base_study")
+    if bs:
+        add("## AIDLC's inverse-dynamic-like part N̂_base\n")
+        add(
+            f"Every base on {', '.join(bs['scenarios'])}, with the gains tuned for the configured "
+            f"default `{bs['default']}`. Criterion: {bs['criterion']}.\n"
+        )
+        rows = [
+            [
+                r["base"],
+                *[_fmt(r["iae"][s]) for s in bs["scenarios"]],
+                _fmt(r["iae_sum"]),
+                _fmt(_num(r["controller_time_mean"]) * 1e6),
+            ]
+            for r in bs["rows"]
+        ]
+        add(
+            _md_table(
+                ["base", *[f"IAE {s}" for s in bs["scenarios"]], "sum", "time/call [µs]"], rows
+            )
+            + "\n"
+        )
+        verdict = "meets" if bs["default_meets_criterion"] else "does **not** meet"
+        add(
+            f"Lowest IAE: `{bs['lowest']}`; equal within {bs['tie']:.0%}: "
+            f"{', '.join(f'`{b}`' for b in bs['tied'])}; chosen: `{bs['chosen']}`. The "
+            f"definition's base `{bs['default']}` {verdict} the criterion.\n"
+        )
+
+    sens = res.get("sensitivity")
+    if sens:
+        add("## Sensitivity\n")
+        add(f"Horizon {sens['duration']:g} s. Total IAE [rad·s]; ordering from best to worst.\n")
+        for sw in sens["sweeps"]:
+            add(
+                f"### {sw['name']} ({sw['parameter']} on the {sw['plant']} plant, "
+                f"{'with' if sw['disturbance'] else 'without'} noise)\n"
+            )
+            rows = [
+                [_fmt(r["value"]), *[_fmt(r["iae"][k]) for k in sens["controllers"]], r["ordering"]]
+                for r in sw["rows"]
+            ]
+            add(
+                _md_table(
+                    [sw["parameter"], *[label[k] for k in sens["controllers"]], "ordering"], rows
+                )
+                + "\n"
+            )
+        fig("sensitivity", "Total IAE against model error, amplitude and friction")
+
+    dr = res.get("drift")
+    if dr:
+        add("## Parameter drift of the adaptive law\n")
+        add(
+            f"{label[dr['controller']]} for {dr['duration']:g} s on the {dr['plant']} plant "
+            f"{'with' if dr['disturbance'] else 'without'} noise.\n"
+        )
+        rows = [
+            [
+                r["variant"],
+                ", ".join(f"{k} = {v}" for k, v in r["overrides"].items()) or "–",
+                _fmt(r["iae"]),
+                _fmt(r["rms_error_last_fifth"]),
+                _fmt(r["theta_max_abs"]),
+                _fmt(r["theta_final_max_abs"]),
+                _fmt(r["torque_variation"]),
+            ]
+            for r in dr["rows"]
+        ]
+        add(
+            _md_table(
+                [
+                    "law",
+                    "safeguard",
+                    "IAE [rad·s]",
+                    "RMS e, last fifth [rad]",
+                    "max |θ| [N·m]",
+                    "final max |θ| [N·m]",
+                    "τ TV [N·m]",
+                ],
+                rows,
+            )
+            + "\n"
+        )
+        fig("drift_theta", "max |θ|(t) with each safeguard")
+
+    add("## Files\n")
+    add(
+        "`results.json` (every number), `metrics.csv`, `table1_rms.csv`, `table2_iae.csv`, "
+        "`table3_overshoot_rise.csv`, `claims.csv`, `tuning.csv`, `sensitivity.csv`, "
+        "`drift.csv`, `base_study.csv`, `experiment.toml`, and the figures above.\n"
+    )
+    return "\n".join(L)
+
+
+def _index(x: Any, j: int) -> Any:
+    if isinstance(x, list):
+        return x[j] if j < len(x) else None
+    return x
+
+
+def _fmt_param(x: Any) -> str:
+    if isinstance(x, list):
+        return "(" + ", ".join(_fmt(v, 4) for v in x) + ")"
+    if isinstance(x, float):
+        return _fmt(x, 4)
+    return str(x)
+
+
+def write_report(repro: Reproduction) -> dict[str, Any]:
+    """Write ``report.md``, ``results.json`` and the CSV tables into ``repro.out``."""
+    out = repro.out
+    res = collect(repro)
+    tabs = tables(res)
+    res["tables"] = tabs
+    for name, t in tabs.items():
+        _write_csv(out / f"{name}.csv", t["header"], t["rows"])
+    rows = []
+    for s, runs in res["main"].items():
+        for k, e in runs.items():
+            for m, v in e["total"].items():
+                rows.append([s, k, m, "total", v])
+            for m, vals in e["per_joint"].items():
+                for j, v in enumerate(vals):
+                    rows.append([s, k, m, j + 1, v])
+            rows.append([s, k, "controller_time_mean", "total", e["controller_time_mean"]])
+    _write_csv(out / "metrics.csv", ["scenario", "controller", "metric", "joint", "value"], rows)
+    _write_csv(
+        out / "claims.csv",
+        ["id", "group", "claim", "paper", "measured", "determined", "holds"],
+        [
+            [
+                c["id"],
+                c["group"],
+                c["text"],
+                c["paper"],
+                json.dumps(c["measured"]),
+                c["determined"],
+                c["holds"],
+            ]
+            for c in res["claims"] + res["findings"]
+        ],
+    )
+    _write_csv(
+        out / "tuning.csv",
+        [
+            "controller",
+            "index",
+            "params",
+            "objective",
+            "completed",
+            "peak_torque",
+            "torque_variation",
+            "feasible",
+            "best",
+        ],
+        [
+            [
+                k,
+                e["index"],
+                json.dumps(e["params"]),
+                e["objective"],
+                e["completed"],
+                e["peak_torque"],
+                e["torque_variation"],
+                e["feasible"],
+                e["index"] == v["best_index"],
+            ]
+            for k, v in res["tuning"].items()
+            for e in v["evaluations"]
+        ],
+    )
+    if res["sensitivity"]:
+        sens = res["sensitivity"]
+        _write_csv(
+            out / "sensitivity.csv",
+            ["sweep", "parameter", "value", "controller", "iae"],
+            [
+                [sw["name"], sw["parameter"], r["value"], k, r["iae"][k]]
+                for sw in sens["sweeps"]
+                for r in sw["rows"]
+                for k in sens["controllers"]
+            ],
+        )
+    if res["drift"]:
+        d = res["drift"]["rows"]
+        keys = [
+            "variant",
+            "iae",
+            "rms_error",
+            "rms_error_last_fifth",
+            "theta_max_abs",
+            "theta_final_max_abs",
+            "torque_variation",
+        ]
+        _write_csv(out / "drift.csv", keys, [[r[k] for k in keys] for r in d])
+    if res["base_study"]:
+        bs = res["base_study"]
+        _write_csv(
+            out / "base_study.csv",
+            ["base", *bs["scenarios"], "iae_sum", "controller_time_mean"],
+            [
+                [
+                    r["base"],
+                    *[r["iae"][s] for s in bs["scenarios"]],
+                    r["iae_sum"],
+                    r["controller_time_mean"],
+                ]
+                for r in bs["rows"]
+            ],
+        )
+    if repro.definition.text:
+        suffix = Path(repro.definition.source).suffix or ".toml"
+        (out / f"experiment{suffix}").write_text(repro.definition.text, encoding="utf-8")
+    (out / "results.json").write_text(json.dumps(_json_safe(res), indent=1), encoding="utf-8")
+    (out / "report.md").write_text(markdown(res, tabs), encoding="utf-8")
+    repro.report = res
+    return res

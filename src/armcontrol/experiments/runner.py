@@ -1,0 +1,1063 @@
+"""Running an experiment: the definition becomes a graph of independent runs, run in parallel.
+
+Every run is a pure function of (plant, controller, reference, disturbance, seed): the main
+process resolves the definition into :class:`RunTask` objects — plain data: the robot's name,
+the plant's numbers, the trajectory, the controller's type and parameters, the noise std and
+the seed — and a worker process builds the models from them and simulates
+(:func:`execute`). Runs that need the result of others (a controller's test runs need its
+tuning; the figures need their runs) wait in a small dependency graph; ready runs go to a
+:class:`~concurrent.futures.ProcessPoolExecutor` ('spawn' context) longest critical path first.
+The same seed gives the same numbers whatever the number of workers or the order of
+completion.
+"""
+
+from __future__ import annotations
+
+import heapq
+import inspect
+import multiprocessing
+import os
+import time
+from collections import defaultdict
+from collections.abc import Callable, Iterable, Mapping
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field, replace
+from functools import lru_cache, partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..controllers import CONTROLLERS
+from ..errors import InvalidParameterError, SimulationError
+from ..models import Manipulator, load_robot
+from .definition import (
+    ExperimentDefinition,
+    PlantSpec,
+    ReferenceSpec,
+    ScenarioSpec,
+)
+from .tuning import (
+    EquivalentPID,
+    Evaluation,
+    TuningResult,
+    basis_energy,
+    equivalent_pid,
+    inertia_coupling,
+    latin_hypercube,
+    match_sliding_gains,
+    representative_inertia,
+    select_best,
+    within_budget,
+)
+
+Array = NDArray[np.float64]
+
+__all__ = [
+    "Design",
+    "FigureTask",
+    "Reproduction",
+    "RunOutput",
+    "RunTask",
+    "execute",
+    "run_experiment",
+]
+
+#: Rough cost of one control sample (controller + RK4 step), s; only orders the queue.
+_STEP_COST = {"idc": 45e-6, "smc": 60e-6, "aidlc": 115e-6, "fidlc": 140e-6}
+_FIGURE_COST = 0.7
+
+
+# ------------------------------------------------------------------------------------------
+# tasks and their outputs (plain data)
+# ------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """One closed-loop run, as plain data (built into models inside the worker).
+
+    ``keep``: "none" (metrics only), "full" (the whole :class:`SimulationResult` with the
+    controller's signals) or "theta" (metrics plus the trace of max |θ| every ``trace_step``).
+    """
+
+    key: str
+    controller_type: str
+    label: str
+    params: Mapping[str, Any]
+    robot: str
+    plant: PlantSpec
+    reference: ReferenceSpec
+    duration: float
+    sample_time: float
+    substeps: int
+    noise_std: tuple[float, ...] | None
+    correlation_time: float
+    seed: int
+    keep: str = "none"
+    trace_step: float = 0.05
+
+
+@dataclass
+class RunOutput:
+    """What a run returns: its metrics (``Metrics.as_dict()``), facts about the controller, and
+    the result or a θ trace if asked for."""
+
+    key: str
+    label: str
+    completed: bool
+    message: str | None
+    metrics: dict[str, Any]
+    info: dict[str, Any]
+    wall_time: float
+    result: Any = None
+    trace: dict[str, list[float]] | None = None
+
+
+@dataclass(frozen=True)
+class FigureTask:
+    """One figure, drawn and saved by a worker (see :func:`.report.render_figure`)."""
+
+    key: str
+    path: str
+    kind: str
+    title: str
+    runs: Mapping[str, Any] = field(default_factory=dict)
+    data: Mapping[str, Any] = field(default_factory=dict)
+    dpi: int = 100
+
+
+@lru_cache(maxsize=4)
+def _robot(name: str) -> Manipulator:
+    return load_robot(name)
+
+
+def build_plant(robot: str, spec: PlantSpec) -> Any:
+    """The true plant of a spec: perturbed inertials, payload, scaled PUMA friction."""
+    from ..models import puma560_friction
+    from ..simulation import Plant
+
+    nominal = _robot(robot)
+    model = nominal.perturbed(
+        mass_scale=spec.mass_scale,
+        inertia_scale=spec.inertia_scale,
+        payload_mass=spec.payload_mass,
+        name=f"{nominal.name} ({spec.name})",
+    )
+    friction = None
+    if spec.friction_scale > 0:
+        friction = puma560_friction(nominal.n_joints).scaled(spec.friction_scale)
+    return Plant(model, friction)
+
+
+def _arrays(params: Mapping[str, Any]) -> dict[str, Any]:
+    """Lists of lists (ranges) as arrays; everything else as given."""
+    out: dict[str, Any] = {}
+    for k, v in params.items():
+        if isinstance(v, dict):
+            out[k] = _arrays(v)
+        elif isinstance(v, list) and v and isinstance(v[0], list):
+            out[k] = np.array(v, dtype=float)
+        else:
+            out[k] = v
+    return out
+
+
+def _run(task: RunTask) -> RunOutput:
+    from ..disturbances import BandLimitedNoise
+    from ..metrics import compute_metrics
+    from ..simulation import simulate
+
+    t0 = time.perf_counter()
+    nominal = _robot(task.robot)
+    plant = build_plant(task.robot, task.plant)
+    try:
+        controller = CONTROLLERS[task.controller_type](nominal, **_arrays(task.params))
+        # reset() runs the controller's own checks against the sample time
+        controller.reset(task.sample_time)
+    except InvalidParameterError as exc:
+        # a point of a search space that the controller rejects: a failed run, not a crash
+        return RunOutput(
+            task.key,
+            task.label,
+            False,
+            f"rejected by the controller: {exc}",
+            {},
+            {},
+            time.perf_counter() - t0,
+        )
+    disturbance = None
+    if task.noise_std is not None:
+        disturbance = BandLimitedNoise(np.array(task.noise_std), task.correlation_time)
+    info: dict[str, Any] = {}
+    if hasattr(controller, "n_rules"):
+        info["n_rules"] = int(controller.n_rules)
+    estimator = getattr(controller, "estimator", None) or getattr(
+        controller, "base_estimator", None
+    )
+    if estimator is not None and task.keep != "none":
+        approx = estimator.approximation_error(n_samples=500)
+        info["estimator_error"] = {k: v for k, v in approx.items() if k != "seconds_per_call"}
+    log = task.keep != "none"
+    try:
+        result = simulate(
+            plant,
+            controller,
+            task.reference.build(),
+            duration=task.duration,
+            sample_time=task.sample_time,
+            substeps=task.substeps,
+            disturbance=disturbance,
+            seed=task.seed,
+            log_signals=log,
+        )
+        completed, message = True, None
+    except SimulationError as exc:
+        result, completed, message = exc.result, False, str(exc)
+    metrics = compute_metrics(result).as_dict() if result is not None and len(result.t) > 2 else {}
+    theta = result.controller_state.get("theta") if result is not None else None
+    if theta is not None:
+        info["theta_final_max_abs"] = float(np.max(np.abs(theta)))
+    trace = None
+    if task.keep == "theta" and result is not None and "theta" in result.signals:
+        th = np.abs(result.signals["theta"]).reshape(len(result.t_control), -1).max(axis=1)
+        every = max(1, int(round(task.trace_step / task.sample_time)))
+        info["theta_max_abs"] = float(np.max(th))
+        trace = {"t": result.t_control[::every].tolist(), "theta_max_abs": th[::every].tolist()}
+        tail = result.t >= 0.8 * result.t[-1]
+        info["rms_error_last_fifth"] = float(np.sqrt(np.mean(result.error[tail] ** 2)))
+    if result is not None and "sliding_surface" in result.signals:
+        S = result.signals["sliding_surface"]
+        info["integral_S2"] = (np.sum(S**2, axis=0) * task.sample_time).tolist()
+    keep_result = result if task.keep == "full" else None
+    return RunOutput(
+        task.key,
+        task.label,
+        completed,
+        message,
+        metrics,
+        info,
+        time.perf_counter() - t0,
+        keep_result,
+        trace,
+    )
+
+
+def execute(task: RunTask | FigureTask) -> RunOutput | str:
+    """Worker entry point: run a simulation, or draw and save a figure (returns its path)."""
+    if isinstance(task, FigureTask):
+        from .report import render_figure
+
+        render_figure(task)
+        return task.path
+    return _run(task)
+
+
+# ------------------------------------------------------------------------------------------
+# the design: shared and matched gains
+# ------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Design:
+    """Gains shared by the structures (acceleration units) and their torque-unit matches.
+
+    ``inertia``: each joint's nominal M̂_jj averaged along the main trajectory (kg·m²).
+    ``lam``, ``a``: Λ and A of SMC/AIDLC matched to (kp, kv), see
+    :func:`~armcontrol.experiments.tuning.match_sliding_gains`.
+    ``coupling``: (M̂⁻¹)_jj·M̂_jj along the trajectory (1 = an uncoupled joint).
+    """
+
+    inertia: Array
+    kp: Array
+    kv: Array
+    lam: Array
+    a: Array
+    coupling: Array
+
+    def as_dict(self) -> dict[str, list[float]]:
+        return {
+            k: [float(x) for x in getattr(self, k)]
+            for k in ("inertia", "kp", "kv", "lam", "a", "coupling")
+        }
+
+
+def make_design(defn: ExperimentDefinition, nominal: Manipulator) -> Design:
+    """Shared gains of the definition and λ, A matched to them (from the unscaled horizon)."""
+    n = nominal.n_joints
+    inertia = representative_inertia(nominal, defn.reference, defn.duration)
+    kp = np.broadcast_to(np.array(defn.kp, dtype=float), (n,)).copy()
+    kv = np.broadcast_to(np.array(defn.kv, dtype=float), (n,)).copy()
+    try:
+        lam, a = match_sliding_gains(kp, kv, inertia)
+    except ValueError as exc:
+        from ..errors import ExperimentFileError
+
+        raise ExperimentFileError(f"{defn.source}: key 'gains': {exc}") from None
+    coupling = inertia_coupling(nominal, defn.reference, defn.duration)
+    return Design(inertia=inertia, kp=kp, kv=kv, lam=lam, a=a, coupling=coupling)
+
+
+def auto_ranges(
+    defn: ExperimentDefinition, reference: ReferenceSpec, duration: float
+) -> tuple[list[list[float]], list[list[float]]]:
+    """The "auto" rule ranges of q and q̇ for a trajectory (see [fuzzy_ranges])."""
+    fr = defn.fuzzy_ranges
+    t = np.arange(0.0, duration + 0.005, 0.01)
+    q, dq, _ = reference.build().evaluate(t)
+    # the ramp's cruise speed (its samples may miss the short ramp of a quick run)
+    speed = (reference.goal - reference.start) / reference.move_time
+    dq = np.vstack([dq, speed[None, :], np.zeros((1, q.shape[1]))])
+
+    def widen(lo: Array, hi: Array, frac: float, minimum: float) -> list[list[float]]:
+        m = np.maximum(frac * (hi - lo), minimum)
+        return [[float(a), float(b)] for a, b in zip(lo - m, hi + m, strict=True)]
+
+    return (
+        widen(q.min(axis=0), q.max(axis=0), fr.q_margin, np.deg2rad(fr.q_margin_min_deg)),
+        widen(dq.min(axis=0), dq.max(axis=0), fr.dq_margin, fr.dq_margin_min),
+    )
+
+
+def _default(cls: type, name: str) -> Any:
+    return inspect.signature(cls.__init__).parameters[name].default  # type: ignore[misc]
+
+
+def _fidlc_key(defn: ExperimentDefinition) -> str | None:
+    return next((k for k, c in defn.controllers.items() if c.type == "fidlc"), None)
+
+
+# ------------------------------------------------------------------------------------------
+# the plan: a graph of tasks
+# ------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Node:
+    key: str
+    deps: tuple[str, ...]
+    build: Callable[[Mapping[str, Any]], Any]
+    cost: float = 0.0
+    local: bool = False
+
+
+class _Planner:
+    """Turns the definition into nodes; resolves each run's parameters from finished nodes."""
+
+    def __init__(
+        self,
+        defn: ExperimentDefinition,
+        design: Design,
+        nominal: Manipulator,
+        duration_scale: float,
+        out: Path,
+    ) -> None:
+        self.defn = defn
+        self.design = design
+        self.nominal = nominal
+        self.scale = duration_scale
+        self.out = out
+        self.nodes: dict[str, _Node] = {}
+        self._noise: dict[tuple[Any, ...], tuple[float, ...]] = {}
+
+    # -- helpers ---------------------------------------------------------------------------
+    def add(self, node: _Node) -> None:
+        if node.key in self.nodes:
+            raise RuntimeError(f"duplicate task {node.key}")
+        self.nodes[node.key] = node
+
+    def noise_std(
+        self, reference: ReferenceSpec, duration: float, level: float
+    ) -> tuple[float, ...]:
+        """Per-joint std: level × RMS of the nominal torque along ``reference`` (10 ms grid)."""
+        from ..disturbances import BandLimitedNoise
+
+        key = (reference, duration, level)
+        if key not in self._noise:
+            noise = BandLimitedNoise.relative_to_nominal(
+                self.nominal,
+                reference.build(),
+                duration,
+                level=level,
+                correlation_time=self.defn.disturbance.correlation_time,
+                sample_time=0.01,
+            )
+            self._noise[key] = tuple(float(x) for x in noise.std)
+        return self._noise[key]
+
+    def controller_deps(
+        self, key: str, overrides: Mapping[str, Any] | None = None
+    ) -> tuple[str, ...]:
+        spec = self.defn.controllers[key]
+        deps: list[str] = []
+        if spec.tune:
+            deps.append(f"tuned/{key}")
+        if spec.equivalent_of is not None:
+            deps.append(f"equivalent/{spec.equivalent_of}")
+        base = (overrides or {}).get("base", spec.params.get("base"))
+        fk = _fidlc_key(self.defn)
+        if spec.type == "aidlc" and base == "fuzzy" and fk and self.defn.controllers[fk].tune:
+            deps.append(f"tuned/{fk}")
+        return tuple(deps)
+
+    def controller_params(
+        self,
+        key: str,
+        values: Mapping[str, Any],
+        reference: ReferenceSpec,
+        duration: float,
+        overrides: Mapping[str, Any] | None = None,
+        tuned: Mapping[str, Any] | None = None,
+    ) -> dict[str, Any]:
+        """The constructor parameters of controller ``key`` for a run on ``reference``."""
+        spec = self.defn.controllers[key]
+        d = self.design
+        p: dict[str, Any] = dict(spec.params)
+        if spec.shared == "pd":
+            p.update(kp=d.kp.tolist(), kv=d.kv.tolist())
+        elif spec.shared == "sliding":
+            p.update(lam=d.lam.tolist(), a=d.a.tolist())
+        if tuned is not None:
+            p.update(tuned)
+        elif spec.tune:
+            p.update(values[f"tuned/{key}"].best_params)
+        if spec.equivalent_of is not None:
+            eq: EquivalentPID = values[f"equivalent/{spec.equivalent_of}"]
+            p.update(kp=eq.kp.tolist(), kv=eq.kv.tolist(), ki=eq.ki.tolist())
+        p.update(overrides or {})
+        if spec.type == "aidlc" and p.get("base") == "fuzzy" and "estimator_options" not in p:
+            p["estimator_options"] = self.fidlc_estimator_options(values)
+        q_rng, dq_rng = auto_ranges(self.defn, reference, duration)
+        for k, rng in (("q_range", q_rng), ("dq_range", dq_rng)):
+            if p.get(k) == "auto":
+                p[k] = rng
+            est = p.get("estimator_options")
+            if isinstance(est, dict) and est.get(k) == "auto":
+                p["estimator_options"] = {**est, k: rng}
+        return p
+
+    def fidlc_estimator_options(self, values: Mapping[str, Any]) -> dict[str, Any]:
+        """The FIDLC estimator's settings (fixed and tuned), for AIDLC with base = "fuzzy"."""
+        from ..controllers import FuzzyNonlinearEstimator
+        from .definition import constructor_parameters
+
+        fk = _fidlc_key(self.defn)
+        if fk is None:
+            return {}
+        spec = self.defn.controllers[fk]
+        allowed = set(constructor_parameters(FuzzyNonlinearEstimator))
+        p = {k: v for k, v in spec.params.items() if k in allowed}
+        if spec.tune:
+            p.update({k: v for k, v in values[f"tuned/{fk}"].best_params.items() if k in allowed})
+        return p
+
+    def task(
+        self,
+        key: str,
+        ctrl: str,
+        values: Mapping[str, Any],
+        scenario: ScenarioSpec,
+        *,
+        plant: PlantSpec | None = None,
+        reference: ReferenceSpec | None = None,
+        duration: float | None = None,
+        level: float | None = None,
+        keep: str = "none",
+        overrides: Mapping[str, Any] | None = None,
+        tuned: Mapping[str, Any] | None = None,
+        seed: int | None = None,
+    ) -> RunTask:
+        defn = self.defn
+        ref = reference or scenario.reference or defn.reference
+        horizon = duration or scenario.duration or defn.duration
+        lvl = defn.disturbance.level if level is None else level
+        std = self.noise_std(ref, horizon, lvl) if scenario.disturbance else None
+        spec = defn.controllers[ctrl]
+        return RunTask(
+            key=key,
+            controller_type=spec.type,
+            label=spec.label,
+            params=self.controller_params(ctrl, values, ref, horizon, overrides, tuned),
+            robot=defn.robot,
+            plant=plant or defn.plants[scenario.plant],
+            reference=ref,
+            duration=horizon * self.scale,
+            sample_time=defn.sample_time,
+            substeps=defn.substeps,
+            noise_std=std,
+            correlation_time=defn.disturbance.correlation_time,
+            seed=(
+                seed
+                if seed is not None
+                else scenario.seed
+                if scenario.seed is not None
+                else defn.seed
+            ),
+            keep=keep,
+            trace_step=defn.drift.trace_step if defn.drift else 0.05,
+        )
+
+    def cost(self, ctrl: str, duration: float, overrides: Mapping[str, Any] | None = None) -> float:
+        spec = self.defn.controllers[ctrl]
+        c = _STEP_COST[spec.type]
+        if (
+            spec.type == "aidlc"
+            and (overrides or {}).get("base", spec.params.get("base")) == "fuzzy"
+        ):
+            c += _STEP_COST["fidlc"]
+        return duration * self.scale / self.defn.sample_time * c
+
+    def figure(
+        self,
+        key: str,
+        kind: str,
+        title: str,
+        runs: Mapping[str, str],
+        data: Callable[[Mapping[str, Any]], Mapping[str, Any]] | None = None,
+        deps: Iterable[str] = (),
+    ) -> None:
+        path = str(self.out / f"{key}.png")
+        dpi = self.defn.report.dpi
+
+        def build(values: Mapping[str, Any]) -> FigureTask:
+            return FigureTask(
+                key=key,
+                path=path,
+                kind=kind,
+                title=title,
+                dpi=dpi,
+                runs={label: values[k].result for label, k in runs.items()},
+                data={} if data is None else data(values),
+            )
+
+        self.add(_Node(f"figure/{key}", tuple(runs.values()) + tuple(deps), build, _FIGURE_COST))
+
+    # -- the plan ----------------------------------------------------------------------------
+    def add_run(
+        self,
+        key: str,
+        ctrl: str,
+        scenario: ScenarioSpec,
+        *,
+        duration: float | None = None,
+        overrides: Mapping[str, Any] | None = None,
+        tuned: Mapping[str, Any] | None = None,
+        **task_options: Any,
+    ) -> None:
+        """Add the run ``key`` of controller ``ctrl`` on ``scenario`` (after its dependencies)."""
+        horizon = duration or scenario.duration or self.defn.duration
+
+        def build(values: Mapping[str, Any]) -> RunTask:
+            return self.task(
+                key,
+                ctrl,
+                values,
+                scenario,
+                duration=duration,
+                overrides=overrides,
+                tuned=tuned,
+                **task_options,
+            )
+
+        deps = self.controller_deps(ctrl, overrides)
+        if tuned is not None:  # a tuning evaluation: its own parameters are given
+            deps = tuple(d for d in deps if d != f"tuned/{ctrl}")
+        self.add(_Node(key, deps, build, self.cost(ctrl, horizon, overrides)))
+
+    def select(
+        self, key: str, eval_keys: list[str], points: list[Any], values: Mapping[str, Any]
+    ) -> TuningResult:
+        """The tuning result of ``key`` from its finished evaluations."""
+        objective = self.defn.tuning.objective
+        limits = self.effort_limits(values)
+        evs = []
+        for i, (ek, (params, units)) in enumerate(zip(eval_keys, points, strict=True)):
+            o: RunOutput = values[ek]
+            obj = _total(o, objective)
+            peak, tv = _total(o, "peak_torque"), _total(o, "torque_variation")
+            ok = o.completed and np.isfinite(obj) and within_budget(peak, tv, limits)
+            evs.append(
+                Evaluation(
+                    index=i,
+                    params=params,
+                    units=units,
+                    objective=obj if np.isfinite(obj) else np.inf,
+                    completed=o.completed,
+                    feasible=bool(ok),
+                    peak_torque=peak,
+                    torque_variation=tv,
+                    message=o.message,
+                )
+            )
+        return select_best(key, evs, limits)
+
+    def plan(self) -> None:
+        """Add every node: tuning, test scenarios, base study, sweeps, drift, figures."""
+        defn = self.defn
+        tun = defn.tuning
+        tscen = tun.scenario
+        # 1. tuning: the same budget for every controller with a search space, and the same
+        #    effort budget, measured with the reference controller on the tuning scenario
+        ref_deps: tuple[str, ...] = ()
+        if tun.effort is not None:
+            self.add_run("tune/effort-reference", tun.effort.reference, tscen)
+            ref_deps = ("tune/effort-reference",)
+        for key, spec in defn.controllers.items():
+            if not spec.tune:
+                continue
+            points = latin_hypercube(spec, tun.evaluations, tun.seed, self.design.inertia)
+            eval_keys = [f"tune/{key}/{i:03d}" for i in range(len(points))]
+            for ek, (params, _units) in zip(eval_keys, points, strict=True):
+                self.add_run(ek, key, tscen, tuned=params)
+            self.add(
+                _Node(
+                    f"tuned/{key}",
+                    tuple(eval_keys) + ref_deps,
+                    partial(self.select, key, eval_keys, points),
+                    local=True,
+                )
+            )
+
+        # the adaptive law's equivalent PID
+        for key, spec in defn.controllers.items():
+            if spec.type == "aidlc":
+                self.add(
+                    _Node(
+                        f"equivalent/{key}",
+                        self.controller_deps(key),
+                        partial(self.equivalent, key),
+                        local=True,
+                    )
+                )
+
+        # 2. the test scenarios
+        fp = defn.report.figures_plant
+        for s in defn.scenarios:
+            for key in defn.controllers:
+                self.add_run(
+                    f"main/{s.name}/{key}", key, s, keep="full" if s.plant == fp else "none"
+                )
+
+        # 3. AIDLC's N̂_base
+        if defn.base_study is not None:
+            bs = defn.base_study
+            default = defn.controllers[bs.controller].params.get(
+                "base", _default(CONTROLLERS["aidlc"], "base")
+            )
+            for sname in bs.scenarios:
+                for base in bs.bases:
+                    if base != default:  # the default's run is the main run
+                        self.add_run(
+                            f"base/{sname}/{base}",
+                            bs.controller,
+                            defn.scenario(sname),
+                            overrides={"base": base},
+                        )
+
+        # 4. sensitivity sweeps
+        if defn.sensitivity is not None:
+            sens = defn.sensitivity
+            for sw in sens.sweeps:
+                for i, value in enumerate(sw.values):
+                    plant = defn.plants[sw.plant]
+                    ref = defn.reference
+                    level = None
+                    if sw.parameter == "mass_inertia_scale":
+                        plant = replace(plant, mass_scale=value, inertia_scale=value)
+                    elif sw.parameter == "amplitude":
+                        ref = ref.scaled(value)
+                    elif sw.parameter == "disturbance_level":
+                        level = value
+                    else:
+                        plant = replace(plant, **{sw.parameter: value})  # type: ignore[arg-type]
+                    plant = replace(plant, name=f"{sw.plant}, {sw.parameter}={value:g}")
+                    scen = ScenarioSpec(
+                        name=f"{sw.name}={value:g}", plant=sw.plant, disturbance=sw.disturbance
+                    )
+                    for key in sens.controllers:
+                        self.add_run(
+                            f"sweep/{sw.name}/{i}/{key}",
+                            key,
+                            scen,
+                            duration=sens.duration,
+                            plant=plant,
+                            reference=ref,
+                            level=level,
+                        )
+
+        # 5. parameter drift under persistent noise
+        if defn.drift is not None:
+            dr = defn.drift
+            scen = ScenarioSpec(name="drift", plant=dr.plant, disturbance=dr.disturbance)
+            for vname, over in dr.variants.items():
+                self.add_run(
+                    f"drift/{vname}",
+                    dr.controller,
+                    scen,
+                    duration=dr.duration,
+                    overrides=over,
+                    keep="theta",
+                )
+
+        self.plan_figures()
+
+    def effort_limits(self, values: Mapping[str, Any]) -> dict[str, float]:
+        """Peak-torque and torque-variation limits of the tuning (empty without a budget)."""
+        eff = self.defn.tuning.effort
+        if eff is None:
+            return {}
+        ref: RunOutput = values["tune/effort-reference"]
+        if not ref.completed:
+            raise RuntimeError(
+                f"the effort reference {eff.reference!r} failed on the tuning "
+                f"scenario: {ref.message}"
+            )
+        return {
+            "peak_torque": eff.peak_torque_factor * _total(ref, "peak_torque"),
+            "torque_variation": eff.torque_variation_factor * _total(ref, "torque_variation"),
+            "reference_peak_torque": _total(ref, "peak_torque"),
+            "reference_torque_variation": _total(ref, "torque_variation"),
+        }
+
+    def equivalent(self, key: str, values: Mapping[str, Any]) -> EquivalentPID:
+        """Equivalent PID of AIDLC ``key`` at its (tuned) γ, with the matched λ and A."""
+        cls = CONTROLLERS["aidlc"]
+        p = self.controller_params(key, values, self.defn.reference, self.defn.duration)
+        n = self.nominal.n_joints
+        gamma = np.broadcast_to(
+            np.asarray(p.get("adaptation_rate", _default(cls, "adaptation_rate")), dtype=float),
+            (n,),
+        )
+        lam = np.broadcast_to(np.asarray(p.get("lam"), dtype=float), (n,))
+        a = np.broadcast_to(np.asarray(p.get("a"), dtype=float), (n,))
+        s_range = np.broadcast_to(
+            np.asarray(p.get("s_range", _default(cls, "s_range")), dtype=float), (n,)
+        )
+        c, d = basis_energy(
+            int(p.get("n_sets", _default(cls, "n_sets"))),
+            float(p.get("overlap", _default(cls, "overlap"))),
+            s_range,
+        )
+        return equivalent_pid(lam, a, gamma, self.design.inertia, c, d)
+
+    def plan_figures(self) -> None:
+        defn = self.defn
+        fp = defn.report.figures_plant
+        clean = next(s for s in defn.scenarios if s.plant == fp and not s.disturbance)
+        noisy = next(s for s in defn.scenarios if s.plant == fp and s.disturbance)
+        label = {k: c.label for k, c in defn.controllers.items()}
+
+        def runs(s: ScenarioSpec, keys: Iterable[str]) -> dict[str, str]:
+            return {label[k]: f"main/{s.name}/{k}" for k in keys}
+
+        figs = defn.report.figure_controllers
+        self.figure(
+            "fig6_tracking",
+            "tracking",
+            f"Fig. 6: tracking without disturbance ({fp} plant)",
+            runs(clean, figs),
+        )
+        self.figure(
+            "fig7_tracking_disturbance",
+            "tracking",
+            f"Fig. 7: tracking with disturbance ({fp} plant)",
+            runs(noisy, figs),
+        )
+        self.figure(
+            "fig8_error_disturbance",
+            "error",
+            f"Fig. 8: tracking error with disturbance ({fp} plant)",
+            runs(noisy, figs),
+        )
+        self.figure(
+            "torque_disturbance",
+            "torque",
+            f"Joint torque with disturbance ({fp} plant)",
+            runs(noisy, figs),
+        )
+        pid_keys = [k for k, c in defn.controllers.items() if c.type == "idc" or c.type == "aidlc"]
+        self.figure(
+            "error_pid_comparison",
+            "error",
+            f"AIDLC against IDC, IDC-PID and its PID equivalent ({noisy.name})",
+            runs(noisy, pid_keys),
+        )
+        for k, c in defn.controllers.items():
+            if c.type == "aidlc":
+                self.figure(
+                    f"{k}_theta_lyapunov",
+                    "signals",
+                    f"{c.label}: adapted θ(t) and V(t) ({noisy.name})",
+                    {c.label: f"main/{noisy.name}/{k}"},
+                )
+        if defn.sensitivity is not None:
+            sens = defn.sensitivity
+            keys = [
+                f"sweep/{sw.name}/{i}/{k}"
+                for sw in sens.sweeps
+                for i in range(len(sw.values))
+                for k in sens.controllers
+            ]
+
+            def sweep_data(values: Mapping[str, Any]) -> dict[str, Any]:
+                return {
+                    "sweeps": [
+                        {
+                            "name": sw.name,
+                            "parameter": sw.parameter,
+                            "values": list(sw.values),
+                            "iae": {
+                                label[k]: [
+                                    _total(values[f"sweep/{sw.name}/{i}/{k}"], "iae")
+                                    for i in range(len(sw.values))
+                                ]
+                                for k in sens.controllers
+                            },
+                        }
+                        for sw in sens.sweeps
+                    ]
+                }
+
+            self.figure("sensitivity", "sweeps", "Sensitivity of total IAE", {}, sweep_data, keys)
+        if defn.drift is not None:
+            dkeys = [f"drift/{v}" for v in defn.drift.variants]
+
+            def drift_data(values: Mapping[str, Any]) -> dict[str, Any]:
+                return {"traces": {k.split("/", 1)[1]: values[k].trace for k in dkeys}}
+
+            self.figure(
+                "drift_theta",
+                "drift",
+                f"Parameter drift: max |θ|(t), {defn.drift.duration * self.scale:g} s with noise",
+                {},
+                drift_data,
+                dkeys,
+            )
+
+
+def _total(o: RunOutput, name: str) -> float:
+    v = o.metrics.get("total", {}).get(name) if o.completed else None
+    return float("nan") if v is None else float(v)
+
+
+# ------------------------------------------------------------------------------------------
+# executing the graph
+# ------------------------------------------------------------------------------------------
+
+
+class _Inline:
+    """jobs = 1: run in this process."""
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Future[Any]:
+        f: Future[Any] = Future()
+        f.set_result(fn(*args))
+        return f
+
+
+def _critical_path(nodes: Mapping[str, _Node]) -> dict[str, float]:
+    children: dict[str, list[str]] = defaultdict(list)
+    for k, n in nodes.items():
+        for d in n.deps:
+            children[d].append(k)
+    memo: dict[str, float] = {}
+
+    def cp(k: str) -> float:
+        if k not in memo:
+            memo[k] = nodes[k].cost + max((cp(c) for c in children[k]), default=0.0)
+        return memo[k]
+
+    return {k: cp(k) for k in nodes}
+
+
+def _execute(nodes: Mapping[str, _Node], jobs: int, progress: bool) -> dict[str, Any]:
+    from tqdm import tqdm
+
+    for k, n in nodes.items():
+        for d in n.deps:
+            if d not in nodes:
+                raise RuntimeError(f"task {k} depends on unknown task {d}")
+    cp = _critical_path(nodes)
+    order = {k: i for i, k in enumerate(nodes)}
+    waiting = {k: set(n.deps) for k, n in nodes.items()}
+    children: dict[str, list[str]] = defaultdict(list)
+    for k, n in nodes.items():
+        for d in n.deps:
+            children[d].append(k)
+    values: dict[str, Any] = {}
+    ready: list[tuple[float, int, str]] = []
+    bar = tqdm(
+        total=sum(not n.local for n in nodes.values()),
+        desc="reproduce",
+        unit="run",
+        disable=not progress,
+        dynamic_ncols=True,
+    )
+
+    def finish(k: str, value: Any) -> None:
+        values[k] = value
+        for c in children[k]:
+            waiting[c].discard(k)
+            if not waiting[c]:
+                release(c)
+
+    def release(k: str) -> None:
+        node = nodes[k]
+        if node.local:
+            finish(k, node.build(values))
+        else:
+            heapq.heappush(ready, (-cp[k], order[k], k))
+
+    for k, n in nodes.items():
+        if not n.deps:
+            release(k)
+    pool: Any
+    if jobs == 1:
+        pool = _Inline()
+    else:
+        pool = ProcessPoolExecutor(
+            max_workers=jobs, mp_context=multiprocessing.get_context("spawn")
+        )
+    try:
+        in_flight: dict[Future[Any], str] = {}
+        while ready or in_flight:
+            while ready and len(in_flight) < jobs:
+                _, _, k = heapq.heappop(ready)
+                in_flight[pool.submit(execute, nodes[k].build(values))] = k
+            done, _ = wait(list(in_flight), return_when=FIRST_COMPLETED)
+            for f in sorted(done, key=lambda f: order[in_flight[f]]):
+                k = in_flight.pop(f)
+                bar.set_postfix_str(k, refresh=False)
+                bar.update(1)
+                finish(k, f.result())
+    finally:
+        bar.close()
+        if jobs != 1:
+            pool.shutdown(wait=True, cancel_futures=True)
+    missing = [k for k in nodes if k not in values]
+    if missing:
+        raise RuntimeError(f"tasks never became ready (dependency cycle?): {missing[:5]}")
+    return values
+
+
+# ------------------------------------------------------------------------------------------
+# the whole reproduction
+# ------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Reproduction:
+    """Everything a reproduction produced: the definition, the design, tuning, every run.
+
+    ``runs`` maps a task key (``main/<scenario>/<controller>``, ``base/<scenario>/<base>``,
+    ``sweep/<sweep>/<i>/<controller>``, ``drift/<variant>``, ``tune/<controller>/<i>``) to its
+    :class:`RunOutput`; ``figures`` maps a figure name to its file.
+    """
+
+    definition: ExperimentDefinition
+    design: Design
+    tuning: dict[str, TuningResult]
+    equivalents: dict[str, EquivalentPID]
+    runs: dict[str, RunOutput]
+    figures: dict[str, Path]
+    noise_std: dict[str, list[float]]
+    out: Path
+    jobs: int
+    duration_scale: float
+    runtime: float
+    params: dict[str, dict[str, Any]]
+    report: dict[str, Any] = field(default_factory=dict)
+
+
+def run_experiment(
+    definition: ExperimentDefinition,
+    *,
+    out: str | Path,
+    jobs: int = 0,
+    duration_scale: float = 1.0,
+    progress: bool = True,
+) -> Reproduction:
+    """Run a validated experiment and write its report, figures, tables into ``out``.
+
+    Parameters
+    ----------
+    definition : ExperimentDefinition
+        From :func:`~armcontrol.experiments.load_experiment`.
+    out : path
+        Output folder (created).
+    jobs : int
+        Worker processes; 0 = every core, 1 = run in this process.
+    duration_scale : float, > 0
+        Multiplies every simulated horizon (test, tuning, sensitivity, drift) for a quick
+        check; the trajectory, gains and noise std are those of the full horizons. The report
+        flags a scaled run: its numbers are not the reproduction's.
+    progress : bool
+        A progress bar over the runs.
+
+    Returns
+    -------
+    Reproduction
+    """
+    from .definition import validate_experiment
+    from .report import write_report
+
+    t0 = time.perf_counter()
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 0:
+        raise InvalidParameterError(f"jobs must be an integer >= 0 (0 = all cores), got {jobs!r}")
+    if not (
+        isinstance(duration_scale, (int, float))
+        and np.isfinite(duration_scale)
+        and duration_scale > 0
+    ):
+        raise InvalidParameterError(f"duration_scale must be a number > 0, got {duration_scale!r}")
+    workers = jobs or os.cpu_count() or 1
+    nominal = validate_experiment(definition)
+    out_path = Path(out)
+    out_path.mkdir(parents=True, exist_ok=True)
+    design = make_design(definition, nominal)
+    planner = _Planner(definition, design, nominal, float(duration_scale), out_path)
+    planner.plan()
+    values = _execute(planner.nodes, workers, progress)
+    runs = {k: v for k, v in values.items() if isinstance(v, RunOutput)}
+    params = {}
+    for k in runs:
+        if k.startswith("main/"):
+            _, sname, ckey = k.split("/")
+            if sname == definition.scenarios[0].name:
+                s = definition.scenario(sname)
+                params[ckey] = planner.controller_params(
+                    ckey,
+                    values,
+                    s.reference or definition.reference,
+                    s.duration or definition.duration,
+                )
+    noise = {
+        s.name: list(
+            planner.noise_std(
+                s.reference or definition.reference,
+                s.duration or definition.duration,
+                definition.disturbance.level,
+            )
+        )
+        for s in definition.scenarios
+        if s.disturbance
+    }
+    repro = Reproduction(
+        definition=definition,
+        design=design,
+        tuning={k.split("/", 1)[1]: v for k, v in values.items() if k.startswith("tuned/")},
+        equivalents={
+            k.split("/", 1)[1]: v for k, v in values.items() if k.startswith("equivalent/")
+        },
+        runs=runs,
+        figures={k.split("/", 1)[1]: Path(v) for k, v in values.items() if k.startswith("figure/")},
+        noise_std=noise,
+        out=out_path,
+        jobs=workers,
+        duration_scale=float(duration_scale),
+        runtime=0.0,
+        params=params,
+    )
+    repro.runtime = time.perf_counter() - t0
+    write_report(repro)
+    return repro
