@@ -14,7 +14,9 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import InvalidParameterError
 
 
-def as_vector(name: str, value: ArrayLike, n: int | None = None, *, finite: bool = True) -> NDArray[np.float64]:
+def as_vector(
+    name: str, value: ArrayLike, n: int | None = None, *, finite: bool = True
+) -> NDArray[np.float64]:
     """Return ``value`` as a float array of shape ``(n,)``; a scalar is broadcast to ``(n,)``."""
     try:
         arr = np.array(value, dtype=float)
