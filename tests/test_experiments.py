@@ -480,3 +480,41 @@ def test_a_copied_and_trimmed_definition_runs(tmp_path: Path) -> None:
     assert not (out / "drift_theta.png").exists()
     assert (out / "experiment.toml").read_text() == text
     assert repro.report["claims"] == res["claims"]
+
+
+def test_a_urdf_robot_in_an_experiment_file(tmp_path: Path) -> None:
+    """robot = a .urdf path, relative to the experiment file: it loads to the same model as the
+    shipped name, and the run's numbers are those of the shipped robot."""
+    import shutil
+
+    from armcontrol.models import shipped_urdf
+
+    shutil.copy(shipped_urdf("puma560_3dof"), tmp_path / "arm.urdf")
+    start = PAPER_TEXT.index("# AIDLC's inverse-dynamic-like part")
+    end = PAPER_TEXT.index("# How the paper's claims are judged")
+    trimmed = (PAPER_TEXT[:start] + PAPER_TEXT[end:]).replace("evaluations = 12", "evaluations = 4")
+    # URDF models carry no PUMA friction data: the plants must be friction-free.
+    trimmed = trimmed.replace("friction_scale = 0.5", "friction_scale = 0.0")
+    by_name = _write(tmp_path, trimmed, name="by_name.toml")
+    by_path = _write(
+        tmp_path, trimmed.replace('robot = "puma560-3dof"', 'robot = "arm.urdf"'), "by_path.toml"
+    )
+    d = load_experiment(by_path)
+    assert d.robot == str((tmp_path / "arm.urdf").resolve())
+    outs = []
+    for path in (by_name, by_path):
+        out = tmp_path / path.stem
+        run_experiment_file(path, out=out, jobs=1, duration_scale=0.02, progress=False)
+        outs.append(json.loads((out / "results.json").read_text()))
+    a, b = (
+        {(s, c): v["total"]["iae"] for s, row in r["main"].items() for c, v in row.items()}
+        for r in outs
+    )
+    assert a.keys() == b.keys()
+    assert a == pytest.approx(b, rel=1e-9)
+
+    missing = _write(
+        tmp_path, trimmed.replace('robot = "puma560-3dof"', 'robot = "nope.urdf"'), "missing.toml"
+    )
+    with pytest.raises(ExperimentFileError, match=r"missing\.toml.*experiment\.robot.*not found"):
+        load_experiment(missing)

@@ -647,6 +647,9 @@ def parse_experiment(
     name = exp.get("name", _string)
     description = exp.get("description", _string, "")
     robot = exp.get("robot", _string)
+    if robot.lower().endswith(".urdf") and source != "<memory>":
+        # A URDF path is relative to the experiment file, like any path a user writes there.
+        robot = str((Path(source).parent / robot).resolve())
     exp.get("units", _one_of(("rad",)), "rad")
     seed = exp.get("seed", _integer(0))
     sample_time = exp.get("sample_time", _positive)
@@ -862,9 +865,20 @@ def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
     def err(key: str, message: str) -> ExperimentFileError:
         return ExperimentFileError(f"{src}: key '{key}': {message}")
 
-    if defn.robot not in ROBOTS:
-        raise err("experiment.robot", f"must be one of {sorted(ROBOTS)}, got {defn.robot!r}")
-    robot = load_robot(defn.robot)
+    if defn.robot.lower().endswith(".urdf"):
+        if not Path(defn.robot).is_file():
+            raise err("experiment.robot", f"URDF file not found: {defn.robot}")
+        try:
+            robot = load_robot(defn.robot)
+        except ValueError as exc:
+            raise err("experiment.robot", str(exc)) from exc
+    elif defn.robot not in ROBOTS:
+        raise err(
+            "experiment.robot",
+            f"must be one of {sorted(ROBOTS)} or a path to a .urdf file, got {defn.robot!r}",
+        )
+    else:
+        robot = load_robot(defn.robot)
     n = robot.n_joints
     lim = np.rad2deg(robot.joint_limits)
 
