@@ -44,6 +44,17 @@ def as_gain(
     return arr
 
 
+def as_scalar(name: str, value: Any) -> float:
+    """Return a finite float (any sign)."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameterError(f"{name} must be a finite number, got {value!r}") from exc
+    if not np.isfinite(x):
+        raise InvalidParameterError(f"{name} must be a finite number, got {value!r}")
+    return x
+
+
 def as_positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
     """Return a finite positive scalar."""
     try:

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validation import as_vector
+from ._validation import as_scalar, as_vector
 from .errors import InvalidParameterError
 from .simulation.result import SimulationResult
 
@@ -155,20 +155,9 @@ def _signal(name: str, y: ArrayLike, length: int | None = None, minimum: int = 1
     return arr
 
 
-def _scalar(name: str, value: Any) -> float:
-    """Return a finite float."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(f"{name} must be a finite number, got {value!r}") from exc
-    if not math.isfinite(x):
-        raise InvalidParameterError(f"{name} must be a finite number, got {value!r}")
-    return x
-
-
 def _fraction(name: str, value: Any, *, low_open: bool, high_open: bool) -> float:
     """Return a float in the interval (0 or [0) .. (1) or 1]."""
-    x = _scalar(name, value)
+    x = as_scalar(name, value)
     bad_low = x <= 0 if low_open else x < 0
     bad_high = x >= 1 if high_open else x > 1
     if bad_low or bad_high:
@@ -179,8 +168,8 @@ def _fraction(name: str, value: Any, *, low_open: bool, high_open: bool) -> floa
 
 def _move(y: Array, target: Any, start: Any) -> tuple[float, float, float]:
     """Return ``(target, start, size)`` of the move, ``size = target - start``."""
-    tgt = _scalar("target", target)
-    s0 = float(y[0]) if start is None else _scalar("start", start)
+    tgt = as_scalar("target", target)
+    s0 = float(y[0]) if start is None else as_scalar("start", start)
     return tgt, s0, tgt - s0
 
 

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_int, as_positive
+from .._validation import as_int, as_positive, as_scalar
 from ..errors import InvalidParameterError
 
 __all__ = [
@@ -68,17 +68,6 @@ def _as_widths(name: str, value: ArrayLike) -> FloatArray:
     if np.any(arr <= 0):
         raise InvalidParameterError(f"{name} must be > 0 everywhere, got {arr}")
     return arr
-
-
-def _as_finite_scalar(name: str, value: Any) -> float:
-    """Return a finite float (any sign)."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(f"{name} must be a finite number, got {value!r}") from exc
-    if not np.isfinite(x):
-        raise InvalidParameterError(f"{name} must be a finite number, got {value!r}")
-    return x
 
 
 def _check_ordered(names: tuple[str, ...], arrays: tuple[FloatArray, ...]) -> None:
@@ -297,7 +286,7 @@ class GaussianMF:
     width: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", _as_finite_scalar("center", self.center))
+        object.__setattr__(self, "center", as_scalar("center", self.center))
         object.__setattr__(self, "width", as_positive("width", self.width))
 
     def __call__(self, x: ArrayLike) -> FloatArray:
@@ -321,7 +310,7 @@ class TriangularMF:
 
     def __post_init__(self) -> None:
         for name in ("a", "b", "c"):
-            object.__setattr__(self, name, _as_finite_scalar(name, getattr(self, name)))
+            object.__setattr__(self, name, as_scalar(name, getattr(self, name)))
         _check_ordered(("a", "b", "c"), tuple(np.asarray(getattr(self, n)) for n in "abc"))
 
     def as_trapezoid(self) -> tuple[float, float, float, float]:
@@ -348,7 +337,7 @@ class TrapezoidalMF:
 
     def __post_init__(self) -> None:
         for name in ("a", "b", "c", "d"):
-            object.__setattr__(self, name, _as_finite_scalar(name, getattr(self, name)))
+            object.__setattr__(self, name, as_scalar(name, getattr(self, name)))
         _check_ordered(("a", "b", "c", "d"), tuple(np.asarray(getattr(self, n)) for n in "abcd"))
 
     def as_trapezoid(self) -> tuple[float, float, float, float]:
@@ -410,8 +399,8 @@ def evenly_spaced_gaussians(
         If ``low``/``high`` are not finite or ``low >= high``, ``m`` is not an integer >= 1, or
         ``overlap`` is not in ``(0, 1)``.
     """
-    lo = _as_finite_scalar("low", low)
-    hi = _as_finite_scalar("high", high)
+    lo = as_scalar("low", low)
+    hi = as_scalar("high", high)
     if not lo < hi:
         raise InvalidParameterError(f"high must be > low, got low={lo!r}, high={hi!r}")
     m = as_int("m", m, minimum=1)
