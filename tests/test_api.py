@@ -123,3 +123,11 @@ def test_example_runs() -> None:
     module = runpy.run_path(str(ROOT / "examples" / "quickstart.py"))
     iae = module["main"](0.5)
     assert set(iae) == {"idc", "aidlc"} and all(v > 0 for v in iae.values())
+
+
+def test_compare_controllers_example_runs() -> None:
+    module = runpy.run_path(str(ROOT / "examples" / "compare_controllers.py"))
+    rows = module["main"](0.3)
+    assert set(rows) >= {"IDC", "SMC", "FIDLC", "AIDLC (model)", "AIDLC (none)"}
+    assert rows["FIDLC"]["rules"] == 5**6 and rows["AIDLC (model)"]["rules"] == 21
+    assert all(r["iae_clean"] > 0 and r["iae_noisy"] > 0 for r in rows.values())
