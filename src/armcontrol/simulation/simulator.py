@@ -183,7 +183,8 @@ def simulate(
         for k in range(n_steps):
             t = t_grid[k]
             if meas_noise is None:
-                qm, dqm = q, dq
+                # Copies: the integrator advances q, q̇ in place, and a controller may keep them.
+                qm, dqm = q.copy(), dq.copy()
             else:
                 qm, dqm = q + meas_noise[k, 0], dq + meas_noise[k, 1]
             c0 = perf()
