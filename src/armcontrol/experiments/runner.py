@@ -21,7 +21,7 @@ import time
 from collections import defaultdict
 from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from functools import lru_cache, partial
 from pathlib import Path
 from typing import Any
@@ -277,10 +277,7 @@ class Design:
     coupling: Array
 
     def as_dict(self) -> dict[str, list[float]]:
-        return {
-            k: [float(x) for x in getattr(self, k)]
-            for k in ("inertia", "kp", "kv", "lam", "a", "coupling")
-        }
+        return {f.name: [float(x) for x in getattr(self, f.name)] for f in fields(self)}
 
 
 def make_design(defn: ExperimentDefinition, nominal: Manipulator) -> Design:

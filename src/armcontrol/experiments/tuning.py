@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 import zlib
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -171,10 +171,7 @@ class EquivalentPID:
     ki: Array
 
     def as_dict(self) -> dict[str, list[float]]:
-        return {
-            k: [float(x) for x in getattr(self, k)]
-            for k in ("lam", "a", "gamma", "inertia", "c", "d", "kp", "kv", "ki")
-        }
+        return {f.name: [float(x) for x in getattr(self, f.name)] for f in fields(self)}
 
     def growing_gain(self, integral_s2: Array) -> Array:
         """The second-order gain on S, γ_j d_j ∫S_j² dt (N·m·s/rad), for a run's ∫S² dt."""
