@@ -268,15 +268,45 @@ def test_controller_called_once_per_sample_with_held_torque(substeps):
     assert np.abs(res.dq[:, 0] - dq_cont).max() > 1e-2
 
 
-def test_duration_rounds_to_whole_samples(two_link):
+def test_duration_must_be_whole_samples(two_link):
+    """Nothing is rounded silently: a duration that is not a whole number of samples is refused,
+    and one that is (up to float rounding, e.g. 0.3 / 1e-3) runs exactly that many samples."""
+    with pytest.raises(InvalidParameterError, match=r"duration must be a whole number"):
+        simulate(
+            Plant(two_link),
+            ZeroTorque(two_link),
+            Step([0, 0], [0, 0]),
+            duration=0.01049,
+            sample_time=1e-3,
+        )
     res = simulate(
         Plant(two_link),
         ZeroTorque(two_link),
         Step([0, 0], [0, 0]),
-        duration=0.01049,
+        duration=0.3,
         sample_time=1e-3,
     )
-    assert res.tau.shape[0] == 10 and res.t[-1] == pytest.approx(0.010)
+    assert res.tau.shape[0] == 300 and res.t[-1] == pytest.approx(0.3)
+
+
+def test_step_reference_starts_before_the_step(two_link):
+    """With a step at t = 0 the default initial state is the step's start, not its goal."""
+    res = simulate(
+        Plant(two_link), ZeroTorque(two_link), Step([0.1, 0.2], [0.5, 0.5]), duration=0.01
+    )
+    np.testing.assert_array_equal(res.q[0], [0.1, 0.2])
+    np.testing.assert_array_equal(res.q_ref[0], [0.5, 0.5])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [({"disturbance": np.ones(2)}, "disturbance"), ({"sensor_noise": 0.1}, "sensor_noise")],
+)
+def test_wrong_disturbance_or_noise_type_is_named(two_link, kwargs, name):
+    with pytest.raises(InvalidParameterError, match=name):
+        simulate(
+            Plant(two_link), ZeroTorque(two_link), Step([0, 0], [0, 0]), duration=0.01, **kwargs
+        )
 
 
 # --------------------------------------------------------------------------------------------

@@ -479,7 +479,8 @@ class _Planner:
             robot=defn.robot,
             plant=plant or defn.plants[scenario.plant],
             reference=ref,
-            duration=horizon * self.scale,
+            # A whole number of samples (at least one), whatever the scale.
+            duration=max(1, round(horizon * self.scale / defn.sample_time)) * defn.sample_time,
             sample_time=defn.sample_time,
             substeps=defn.substeps,
             noise_std=std,

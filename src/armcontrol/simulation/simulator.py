@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_int, as_positive, as_vector
 from ..controllers.base import Controller
-from ..disturbances import Disturbance, SensorNoise
+from ..disturbances import BandLimitedNoise, ConstantDisturbance, Disturbance, SensorNoise
 from ..errors import InvalidParameterError, SimulationError
 from ..references import Reference
 from .plant import PlantLike
@@ -58,7 +58,7 @@ def simulate(
     reference : Reference
         q_d, q̇_d, q̈_d; sampled at the control instants.
     duration : float, s
-        Rounded to a whole number N of samples.
+        A whole number N of samples.
     sample_time : float, s
         Control period T_s (default 1 ms).
     substeps : int
@@ -72,7 +72,7 @@ def simulate(
         Seeds every random number of the run (disturbance and sensor noise use independent
         streams spawned from it).
     q0, dq0 : (n,) arrays, optional
-        Initial state; default the reference at t = 0.
+        Initial state; default ``reference.start`` and q̇_d(0).
     position_bound, velocity_bound : float
         The run stops with :class:`SimulationError` when a joint's |q| (rad) or |q̇| (rad/s)
         exceeds these, or the state becomes NaN/Inf.
@@ -110,20 +110,34 @@ def simulate(
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InvalidParameterError(f"seed must be an integer >= 0, got {seed!r}")
     n_steps = int(round(duration / ts))
-    if n_steps < 1:
-        raise InvalidParameterError(f"duration must be at least one sample_time, got {duration}")
+    if n_steps < 1 or abs(n_steps * ts - duration) > 1e-9 * max(1.0, duration):
+        raise InvalidParameterError(
+            f"duration must be a whole number (>= 1) of sample_time = {ts:g} s, got {duration:g} s"
+        )
     qb = as_positive("position_bound", position_bound)
     vb = as_positive("velocity_bound", velocity_bound)
     h = ts / m
     t_grid: Array = np.arange(n_steps + 1, dtype=float) * ts
     q_ref, dq_ref, ddq_ref = reference.evaluate(t_grid)
 
-    q = as_vector("q0", q_ref[0] if q0 is None else q0, n).copy()
+    # Default start: where the reference starts (for a step at t = 0, before the step).
+    q = as_vector("q0", reference.start if q0 is None else q0, n).copy()
     dq = as_vector("dq0", dq_ref[0] if dq0 is None else dq0, n).copy()
 
     noise_rng, sensor_rng = (
         np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)
     )
+    if disturbance is not None and not isinstance(
+        disturbance, (BandLimitedNoise, ConstantDisturbance)
+    ):
+        raise InvalidParameterError(
+            f"disturbance must be a BandLimitedNoise or ConstantDisturbance, "
+            f"got {type(disturbance).__name__}"
+        )
+    if sensor_noise is not None and not isinstance(sensor_noise, SensorNoise):
+        raise InvalidParameterError(
+            f"sensor_noise must be a SensorNoise, got {type(sensor_noise).__name__}"
+        )
     if disturbance is not None:
         if disturbance.n_joints != n:
             raise InvalidParameterError(
