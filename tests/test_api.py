@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import armcontrol as ac
@@ -94,6 +95,9 @@ def test_cli_simulate_writes_figures_data_and_settings(tmp_path: Path, capsys) -
         (["--sample-time", "0"], "sample_time"),
         (["--robot", "nope"], "robot"),
         (["--substeps", "0"], "substeps"),
+        (["--disturbance", "nan"], "--disturbance"),
+        (["-p", "kp=[1,"], "JSON"),
+        (["--out", "/proc/no/such/dir"], "--out"),
     ],
 )
 def test_cli_bad_arguments_name_the_argument(argv: list[str], needle: str, tmp_path: Path) -> None:
@@ -131,3 +135,71 @@ def test_compare_controllers_example_runs() -> None:
     assert set(rows) >= {"IDC", "SMC", "FIDLC", "AIDLC (model)", "AIDLC (none)"}
     assert rows["FIDLC"]["rules"] == 5**6 and rows["AIDLC (model)"]["rules"] == 21
     assert all(r["iae_clean"] > 0 and r["iae_noisy"] > 0 for r in rows.values())
+
+
+def test_cli_integer_and_matrix_parameters(tmp_path: Path) -> None:
+    code = cli.main(
+        [
+            "simulate",
+            "--controller",
+            "fidlc",
+            "-p",
+            "sets_per_input=3",
+            "-p",
+            "q_range=[[-0.2,0.8],[-0.2,0.8],[-0.2,0.8]]",
+            "-p",
+            "dq_range=[[-1,1],[-1,1],[-1,1]]",
+            "--duration",
+            "0.05",
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+        ]
+    )
+    assert code == 0
+    params = json.loads((tmp_path / "settings.json").read_text())["controller_parameters"]
+    assert params["sets_per_input"] == 3 and params["q_range"][0] == [-0.2, 0.8]
+
+
+def test_cli_step_reference_moves(tmp_path: Path) -> None:
+    assert (
+        cli.main(
+            [
+                "simulate",
+                "--reference",
+                "step",
+                "--duration",
+                "0.5",
+                "--out",
+                str(tmp_path),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["total"]["iae"] > 0.01
+
+
+def test_cli_failed_run_keeps_its_log(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    code = cli.main(
+        [
+            "simulate",
+            "-p",
+            "kp=1e6",
+            "-p",
+            "kv=3e3",
+            "--duration",
+            "0.5",
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+        ]
+    )
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "t = 0.012 s" in err and "joint 1" in err
+    settings = json.loads((tmp_path / "settings.json").read_text())
+    assert "simulation failed" in settings["failed"]
+    with np.load(tmp_path / "run.npz") as data:
+        assert not data["completed"] and data["tau"].shape[0] == 12

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ArmControlError
+from .errors import ArmControlError, SimulationError
 
 _EXIT_USAGE = 2
 
@@ -24,18 +24,32 @@ class _UsageError(Exception):
     pass
 
 
+def _number(text: str) -> int | float:
+    try:
+        return int(text)
+    except ValueError:
+        return float(text)
+
+
 def _value(text: str) -> Any:
-    """Parse a parameter value: number, comma list of numbers, true/false/none, or a string."""
-    low = text.strip().lower()
+    """Parse a parameter value: an integer or float, a comma list of numbers, a JSON array
+    (e.g. ``[[-1, 1], [-0.5, 0.5]]``), true/false/none, or else a string."""
+    stripped = text.strip()
+    low = stripped.lower()
     if low in ("true", "false"):
         return low == "true"
     if low == "none":
         return None
-    parts = [p.strip() for p in text.split(",")]
+    if stripped.startswith("["):
+        try:
+            return json.loads(stripped)
+        except json.JSONDecodeError as exc:
+            raise _UsageError(f"--param: {stripped!r} is not a valid JSON array: {exc}") from exc
+    parts = [p.strip() for p in stripped.split(",")]
     try:
-        nums = [float(p) for p in parts]
+        nums = [_number(p) for p in parts]
     except ValueError:
-        return text.strip()
+        return stripped
     return nums[0] if len(nums) == 1 else nums
 
 
@@ -174,13 +188,13 @@ def _simulate(args: argparse.Namespace) -> int:
         from .simulation.mujoco_plant import MujocoPlant
 
         # The inertia repair is exact (docs/mujoco.md); MuJoCo's frictionloss is symmetric.
-        symmetric = friction is not None and not np.allclose(
+        make_symmetric = friction is not None and not np.allclose(
             friction.coulomb_positive, -friction.coulomb_negative
         )
-        if symmetric:
+        if make_symmetric:
             print("note: MuJoCo plant: Coulomb friction made symmetric (mean magnitude)")
         plant = MujocoPlant(
-            true_model, friction, repair_inertials=True, symmetric_coulomb=symmetric
+            true_model, friction, repair_inertials=True, symmetric_coulomb=make_symmetric
         )
     else:
         plant = Plant(true_model, friction)
@@ -190,8 +204,8 @@ def _simulate(args: argparse.Namespace) -> int:
     except TypeError as exc:
         raise _UsageError(f"--param: {exc}") from exc
     disturbance = None
-    if args.disturbance < 0:
-        raise _UsageError(f"--disturbance must be >= 0, got {args.disturbance}")
+    if not np.isfinite(args.disturbance) or args.disturbance < 0:
+        raise _UsageError(f"--disturbance must be a finite number >= 0, got {args.disturbance}")
     if args.disturbance > 0:
         disturbance = BandLimitedNoise.relative_to_nominal(
             nominal,
@@ -202,21 +216,32 @@ def _simulate(args: argparse.Namespace) -> int:
             sample_time=args.sample_time,
         )
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise _UsageError(f"--out: cannot create {out}: {exc.strerror or exc}") from exc
     settings = {k: v for k, v in vars(args).items() if k != "command"}
     settings["controller_parameters"] = controller.parameters()
     settings["disturbance_std"] = None if disturbance is None else disturbance.std.tolist()
-    result = simulate(
-        plant,
-        controller,
-        reference,
-        duration=args.duration,
-        sample_time=args.sample_time,
-        substeps=args.substeps,
-        disturbance=disturbance,
-        seed=args.seed,
-        progress=not args.no_progress,
-    )
+    try:
+        result = simulate(
+            plant,
+            controller,
+            reference,
+            duration=args.duration,
+            sample_time=args.sample_time,
+            substeps=args.substeps,
+            disturbance=disturbance,
+            seed=args.seed,
+            progress=not args.no_progress,
+        )
+    except SimulationError as exc:
+        # Keep what was logged up to the failure, for diagnosis.
+        if exc.result is not None and exc.result.tau.shape[0] > 0:
+            settings["failed"] = str(exc)
+            _write_run(out, exc.result, compute_metrics(exc.result), settings)
+            print(f"wrote the log up to the failure to {out}/", file=sys.stderr)
+        raise
     metrics = compute_metrics(result)
     print(f"{nominal.name}, {args.controller}, {args.duration:g} s, seed {args.seed}")
     print(metrics.table(nominal.joint_names))
@@ -263,6 +288,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "simulate":
             return _simulate(args)
         return _reproduce(args)
+    except OSError as exc:
+        print(f"armcontrol {args.command}: error: {exc}", file=sys.stderr)
+        return 1
     except (_UsageError, ArmControlError, ValueError) as exc:
         if isinstance(exc, ArmControlError) and hasattr(exc, "result") and exc.result is not None:
             print(f"armcontrol: {exc}", file=sys.stderr)
