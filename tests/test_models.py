@@ -499,3 +499,32 @@ def test_dh_one_link_inertia_about_axis():
     np.testing.assert_allclose(arm.mass_matrix([0.7]), [[2.0 * 0.25 / 3]], atol=1e-14)
     np.testing.assert_allclose(arm.gravity_torque([0.7]), [0.0], atol=1e-14)
     np.testing.assert_allclose(arm.tool_placement.translation, [0.5, 0.0, 0.0], atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"mass_scale": 1.5},
+        {"mass_scale": [1.2, 0.8, 1.5], "inertia_scale": [1.0, 2.0, 0.5]},
+        {"mass_scale": 1.2, "inertia_scale": 1.2, "payload_mass": 1.0},
+    ],
+)
+def test_perturbed_three_joint_puma_scales_every_physical_link(kwargs) -> None:
+    """Links 4-6 are merged into link 3's body; a perturbation must scale each physical link
+    (its mass at its own centre of mass), as if the 6-joint arm were perturbed and then locked.
+    Scaling the merged body as one would get the parallel-axis terms of links 4-6 wrong."""
+    full, three = puma560(), puma560_3dof()
+
+    def per_link(v):
+        return [*v, v[-1], v[-1], v[-1]] if isinstance(v, list) else v
+
+    pf = full.perturbed(**{k: per_link(v) for k, v in kwargs.items()})
+    p3 = three.perturbed(**kwargs)
+    rng = np.random.default_rng(11)
+    for _ in range(100):
+        q, dq = rng.uniform(-1.5, 1.5, 3), rng.uniform(-2, 2, 3)
+        q6, dq6 = np.r_[q, 0, 0, 0], np.r_[dq, 0, 0, 0]
+        np.testing.assert_allclose(p3.mass_matrix(q), pf.mass_matrix(q6)[:3, :3], atol=1e-12)
+        np.testing.assert_allclose(
+            p3.nonlinear_effects(q, dq), pf.nonlinear_effects(q6, dq6)[:3], atol=1e-11
+        )

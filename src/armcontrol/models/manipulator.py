@@ -91,6 +91,11 @@ class Manipulator:
         Named configurations (rad).
     tool_placement : pinocchio.SE3, optional
         Tool (flange) frame relative to the last joint's frame; default identity.
+    locked_from : (pinocchio.Model, list of joint ids), optional
+        For a model made by locking joints of a larger one at 0 (``buildReducedModel``): the
+        full model and the locked joints. :meth:`perturbed` then scales every physical link
+        of the full model and reduces again, so "every link's mass" stays exact for the links
+        merged into one body.
     """
 
     def __init__(
@@ -102,6 +107,7 @@ class Manipulator:
         velocity_limits: ArrayLike | None = None,
         poses: dict[str, ArrayLike] | None = None,
         tool_placement: pin.SE3 | None = None,
+        locked_from: tuple[pin.Model, list[int]] | None = None,
     ) -> None:
         if model.nq != model.nv:
             raise ModelError(
@@ -133,6 +139,7 @@ class Manipulator:
         self.tool_placement: pin.SE3 = (
             pin.SE3.Identity() if tool_placement is None else pin.SE3(tool_placement)
         )
+        self._locked_from = locked_from
 
     # -- description -------------------------------------------------------------------------
     @property
@@ -180,6 +187,7 @@ class Manipulator:
             "velocity_limits": self.velocity_limits,
             "poses": self.poses,
             "tool_placement": self.tool_placement,
+            "locked_from": self._locked_from,
         }
 
     # -- dynamics ----------------------------------------------------------------------------
@@ -313,17 +321,28 @@ class Manipulator:
             if payload_com is None
             else as_vector("payload_com", payload_com, 3)
         )
-        model = self._model.copy()
-        for i in range(1, model.njoints):
-            old = model.inertias[i]
-            model.inertias[i] = pin.Inertia(
-                old.mass * ms[i - 1], old.lever.copy(), old.inertia * js[i - 1]
-            )
+        extras = self._extras()
+        if self._locked_from is None:
+            model = _scaled_inertias(self._model, ms, js, list(range(self.n_joints)))
+        else:
+            full, locked = self._locked_from
+            # Each joint of the full model belongs to the nearest unlocked joint at or above it.
+            names = self.joint_names
+            owner = []
+            for i in range(1, full.njoints):
+                j = i
+                while j in locked:
+                    j = full.parents[j]
+                owner.append(names.index(full.names[j]))
+            full_scaled = _scaled_inertias(full, ms, js, owner)
+            model = pin.buildReducedModel(full_scaled, locked, np.zeros(full.nq))
+            model.armature = np.array(self._model.armature)
+            extras["locked_from"] = (full_scaled, locked)
         if pm > 0:
             model.inertias[model.njoints - 1] = model.inertias[model.njoints - 1] + pin.Inertia(
                 pm, pc, np.zeros((3, 3))
             )
-        return Manipulator(model, name or f"{self.name} (perturbed)", **self._extras())
+        return Manipulator(model, name or f"{self.name} (perturbed)", **extras)
 
     def with_rotor_inertia(self, rotor_inertia: Sequence[float] | Array) -> Manipulator:
         """A copy whose M(q) includes reflected rotor inertia J_m G² on its diagonal."""
@@ -333,3 +352,14 @@ class Manipulator:
         model = self._model.copy()
         model.armature = arm.copy()
         return Manipulator(model, self.name, **self._extras())
+
+
+def _scaled_inertias(model: pin.Model, ms: Array, js: Array, owner: list[int]) -> pin.Model:
+    """A copy of ``model`` whose body i has mass × ms[owner[i−1]], rotational inertia about its
+    centre of mass × js[owner[i−1]] (centre of mass kept)."""
+    out = model.copy()
+    for i in range(1, out.njoints):
+        old = out.inertias[i]
+        k = owner[i - 1]
+        out.inertias[i] = pin.Inertia(old.mass * ms[k], old.lever.copy(), old.inertia * js[k])
+    return out

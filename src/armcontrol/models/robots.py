@@ -102,6 +102,7 @@ def puma560_3dof(*, rotor_inertia: bool = False) -> Manipulator:
         velocity_limits=full.velocity_limits[:3],
         poses={k: v[:3] for k, v in full.poses.items()},
         tool_placement=tool,
+        locked_from=(model.copy(), locked),
     )
 
 
