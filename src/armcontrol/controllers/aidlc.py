@@ -64,7 +64,7 @@ class AdaptiveFuzzySlidingControl(Controller):
     a : float or (n,) array, > 0
         A, linear feedback on S (N·m·s/rad).
     adaptation_rate : float or (n,) array, > 0
-        γ_j of eq 55 (N·m·s/rad per ... unit of θ per (rad/s)·s).
+        γ_j of eq 55, N·m/rad (θ̇ = γ S ζ with θ in N·m and S in rad/s).
     n_sets : int, >= 2
         M, Gaussian sets per joint on S_j.
     s_range : float or (n,) array, > 0
@@ -207,12 +207,15 @@ class AdaptiveFuzzySlidingControl(Controller):
         return np.einsum("ij,ij->i", self._theta, self.basis(S))
 
     def adaptation(self, S: Array, zeta: Array) -> Array:
-        """θ̇ of eq 55 with the enabled safeguards (σ-modification, dead zone), (n, M)."""
-        s_eff = np.where(np.abs(S) > self.dead_zone, S, 0.0)
-        rate = s_eff[:, None] * zeta
+        """θ̇ of eq 55 with the enabled safeguards (σ-modification, dead zone), (n, M).
+
+        Inside the dead zone (|S_j| <= dead_zone_j) joint j does not adapt at all, the σ leak
+        included.
+        """
+        rate = S[:, None] * zeta
         if self.sigma > 0.0:
             rate = rate - self.sigma * self._theta
-        return self._gamma_col * rate
+        return np.where((np.abs(S) > self.dead_zone)[:, None], self._gamma_col * rate, 0.0)
 
     def base_term(self, q: Array, dq: Array, dq_r: Array) -> Array:
         """N̂_base(q, q̇) for the configured base."""

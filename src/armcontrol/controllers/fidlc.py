@@ -37,8 +37,8 @@ class FuzzyNonlinearEstimator:
     x = (q, q̇) of all joints, ``sets_per_input`` Gaussian sets spread evenly over each input's
     range, the full grid of m^(2n) rules, and consequents θ^l = N̂(centre of rule l) from the
     nominal model. With ``refine=True`` the consequents are then refined by damped least
-    squares on random states in the ranges (an iterative solver on the rule base as a linear
-    operator, since the dense design matrix would not fit in memory for thousands of rules).
+    squares on random states in the ranges (LSQR on a sparse design matrix: entries below 1e-10
+    are dropped, since the dense matrix would not fit in memory for thousands of rules).
 
     Parameters
     ----------

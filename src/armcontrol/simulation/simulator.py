@@ -4,7 +4,8 @@ At each sample instant t_k = k T_s the controller reads the (optionally noisy) m
 and the reference and returns τ_k; τ_k is held over [t_k, t_{k+1}) while the plant is
 integrated by fixed-step RK4 with ``substeps`` steps of h = T_s / substeps. The disturbance
 is piecewise constant on its own grid (a whole number of steps h), so the input is constant
-within every RK4 step and the integrator keeps its fourth order.
+within every RK4 step and the integrator keeps its fourth order (for a smooth plant:
+the Coulomb friction term is discontinuous at q̇ = 0).
 
 A run is a pure function of (plant, controller, reference, disturbance, seed): the controller
 is copied and reset at the start, and every random number comes from ``seed``.
