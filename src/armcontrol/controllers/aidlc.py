@@ -215,7 +215,8 @@ class AdaptiveFuzzySlidingControl(Controller):
         rate = S[:, None] * zeta
         if self.sigma > 0.0:
             rate = rate - self.sigma * self._theta
-        return np.where((np.abs(S) > self.dead_zone)[:, None], self._gamma_col * rate, 0.0)
+        adapting = (np.abs(S) > self.dead_zone) | (self.dead_zone == 0.0)
+        return np.where(adapting[:, None], self._gamma_col * rate, 0.0)
 
     def base_term(self, q: Array, dq: Array, dq_r: Array) -> Array:
         """N̂_base(q, q̇) for the configured base."""
