@@ -534,3 +534,16 @@ def test_model_base_is_smc_with_adaptive_switching(robot_name: str, switching: s
         np.testing.assert_allclose(
             tau_a - K, tau_s - smc.switching_term(S), rtol=0, atol=1e-12 * scale
         )
+
+
+def test_dead_zone_stops_the_sigma_leak_too() -> None:
+    """Inside the dead zone a joint does not adapt at all; outside it, σ still leaks."""
+    model = robot("two_link")
+    theta0 = np.full((2, 5), 2.0)
+    ctrl = AdaptiveFuzzySlidingControl(
+        model, n_sets=5, sigma=0.5, dead_zone=[0.1, 0.1], theta0=theta0
+    )
+    ctrl.reset(sample_time=TS)
+    ctrl(*inputs_with_surface(model, np.array([0.05, 0.5])))
+    np.testing.assert_array_equal(ctrl.theta[0], theta0[0])
+    assert np.all(ctrl.theta[1] != theta0[1])
