@@ -67,6 +67,14 @@ def as_positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
     return x
 
 
+def as_fraction(name: str, value: Any) -> float:
+    """Return a float strictly between 0 and 1."""
+    x = as_scalar(name, value)
+    if not 0.0 < x < 1.0:
+        raise InvalidParameterError(f"{name} must be in (0, 1), got {value!r}")
+    return x
+
+
 def as_int(name: str, value: Any, *, minimum: int = 1) -> int:
     """Return an integer >= ``minimum``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_gain, as_int, as_positive, one_of
+from .._validation import as_fraction, as_gain, as_int, as_positive, one_of
 from ..errors import InvalidParameterError
 from ..fuzzy import evenly_spaced_gaussians, normalized_gaussian_basis
 from ..models import Manipulator
@@ -124,10 +124,7 @@ class AdaptiveFuzzySlidingControl(Controller):
         self.adaptation_rate = as_gain("adaptation_rate", adaptation_rate, n)
         self.n_sets = as_int("n_sets", n_sets, minimum=2)
         self.s_range = as_gain("s_range", s_range, n)
-        as_positive("overlap", overlap)
-        if not overlap < 1:
-            raise InvalidParameterError(f"overlap must be in (0, 1), got {overlap}")
-        self.overlap = float(overlap)
+        self.overlap = as_fraction("overlap", overlap)
         self.base = one_of("base", base, BASES)
         self.estimator_options = dict(estimator_options or {})
         parts = [evenly_spaced_gaussians(-r, r, self.n_sets, overlap) for r in self.s_range]
@@ -202,9 +199,12 @@ class AdaptiveFuzzySlidingControl(Controller):
         """ζ_j(S_j) for every joint, shape (n, M) (eq 54)."""
         return normalized_gaussian_basis(S, self.centers, self.widths, validate=False)
 
-    def compensation(self, S: Array) -> Array:
-        """K_j(S_j) = θ_jᵀ ζ_j(S_j), shape (n,) (eq 53), with the current θ."""
-        return np.einsum("ij,ij->i", self._theta, self.basis(S))
+    def compensation(self, S: Array, zeta: Array | None = None) -> Array:
+        """K_j(S_j) = θ_jᵀ ζ_j(S_j), shape (n,) (eq 53), with the current θ.
+
+        ``zeta`` is ζ(S) if already computed.
+        """
+        return np.einsum("ij,ij->i", self._theta, self.basis(S) if zeta is None else zeta)
 
     def adaptation(self, S: Array, zeta: Array) -> Array:
         """θ̇ of eq 55 with the enabled safeguards (σ-modification, dead zone), (n, M).
@@ -234,7 +234,7 @@ class AdaptiveFuzzySlidingControl(Controller):
     ) -> Array:
         S, dq_r, ddq_r = sliding_variables(self.lam, q, dq, q_d, dq_d, ddq_d)
         zeta = self.basis(S)
-        K = np.einsum("ij,ij->i", self._theta, zeta)
+        K = self.compensation(S, zeta)
         M = self._term.mass_matrix(q)
         tau = M @ ddq_r + self.base_term(q, dq, dq_r) + self.a * S + K
         if self.logging:

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import sparse
 from scipy.sparse.linalg import lsqr
 
-from .._validation import as_gain, as_int, as_positive
+from .._validation import as_fraction, as_gain, as_int, as_positive
 from ..errors import InvalidParameterError
 from ..fuzzy import GridRuleBase
 from ..models import Manipulator
@@ -85,9 +85,7 @@ class FuzzyNonlinearEstimator:
         self.n_samples = as_int("n_samples", n_samples)
         self.seed = as_int("seed", seed, minimum=0)
         self.damping = as_positive("damping", damping)
-        self.overlap = as_positive("overlap", overlap)
-        if not overlap < 1:
-            raise InvalidParameterError(f"overlap must be in (0, 1), got {overlap}")
+        self.overlap = as_fraction("overlap", overlap)
         self.refined = bool(refine)
         self.model = model
         self.q_range = _ranges("q_range", q_range, model.joint_limits, n)

@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
 from ..models import Manipulator
+from ..models.manipulator import crba_symmetric
 
 Array = NDArray[np.float64]
 
@@ -30,15 +31,6 @@ def sliding_variables(
     return de + lam_e, dq_d + lam_e, ddq_d + lam * de
 
 
-def _crba_fills_lower() -> bool:
-    model = pin.buildSampleModelManipulator()
-    M = pin.crba(model, model.createData(), pin.neutral(model))
-    return bool(np.allclose(M, M.T))
-
-
-_CRBA_FILLS_LOWER = _crba_fills_lower()
-
-
 class SlotineLiTerm:
     """The nominal model term M̂(q) q̈_r + Ĉ(q, q̇) q̇_r + Ĝ(q) of eq 21, and its parts.
 
@@ -51,11 +43,8 @@ class SlotineLiTerm:
         self._data = self._model.createData()
 
     def mass_matrix(self, q: Array) -> Array:
-        """M̂(q), symmetric (older Pinocchio fills only the upper triangle)."""
-        M = pin.crba(self._model, self._data, q)
-        if _CRBA_FILLS_LOWER:
-            return M
-        return np.triu(M) + np.triu(M, 1).T
+        """M̂(q), symmetric."""
+        return crba_symmetric(self._model, self._data, q)
 
     def inertial(self, q: Array, ddq_r: Array) -> Array:
         """M̂(q) q̈_r."""

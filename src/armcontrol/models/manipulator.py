@@ -69,6 +69,23 @@ class JointFriction:
         )
 
 
+def _crba_fills_lower() -> bool:
+    model = pin.buildSampleModelManipulator()
+    M = pin.crba(model, model.createData(), pin.neutral(model))
+    return bool(np.allclose(M, M.T))
+
+
+_CRBA_FILLS_LOWER = _crba_fills_lower()
+
+
+def crba_symmetric(model: pin.Model, data: pin.Data, q: Array) -> Array:
+    """M(q) by CRBA, symmetric (Pinocchio before 4 fills only the upper triangle)."""
+    M: Array = pin.crba(model, data, q)
+    if _CRBA_FILLS_LOWER:
+        return M
+    return np.triu(M) + np.triu(M, 1).T
+
+
 class Manipulator:
     """A serial manipulator: M(q), C(q, q̇), G(q), forward and inverse dynamics.
 
@@ -196,9 +213,7 @@ class Manipulator:
 
     def mass_matrix(self, q: ArrayLike) -> Array:
         """Joint-space inertia matrix M(q), (n, n), symmetric positive definite (eq 6–7)."""
-        q = self._q(q)
-        M = pin.crba(self._model, self._data, q)
-        return np.triu(M) + np.triu(M, 1).T
+        return crba_symmetric(self._model, self._data, self._q(q))
 
     def coriolis_matrix(self, q: ArrayLike, dq: ArrayLike) -> Array:
         """Coriolis matrix C(q, q̇), (n, n), with Ṁ − 2C skew-symmetric (eq 25, 58)."""
