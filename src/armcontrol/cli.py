@@ -99,7 +99,7 @@ def _parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="controller parameter, e.g. -p kp=100 -p kv=20 (lists: kp=100,80,60)",
+        help="controller parameter, e.g. -p kp=100 -p kv=20 (lists: kp=100,80,60; arrays as JSON)",
     )
     s.add_argument("--reference", default="ramp", choices=["ramp", "step", "quintic", "sinusoid"])
     s.add_argument("--start", default="zero", help="start pose: name, number or comma list (rad)")
