@@ -203,3 +203,17 @@ def test_cli_failed_run_keeps_its_log(tmp_path: Path, capsys) -> None:  # type: 
     assert "simulation failed" in settings["failed"]
     with np.load(tmp_path / "run.npz") as data:
         assert not data["completed"] and data["tau"].shape[0] == 12
+
+
+def test_readme_python_examples_run() -> None:
+    """The README's Python snippets stay true (the second one uses the first one's objects)."""
+    import re
+
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+    assert len(blocks) == 2
+    namespace: dict[str, object] = {}
+    exec(blocks[0], namespace)
+    namespace.update(t=0.1, q=np.zeros(3), dq=np.zeros(3))
+    exec(blocks[1], namespace)
+    tau = namespace["tau"]
+    assert isinstance(tau, np.ndarray) and tau.shape == (3,) and np.all(np.isfinite(tau))
