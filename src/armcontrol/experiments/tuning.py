@@ -60,6 +60,15 @@ __all__ = [
 ]
 
 
+def _mass_matrices_along(
+    model: Manipulator, reference: ReferenceSpec, duration: float, step: float
+) -> list[Array]:
+    """M̂(q_d(t)) at t = 0, step, ..., duration."""
+    t = np.arange(0.0, duration + 0.5 * step, step)
+    q_d, _, _ = reference.build().evaluate(t)
+    return [model.mass_matrix(q) for q in q_d]
+
+
 def representative_inertia(
     model: Manipulator, reference: ReferenceSpec, duration: float, step: float = 0.01
 ) -> Array:
@@ -69,10 +78,9 @@ def representative_inertia(
     -------
     (n,) array, kg·m²
     """
-    ref = reference.build()
-    t = np.arange(0.0, duration + 0.5 * step, step)
-    q_d, _, _ = ref.evaluate(t)
-    return np.mean([np.diag(model.mass_matrix(q)) for q in q_d], axis=0)
+    return np.mean(
+        [np.diag(m) for m in _mass_matrices_along(model, reference, duration, step)], axis=0
+    )
 
 
 def inertia_coupling(
@@ -85,14 +93,8 @@ def inertia_coupling(
     -------
     (n,) array
     """
-    ref = reference.build()
-    t = np.arange(0.0, duration + 0.5 * step, step)
-    q_d, _, _ = ref.evaluate(t)
-    vals = []
-    for q in q_d:
-        m = model.mass_matrix(q)
-        vals.append(np.diag(np.linalg.inv(m)) * np.diag(m))
-    return np.mean(vals, axis=0)
+    masses = _mass_matrices_along(model, reference, duration, step)
+    return np.mean([np.diag(np.linalg.inv(m)) * np.diag(m) for m in masses], axis=0)
 
 
 def match_sliding_gains(
