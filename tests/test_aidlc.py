@@ -20,6 +20,7 @@ from armcontrol.controllers import (
     SlidingModeControl,
 )
 from armcontrol.disturbances import BandLimitedNoise, ConstantDisturbance
+from armcontrol.fuzzy import normalized_gaussian_basis
 from armcontrol.models import Manipulator, puma560_3dof, puma560_friction, two_link_arm
 from armcontrol.references import Quintic, Step
 from armcontrol.simulation import Plant, SimulationResult, simulate
@@ -48,6 +49,23 @@ def inputs_with_surface(model: Manipulator, S: np.ndarray, seed: int = 0) -> tup
     return 0.0, q_d.copy(), dq_d - S, q_d, dq_d, ddq_d
 
 
+def basis(ctrl: AdaptiveFuzzySlidingControl, S: np.ndarray) -> np.ndarray:
+    """ζ_j(S_j), (n, M), from the NumPy fuzzy library (independent of the compiled law)."""
+    return normalized_gaussian_basis(S, ctrl.centers, ctrl.widths)
+
+
+def compensation(theta: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+    """K_j = θ_jᵀζ_j (eq 53)."""
+    return np.einsum("ij,ij->i", theta, zeta)
+
+
+def law_rate(ctrl: AdaptiveFuzzySlidingControl, S: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """θ̇ as the compiled law applies it: (θ_1 − θ_0) / T_s for one step from θ_0 = theta with
+    the surface held at S."""
+    _, nxt, _ = ctrl.step(theta.reshape(-1), *inputs_with_surface(ctrl.model, S), sample_time=TS)
+    return (nxt.reshape(theta.shape) - theta) / TS
+
+
 # -------------------------------------------------------------------------------------------
 # Adaptation law: sign and rate
 # -------------------------------------------------------------------------------------------
@@ -59,15 +77,15 @@ def test_adaptation_rate_and_sign_direct(robot_name: str) -> None:
     n = model.n_joints
     rng = np.random.default_rng(11)
     gamma = rng.uniform(10.0, 80.0, n)
-    ctrl = AdaptiveFuzzySlidingControl(model, adaptation_rate=gamma, theta0=rng.normal(size=(n, 7)))
-    ctrl.reset(sample_time=TS)
+    ctrl = AdaptiveFuzzySlidingControl(model, adaptation_rate=gamma)
     for S in (rng.uniform(-0.9, 0.9, n), np.array([0.4, -0.25, 0.05][:n])):
-        zeta = ctrl.basis(S)
+        zeta = basis(ctrl, S)
         assert zeta.shape == (n, ctrl.n_sets)
         np.testing.assert_allclose(zeta.sum(axis=1), 1.0, rtol=1e-14)
         assert np.all(zeta > 0)
-        rate = ctrl.adaptation(S, zeta)
-        np.testing.assert_allclose(rate, gamma[:, None] * S[:, None] * zeta, rtol=1e-13, atol=0)
+        # from θ_0 = 0 the step is T_s θ̇ itself (S is rebuilt from q, q̇ to rounding)
+        rate = law_rate(ctrl, S, np.zeros((n, ctrl.n_sets)))
+        np.testing.assert_allclose(rate, gamma[:, None] * S[:, None] * zeta, rtol=1e-12, atol=0)
         # Every consequent of joint j moves with the sign of S_j ...
         assert np.all(np.sign(rate) == np.sign(S)[:, None])
         # ... so at fixed S_j the compensation K_j = θ_jᵀζ_j changes at dK_j/dt = θ̇_jᵀζ_j
@@ -92,9 +110,8 @@ def test_adaptation_one_compute_step(robot_name: str) -> None:
     ctrl = AdaptiveFuzzySlidingControl(model, adaptation_rate=gamma, n_sets=5, theta0=theta0)
     ctrl.reset(sample_time=TS, log=True)
     args = inputs_with_surface(model, S)
-    zeta = ctrl.basis(S)
-    K0 = ctrl.compensation(S)
-    np.testing.assert_allclose(K0, np.einsum("ij,ij->i", theta0, zeta), rtol=1e-14)
+    zeta = basis(ctrl, S)
+    K0 = compensation(theta0, zeta)
     tau0 = ctrl(*args)
     np.testing.assert_allclose(ctrl.signals["sliding_surface"], S, rtol=0, atol=1e-14)
     # τ_0 used θ_0 (S is rebuilt from q, q̇ inside, hence equality only to rounding).
@@ -104,7 +121,7 @@ def test_adaptation_one_compute_step(robot_name: str) -> None:
     np.testing.assert_allclose(
         theta1 - theta0, TS * gamma[:, None] * S[:, None] * zeta, rtol=1e-9, atol=1e-15
     )
-    K1 = ctrl.compensation(S)
+    K1 = compensation(theta1, zeta)
     np.testing.assert_allclose(
         K1 - K0, TS * gamma * S * np.sum(zeta**2, axis=1), rtol=1e-9, atol=1e-15
     )
@@ -188,7 +205,7 @@ def test_sliding_surface_vanishes_and_compensation_learns_the_disturbance(
     ctrl, res = lyapunov_run(robot_name)
     d = LYAPUNOV_CASES[robot_name][0]
     S = res.signals["sliding_surface"]
-    zeta0 = ctrl.basis(np.zeros(ctrl.n_joints))
+    zeta0 = basis(ctrl, np.zeros(ctrl.n_joints))
     K0 = np.einsum("ij,ij->i", res.controller_state["theta"], zeta0)
     # Measured after 5 s: |S| 5.2e-6 / 7.1e-4 rad/s, |K(0) + d| 1.1e-4 / 1.8e-2 N·m
     # (two-link / PUMA; the PUMA converges slower: |K(0) + d| 0.44 at 3 s, 0.087 at 4 s).
@@ -384,8 +401,11 @@ def test_theta0_shapes_and_reset() -> None:
         np.testing.assert_array_equal(ctrl.theta, want)
     # A constant θ0 = c per joint is a constant compensation (the basis sums to 1).
     ctrl = AdaptiveFuzzySlidingControl(model, theta0=per_joint)
+    ctrl.reset(sample_time=TS, log=True)
     for S in (np.zeros(3), np.array([0.9, -0.4, 3.0])):
-        np.testing.assert_allclose(ctrl.compensation(S), per_joint, rtol=1e-14)
+        ctrl.set_state({"theta": np.repeat(per_joint[:, None], ctrl.n_sets, axis=1)})
+        ctrl(*inputs_with_surface(model, S))
+        np.testing.assert_allclose(ctrl.signals["compensation"], per_joint, rtol=1e-14)
 
 
 def test_sigma_modification_decays_theta_when_s_is_zero() -> None:
@@ -415,13 +435,14 @@ def test_sigma_modification_decays_theta_when_s_is_zero() -> None:
         ctrl.theta, theta0 * np.exp(-(gamma * sigma)[:, None] * 1.0), rtol=0.06
     )
     np.testing.assert_array_equal(plain.theta, theta0)
-    # With S ≠ 0 the rate is γ(Sζ − σθ).
+    # With S ≠ 0 the rate is γ(Sζ − σθ) (through one step from θ: (θ_1 − θ_0)/T_s loses
+    # about |θ|/|T_s θ̇| ≈ 1e3 of the 1e-16 relative precision to cancellation).
     S = np.array([0.3, -0.6])
-    zeta = ctrl.basis(S)
+    zeta = basis(ctrl, S)
     np.testing.assert_allclose(
-        ctrl.adaptation(S, zeta),
+        law_rate(ctrl, S, ctrl.theta),
         gamma[:, None] * (S[:, None] * zeta - sigma * ctrl.theta),
-        rtol=1e-13,
+        rtol=1e-10,
     )
 
 
@@ -434,10 +455,10 @@ def test_dead_zone_stops_adaptation_inside() -> None:
     # Joint 1 inside (|S| < dz), joint 2 exactly on the edge (|S| = dz: still no adaptation,
     # the zone is |S_j| <= dead_zone_j), joint 3 outside.
     S = np.array([-0.09, 0.05, 0.25])
-    zeta = ctrl.basis(S)
-    rate = ctrl.adaptation(S, zeta)
+    zeta = basis(ctrl, S)
+    rate = law_rate(ctrl, S, np.zeros((3, ctrl.n_sets)))
     np.testing.assert_array_equal(rate[:2], 0.0)
-    np.testing.assert_allclose(rate[2], ctrl.adaptation_rate[2] * S[2] * zeta[2], rtol=1e-13)
+    np.testing.assert_allclose(rate[2], ctrl.adaptation_rate[2] * S[2] * zeta[2], rtol=1e-12)
     # Through compute(), many samples inside the zone: θ stays put, torque still uses K(S).
     S_in = np.array([0.08, -0.04, 0.15])
     args = inputs_with_surface(model, S_in)
@@ -445,7 +466,9 @@ def test_dead_zone_stops_adaptation_inside() -> None:
     for _ in range(100):
         ctrl(*args)
     np.testing.assert_array_equal(ctrl.theta, theta0)
-    np.testing.assert_allclose(ctrl.signals["compensation"], ctrl.compensation(S_in), rtol=1e-14)
+    np.testing.assert_allclose(
+        ctrl.signals["compensation"], compensation(theta0, basis(ctrl, S_in)), rtol=1e-13
+    )
     # One joint outside: only that joint adapts.
     S_out = np.array([0.08, -0.3, 0.15])
     ctrl(*inputs_with_surface(model, S_out))
@@ -497,8 +520,7 @@ def test_every_base_runs_and_is_what_it_says(base: str, robot_name: str) -> None
         "none": np.zeros(n),
         "fuzzy": fuzzy_base(robot_name)(q, dq) if base == "fuzzy" else None,
     }[base]
-    np.testing.assert_allclose(ctrl.base_term(q, dq, dq_r), want_base, rtol=1e-12, atol=1e-12)
-    K = ctrl.compensation(S)
+    K = compensation(ctrl.theta, basis(ctrl, S))
     tau = ctrl(t, q, dq, q_d, dq_d, ddq_d)
     assert tau.shape == (n,) and np.all(np.isfinite(tau))
     want = model.mass_matrix(q) @ ddq_r + want_base + ctrl.a * S + K
@@ -527,13 +549,14 @@ def test_model_base_is_smc_with_adaptive_switching(robot_name: str, switching: s
     for _ in range(5):
         q, dq, q_d, dq_d, ddq_d = rng.uniform(-1.0, 1.0, size=(5, n))
         S = (dq_d - dq) + lam * (q_d - q)
-        K = aidlc.compensation(S)  # with θ before the call: τ_k uses θ_k
+        K = compensation(aidlc.theta, basis(aidlc, S))  # θ before the call: τ_k uses θ_k
         tau_a = aidlc(0.0, q, dq, q_d, dq_d, ddq_d)
         tau_s = smc(0.0, q, dq, q_d, dq_d, ddq_d)
-        scale = 1.0 + np.max(np.abs(tau_s))
-        np.testing.assert_allclose(
-            tau_a - K, tau_s - smc.switching_term(S), rtol=0, atol=1e-12 * scale
+        switch = smc.k * (
+            np.sign(S) if switching == "sgn" else np.clip(S / smc.boundary_layer, -1, 1)
         )
+        scale = 1.0 + np.max(np.abs(tau_s))
+        np.testing.assert_allclose(tau_a - K, tau_s - switch, rtol=0, atol=1e-12 * scale)
 
 
 def test_dead_zone_stops_the_sigma_leak_too() -> None:

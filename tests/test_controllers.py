@@ -437,27 +437,29 @@ def test_smc_sgn_chatters_more_than_sat() -> None:
 
 
 def test_smc_switching_term_and_torque_formula() -> None:
+    """τ = M̂ q̈_r + Ĉ q̇_r + Ĝ + A S + K sat(S/Φ) (or K sgn S), from the model's own matrices
+    (Pinocchio), for sat inside and outside the boundary layer and for sgn."""
     model = robot("two_link")
-    S = np.array([0.03, -0.4])
-    sat = SlidingModeControl(model, k=[4.0, 6.0], boundary_layer=[0.1, 0.2])
-    np.testing.assert_allclose(sat.switching_term(S), [4.0 * 0.3, -6.0], rtol=1e-15)
-    sgn = SlidingModeControl(model, k=[4.0, 6.0], switching="sgn")
-    np.testing.assert_array_equal(sgn.switching_term(S), [4.0, -6.0])
-    # τ = M̂ q̈_r + Ĉ q̇_r + Ĝ + A S + K sat(S/Φ), from the model's own matrices.
     rng = np.random.default_rng(2)
-    q, dq, q_d, dq_d, ddq_d = rng.normal(size=(5, 2))
-    sat.reset(sample_time=TS)
-    tau = sat(0.0, q, dq, q_d, dq_d, ddq_d)
-    e, de = q_d - q, dq_d - dq
-    S = de + sat.lam * e
-    want = (
-        model.mass_matrix(q) @ (ddq_d + sat.lam * de)
-        + model.coriolis_matrix(q, dq) @ (dq_d + sat.lam * e)
-        + model.gravity_torque(q)
-        + sat.a * S
-        + sat.switching_term(S)
-    )
-    np.testing.assert_allclose(tau, want, rtol=1e-12, atol=1e-12)
+    for switching, phi in (("sat", [0.1, 0.2]), ("sgn", [0.2, 0.2])):
+        ctrl = SlidingModeControl(model, k=[4.0, 6.0], switching=switching, boundary_layer=phi)
+        ctrl.reset(sample_time=TS)
+        for _ in range(4):
+            q, dq, q_d, dq_d, ddq_d = rng.normal(scale=0.2, size=(5, 2))
+            tau = ctrl(0.0, q, dq, q_d, dq_d, ddq_d)
+            e, de = q_d - q, dq_d - dq
+            S = de + ctrl.lam * e
+            switch = np.array([4.0, 6.0]) * (
+                np.sign(S) if switching == "sgn" else np.clip(S / np.array(phi), -1.0, 1.0)
+            )
+            want = (
+                model.mass_matrix(q) @ (ddq_d + ctrl.lam * de)
+                + model.coriolis_matrix(q, dq) @ (dq_d + ctrl.lam * e)
+                + model.gravity_torque(q)
+                + ctrl.a * S
+                + switch
+            )
+            np.testing.assert_allclose(tau, want, rtol=1e-12, atol=1e-12)
 
 
 # -------------------------------------------------------------------------------------------

@@ -4,13 +4,12 @@ zero-order hold, the disturbance, failures and argument validation."""
 from __future__ import annotations
 
 import itertools
-from typing import Any
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from armcontrol.controllers.base import Controller
+from armcontrol.controllers.base import Controller, Layout, StaticController
 from armcontrol.controllers.idc import InverseDynamicControl
 from armcontrol.disturbances import BandLimitedNoise, SensorNoise
 from armcontrol.errors import InvalidParameterError, SimulationError
@@ -30,50 +29,44 @@ from armcontrol.simulation import Plant, SimulationResult, simulate
 # --------------------------------------------------------------------------------------------
 
 
-class ZeroTorque(Controller):
+class ZeroTorque(StaticController):
     name = "zero"
 
-    def compute(self, t, q, dq, q_d, dq_d, ddq_d):
+    def torque(self, t, q, dq, q_d, dq_d, ddq_d):
         return np.zeros(self.n_joints)
 
 
-class ConstantTorque(Controller):
+class ConstantTorque(StaticController):
     name = "constant"
 
     def __init__(self, model, tau):
         super().__init__(model)
         self.tau = np.asarray(tau, dtype=float)
 
-    def compute(self, t, q, dq, q_d, dq_d, ddq_d):
+    def torque(self, t, q, dq, q_d, dq_d, ddq_d):
         return self.tau.copy()
 
 
 class Recorder(Controller):
     """τ = a + b t (depends on t, so a re-evaluation inside an interval would show); counts its
-    calls in its state and logs the t it was given."""
+    calls in its explicit state and logs the t it was given."""
 
     name = "recorder"
 
     def __init__(self, model, a=1.0, b=2.0):
         super().__init__(model)
         self.a, self.b = a, b
-        self.calls = 0
-
-    def _reset_state(self) -> None:
-        self.calls = 0
 
     @property
-    def state(self) -> dict[str, Any]:
-        return {"calls": np.array(self.calls)}
+    def state_layout(self) -> Layout:
+        return Layout((("calls", ()),))
 
-    def compute(self, t, q, dq, q_d, dq_d, ddq_d):
-        self.calls += 1
-        if self.logging:
-            self._signals = {"t": np.array(t), "q": q.copy()}
-        return np.full(self.n_joints, self.a + self.b * t)
+    def step(self, state, t, q, dq, q_d, dq_d, ddq_d, *, sample_time, log=False):
+        signals = {"t": np.array(t), "q": q.copy()} if log else {}
+        return np.full(self.n_joints, self.a + self.b * t), state + 1.0, signals
 
 
-class Failing(Controller):
+class Failing(StaticController):
     """Returns ``bad`` from ``t_fail`` on, zeros before."""
 
     name = "failing"
@@ -82,7 +75,7 @@ class Failing(Controller):
         super().__init__(model)
         self.t_fail, self.bad = t_fail, np.asarray(bad, dtype=float)
 
-    def compute(self, t, q, dq, q_d, dq_d, ddq_d):
+    def torque(self, t, q, dq, q_d, dq_d, ddq_d):
         return self.bad.copy() if t >= self.t_fail - 1e-12 else np.zeros(self.n_joints)
 
 
@@ -246,7 +239,9 @@ def test_controller_called_once_per_sample_with_held_torque(substeps):
         dq0=[-0.2],
     )
     assert int(res.controller_state["calls"]) == n
-    assert ctrl.calls == 0 and ctrl.sample_time is None  # the caller's object is untouched
+    assert (
+        ctrl.state_vector.size == 0 and ctrl.sample_time is None
+    )  # the caller's object is untouched
     np.testing.assert_array_equal(res.signals["t"], np.arange(n) * ts)
     np.testing.assert_array_equal(res.t, np.arange(n + 1) * ts)
     np.testing.assert_array_equal(res.t_control, np.arange(n) * ts)
@@ -542,8 +537,8 @@ def test_wrong_torque_shape(two_link):
 
 
 def test_wrong_torque_shape_later_in_the_run_is_caught() -> None:
-    class Shrinks(Controller):
-        def compute(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+    class Shrinks(StaticController):
+        def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
             return np.zeros(2) if t < 0.005 else np.array([1.0])
 
     robot = two_link_arm()
@@ -552,8 +547,8 @@ def test_wrong_torque_shape_later_in_the_run_is_caught() -> None:
 
 
 def test_controller_exception_keeps_only_completed_intervals() -> None:
-    class Fails(Controller):
-        def compute(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+    class Fails(StaticController):
+        def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
             if t >= 0.005:
                 raise RuntimeError("sensor lost")
             return np.zeros(2)

@@ -17,16 +17,25 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_fraction, as_gain, as_int, as_positive, one_of
 from ..errors import InvalidParameterError
-from ..fuzzy import evenly_spaced_gaussians, normalized_gaussian_basis
+from ..fuzzy import evenly_spaced_gaussians
+from ..fuzzy.kernels import grid_scratch_size, pack_grid
 from ..models import Manipulator
-from .base import Controller
+from . import laws
+from .base import Layout
+from .compiled import CompiledController
 from .fidlc import FuzzyNonlinearEstimator
-from .sliding import SlotineLiTerm, check_sampled_stability, sliding_variables
+from .sliding import check_sampled_stability
 
 Array = NDArray[np.float64]
 
 #: Choices of the inverse-dynamic-like part N̂_base.
 BASES = ("fuzzy", "model", "gravity", "none")
+_BASE_CODES = {
+    "fuzzy": laws.BASE_FUZZY,
+    "model": laws.BASE_MODEL,
+    "gravity": laws.BASE_GRAVITY,
+    "none": laws.BASE_NONE,
+}
 
 
 def _theta_array(name: str, value: ArrayLike | None, n: int, m: int) -> Array | None:
@@ -45,7 +54,7 @@ def _theta_array(name: str, value: ArrayLike | None, n: int, m: int) -> Array | 
     return arr
 
 
-class AdaptiveFuzzySlidingControl(Controller):
+class AdaptiveFuzzySlidingControl(CompiledController):
     """AIDLC: per-joint SISO adaptive fuzzy compensators on the sliding surface (method.md C4).
 
     Each joint j has one small zero-order TSK system with the single input S_j and M Gaussian
@@ -94,9 +103,11 @@ class AdaptiveFuzzySlidingControl(Controller):
 
     ``reset(sample_time)`` rejects an A that the sampled loop cannot sustain
     (T_s λ_max(M̂⁻¹A) >= 2, see :func:`~armcontrol.controllers.sliding.check_sampled_stability`).
+    The law is :func:`armcontrol.controllers.laws.aidlc_law`; its state is θ, shape (n, M).
     """
 
     name = "aidlc"
+    kind = laws.AIDLC
 
     def __init__(
         self,
@@ -139,7 +150,6 @@ class AdaptiveFuzzySlidingControl(Controller):
         self.sigma = as_positive("sigma", sigma, allow_zero=True)
         self.dead_zone = as_gain("dead_zone", dead_zone, n, allow_zero=True)
         self.theta_star = _theta_array("theta_star", theta_star, n, self.n_sets)
-        self._term = SlotineLiTerm(model)
         self.base_estimator: FuzzyNonlinearEstimator | None = None
         if self.base == "fuzzy":
             if base_estimator is None:
@@ -152,24 +162,55 @@ class AdaptiveFuzzySlidingControl(Controller):
             self.base_estimator = base_estimator
         elif base_estimator is not None or estimator_options:
             raise InvalidParameterError("base_estimator/estimator_options need base='fuzzy'")
-        self._theta = self.theta0.copy()
-        self._lo = None if self.theta_bound is None else -self.theta_bound[:, None]
-        self._hi = None if self.theta_bound is None else self.theta_bound[:, None]
-        self._gamma_col = self.adaptation_rate[:, None]
+        m = self.n_sets
+        zeros = np.zeros(n)
+        self._p = np.concatenate(
+            [
+                [
+                    float(m),
+                    float(self.theta_bound is not None),
+                    float(self.theta_star is not None),
+                    float(_BASE_CODES[self.base]),
+                    self.sigma,
+                ],
+                self.lam,
+                self.a,
+                self.adaptation_rate,
+                self.centers.reshape(-1),
+                self.widths.reshape(-1),
+                zeros if self.theta_bound is None else self.theta_bound,
+                self.dead_zone,
+                np.zeros(n * m) if self.theta_star is None else self.theta_star.reshape(-1),
+            ]
+        )
+        if self.base_estimator is not None:
+            self._aux = pack_grid(self.base_estimator.rule_base)
+        self._cwork_size = 8 * n + n * m + grid_scratch_size(self._aux)
+        self._state_layout = Layout((("theta", (n, m)),))
+        self._signal_layout = Layout(
+            (
+                ("sliding_surface", (n,)),
+                ("theta", (n, m)),
+                ("compensation", (n,)),
+                ("lyapunov", ()),
+            )
+        )
 
     # -- state -----------------------------------------------------------------------------
-    def _reset_state(self) -> None:
-        check_sampled_stability(self.model, self.a, self.sample_time, "a")  # type: ignore[arg-type]
-        self._theta = self.theta0.copy()
+    def check_sample_time(self, sample_time: float) -> float:
+        ts = super().check_sample_time(sample_time)
+        check_sampled_stability(self.model, self.a, ts, "a")
+        return ts
 
-    @property
-    def state(self) -> dict[str, Array]:
-        return {"theta": self._theta.copy()}
+    def initial_state(self, sample_time: float) -> Array:
+        """θ(0) = ``theta0``, flattened (row j = joint j)."""
+        self.check_sample_time(sample_time)
+        return self.theta0.reshape(-1).copy()
 
     @property
     def theta(self) -> Array:
-        """Adapted consequents θ, shape (n, M), N·m (a copy)."""
-        return self._theta.copy()
+        """The held θ, shape (n, M), N·m (a copy)."""
+        return self.state["theta"]
 
     @property
     def n_rules(self) -> int:
@@ -193,61 +234,3 @@ class AdaptiveFuzzySlidingControl(Controller):
             "theta_star": None if self.theta_star is None else self.theta_star.tolist(),
             "estimator_options": self.estimator_options or None,
         }
-
-    # -- the law -----------------------------------------------------------------------------
-    def basis(self, S: Array) -> Array:
-        """ζ_j(S_j) for every joint, shape (n, M) (eq 54)."""
-        return normalized_gaussian_basis(S, self.centers, self.widths, validate=False)
-
-    def compensation(self, S: Array, zeta: Array | None = None) -> Array:
-        """K_j(S_j) = θ_jᵀ ζ_j(S_j), shape (n,) (eq 53), with the current θ.
-
-        ``zeta`` is ζ(S) if already computed.
-        """
-        return np.einsum("ij,ij->i", self._theta, self.basis(S) if zeta is None else zeta)
-
-    def adaptation(self, S: Array, zeta: Array) -> Array:
-        """θ̇ of eq 55 with the enabled safeguards (σ-modification, dead zone), (n, M).
-
-        Inside the dead zone (|S_j| <= dead_zone_j) joint j does not adapt at all, the σ leak
-        included.
-        """
-        rate = S[:, None] * zeta
-        if self.sigma > 0.0:
-            rate = rate - self.sigma * self._theta
-        adapting = (np.abs(S) > self.dead_zone) | (self.dead_zone == 0.0)
-        return np.where(adapting[:, None], self._gamma_col * rate, 0.0)
-
-    def base_term(self, q: Array, dq: Array, dq_r: Array) -> Array:
-        """N̂_base(q, q̇) for the configured base."""
-        if self.base == "model":
-            return self._term.coriolis_gravity(q, dq, dq_r)
-        if self.base == "fuzzy":
-            assert self.base_estimator is not None
-            return self.base_estimator(q, dq)
-        if self.base == "gravity":
-            return self._term.gravity(q)
-        return np.zeros(self.n_joints)
-
-    def compute(
-        self, t: float, q: Array, dq: Array, q_d: Array, dq_d: Array, ddq_d: Array
-    ) -> Array:
-        S, dq_r, ddq_r = sliding_variables(self.lam, q, dq, q_d, dq_d, ddq_d)
-        zeta = self.basis(S)
-        K = self.compensation(S, zeta)
-        M = self._term.mass_matrix(q)
-        tau = M @ ddq_r + self.base_term(q, dq, dq_r) + self.a * S + K
-        if self.logging:
-            phi = self._theta if self.theta_star is None else self._theta - self.theta_star
-            V = 0.5 * S @ M @ S + float(np.sum(np.sum(phi**2, axis=1) / (2 * self.adaptation_rate)))
-            self._signals = {
-                "sliding_surface": S,
-                "theta": self._theta.copy(),
-                "compensation": K,
-                "lyapunov": np.array(V),
-            }
-        theta = self._theta + self.sample_time * self.adaptation(S, zeta)  # type: ignore[operator]
-        if self._lo is not None:
-            theta = np.clip(theta, self._lo, self._hi)
-        self._theta = theta
-        return tau

@@ -1,19 +1,31 @@
-"""The controller interface shared by every control law.
+"""The controller interface shared by every control law: an explicit-state discrete system.
 
-A controller is a discrete-time system: it is reset once with its sample time T_s, then called
-once per sample with the time, the measured state and the reference, and returns the torque to
-hold until the next sample. Internal state (integrals, adapted parameters) is its own, explicit
-and inspectable through :attr:`Controller.state`. It knows nothing about the simulator, so the
-same object runs in :func:`armcontrol.simulation.simulate` or in anybody's loop::
+A control law is a function
+
+    (parameters, state_k, t_k, q_k, q̇_k, q_d, q̇_d, q̈_d; T_s) -> (τ_k, state_{k+1}, signals_k)
+
+called once per sample; τ_k is held until the next sample. Parameters are fixed when the
+controller is built; the state (integrals, adapted parameters) is a plain float array with a
+named :class:`Layout`, so it can be created (:meth:`Controller.initial_state`), inspected
+(:meth:`Controller.unpack_state`), set, copied and restarted. Arrays may carry a leading batch
+axis ``(..., n)``: the compiled laws run a whole batch in one call.
+
+The object API around the same law keeps one state for a user's own loop::
 
     ctrl.reset(sample_time=1e-3)
     while running:
         tau = ctrl(t, q, dq, *reference.evaluate(t))
+
+:func:`armcontrol.simulation.simulate` uses :meth:`Controller.initial_state` and
+:meth:`Controller.step` and never touches the object's own state.
 """
 
 from __future__ import annotations
 
+import functools
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -26,13 +38,75 @@ from ..models import Manipulator
 Array = NDArray[np.float64]
 
 
+@dataclass(frozen=True)
+class Layout:
+    """Named blocks of a flat float vector: ``((name, shape), ...)`` in order.
+
+    Used for a controller's state, parameters and logged signals, so that compiled code sees
+    one flat array and Python sees named arrays.
+    """
+
+    fields: tuple[tuple[str, tuple[int, ...]], ...]
+
+    @functools.cached_property
+    def size(self) -> int:
+        """Length of the flat vector."""
+        return sum(int(np.prod(shape)) for _, shape in self.fields)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(name for name, _ in self.fields)
+
+    def slices(self) -> dict[str, tuple[slice, tuple[int, ...]]]:
+        """Name -> (slice of the flat vector, shape)."""
+        out, start = {}, 0
+        for name, shape in self.fields:
+            size = int(np.prod(shape))
+            out[name] = (slice(start, start + size), shape)
+            start += size
+        return out
+
+    def unpack(self, flat: Array) -> dict[str, Array]:
+        """Named copies from ``flat`` of shape (..., size); each has shape (..., *shape)."""
+        lead = flat.shape[:-1]
+        return {
+            name: np.array(flat[..., sl].reshape((*lead, *shape)))
+            for name, (sl, shape) in self.slices().items()
+        }
+
+    def pack(self, values: Mapping[str, ArrayLike], what: str = "state") -> Array:
+        """The flat vector from named arrays (every name of the layout, nothing else)."""
+        if set(values) != set(self.names):
+            raise InvalidParameterError(
+                f"{what} must have exactly the keys {list(self.names)}, got {sorted(values)}"
+            )
+        parts = []
+        for name, (_, shape) in self.slices().items():
+            arr = np.asarray(values[name], dtype=float)
+            if arr.shape[arr.ndim - len(shape) :] != shape:
+                raise InvalidParameterError(
+                    f"{what}[{name!r}] must have shape {shape}, got {arr.shape}"
+                )
+            if not np.all(np.isfinite(arr)):
+                raise InvalidParameterError(f"{what}[{name!r}] must be finite")
+            lead = arr.shape[: arr.ndim - len(shape)]
+            parts.append(arr.reshape(*lead, -1))
+        if not parts:
+            return np.zeros(0)
+        lead = np.broadcast_shapes(*(p.shape[:-1] for p in parts))
+        return np.concatenate([np.broadcast_to(p, (*lead, p.shape[-1])) for p in parts], axis=-1)
+
+
+EMPTY = Layout(())
+
+
 class Controller(ABC):
     """Base class of all controllers.
 
-    Subclasses implement :meth:`compute` (the control law, called with validated float arrays)
-    and, if they have internal state, :meth:`_reset_state`. A controller that logs signals
-    writes them into ``self._signals`` (name -> array) during :meth:`compute` when
-    ``self.logging`` is True.
+    A subclass implements :meth:`step` (the explicit-state law) and, if it has state,
+    :attr:`state_layout` and :meth:`initial_state`. The paper's controllers are
+    :class:`~armcontrol.controllers.compiled.CompiledController` subclasses whose law is one
+    compiled function.
 
     Parameters
     ----------
@@ -49,6 +123,7 @@ class Controller(ABC):
         self.model = model
         self.sample_time: float | None = None
         self.logging = False
+        self._state: Array = np.zeros(0)
         self._signals: dict[str, Array] = {}
 
     @property
@@ -56,41 +131,88 @@ class Controller(ABC):
         """Number of joints n."""
         return self.model.n_joints
 
-    # -- life cycle ---------------------------------------------------------------------------
-    def reset(self, sample_time: float, *, log: bool = False) -> None:
-        """Set the sample time T_s (s), clear the internal state and choose whether to log."""
-        self.sample_time = as_positive("sample_time", sample_time)
-        self.logging = bool(log)
-        self._signals = {}
-        self._reset_state()
-
-    def _reset_state(self) -> None:  # noqa: B027 - optional hook, a static law has no state
-        """Initialise internal state; the default has none."""
-
+    # -- the explicit-state law ------------------------------------------------------------
     @property
-    def state(self) -> dict[str, Array]:
-        """A copy of the internal state (empty for a static law)."""
-        return {}
+    def state_layout(self) -> Layout:
+        """Names and shapes of the flat state vector (empty for a static law)."""
+        return EMPTY
 
-    @property
-    def signals(self) -> dict[str, Array]:
-        """Signals logged at the last call (only while ``logging`` is True)."""
-        return self._signals
+    def check_sample_time(self, sample_time: float) -> float:
+        """Check ``sample_time`` (and whatever the law needs of it); return it as a float."""
+        return as_positive("sample_time", sample_time)
+
+    def initial_state(self, sample_time: float) -> Array:
+        """The state at the start of a run, shape (state_layout.size,).
+
+        Runs the law's checks against the sample time first (e.g. feedback gains the sampled
+        loop cannot sustain), so a bad configuration fails before any work.
+        """
+        self.check_sample_time(sample_time)
+        return np.zeros(self.state_layout.size)
+
+    def unpack_state(self, state: Array) -> dict[str, Array]:
+        """Named copies of a flat state (any leading batch shape)."""
+        return self.state_layout.unpack(np.asarray(state, dtype=float))
+
+    @abstractmethod
+    def step(
+        self,
+        state: Array,
+        t: float,
+        q: Array,
+        dq: Array,
+        q_d: Array,
+        dq_d: Array,
+        ddq_d: Array,
+        *,
+        sample_time: float,
+        log: bool = False,
+    ) -> tuple[Array, Array, dict[str, Array]]:
+        """One sample of the law: (τ_k, state_{k+1}, signals_k).
+
+        ``state`` is not modified. Arrays are float (n,) (or (..., n) for laws that batch);
+        ``signals`` is empty unless ``log``. No argument checks: this is the fast path.
+        """
 
     def parameters(self) -> dict[str, Any]:
         """The constructor parameters, JSON-friendly (for the run's settings file)."""
         return {}
 
-    # -- the law ------------------------------------------------------------------------------
-    @abstractmethod
-    def compute(
-        self, t: float, q: Array, dq: Array, q_d: Array, dq_d: Array, ddq_d: Array
-    ) -> Array:
-        """The control law: torque τ, shape (n,), N·m, to hold until the next sample.
+    # -- the object API: one state held for a user's own loop ----------------------------------
+    def reset(self, sample_time: float, *, log: bool = False) -> None:
+        """Set the sample time T_s (s), restart the state and choose whether to log."""
+        self._state = self.initial_state(sample_time)
+        self.sample_time = float(sample_time)
+        self.logging = bool(log)
+        self._signals = {}
 
-        Arguments are float arrays of shape (n,) (no checks: this is the fast path used by the
-        simulator; :meth:`__call__` validates). Advances the internal state by one sample.
-        """
+    @property
+    def state(self) -> dict[str, Array]:
+        """A named copy of the held state (empty for a static law)."""
+        return self.unpack_state(self._state)
+
+    @property
+    def state_vector(self) -> Array:
+        """A copy of the held flat state."""
+        return self._state.copy()
+
+    def set_state(self, state: Mapping[str, ArrayLike] | ArrayLike) -> None:
+        """Replace the held state by named arrays or a flat vector (checked, copied)."""
+        layout = self.state_layout
+        if isinstance(state, Mapping):
+            flat = layout.pack(state)
+        else:
+            flat = as_vector("state", state, layout.size) if layout.size else np.zeros(0)
+        if flat.shape != (layout.size,):
+            raise InvalidParameterError(
+                f"state must have shape ({layout.size},), got shape {flat.shape}"
+            )
+        self._state = np.array(flat, dtype=float)
+
+    @property
+    def signals(self) -> dict[str, Array]:
+        """Signals logged at the last call (only while ``logging`` is True)."""
+        return self._signals
 
     def __call__(
         self,
@@ -101,20 +223,48 @@ class Controller(ABC):
         dq_d: ArrayLike,
         ddq_d: ArrayLike,
     ) -> Array:
-        """Validate the inputs and return :meth:`compute` (for use in anybody's loop)."""
+        """Validate the inputs, advance the held state by one sample and return τ."""
         if self.sample_time is None:
             raise InvalidParameterError(
                 "sample_time is not set: call reset(sample_time) before the first call"
             )
         n = self.n_joints
-        return self.compute(
-            float(t),
-            as_vector("q", q, n),
-            as_vector("dq", dq, n),
-            as_vector("q_d", q_d, n),
-            as_vector("dq_d", dq_d, n),
-            as_vector("ddq_d", ddq_d, n),
+        names = ("q", "dq", "q_d", "dq_d", "ddq_d")
+        args = [
+            as_vector(name, x, n) for name, x in zip(names, (q, dq, q_d, dq_d, ddq_d), strict=True)
+        ]
+        tau, self._state, signals = self.step(
+            self._state, float(t), *args, sample_time=self.sample_time, log=self.logging
         )
+        if self.logging:
+            self._signals = signals
+        return tau
+
+
+class StaticController(Controller):
+    """A law without state, written as a plain torque function (for a user's own controller).
+
+    Implement :meth:`torque`; :meth:`step` passes the state through unchanged.
+    """
+
+    @abstractmethod
+    def torque(self, t: float, q: Array, dq: Array, q_d: Array, dq_d: Array, ddq_d: Array) -> Array:
+        """τ, shape (n,), N·m, for float (n,) arrays."""
+
+    def step(
+        self,
+        state: Array,
+        t: float,
+        q: Array,
+        dq: Array,
+        q_d: Array,
+        dq_d: Array,
+        ddq_d: Array,
+        *,
+        sample_time: float,
+        log: bool = False,
+    ) -> tuple[Array, Array, dict[str, Array]]:
+        return self.torque(t, q, dq, q_d, dq_d, ddq_d), state, {}
 
 
 def check_no_extra(name: str, kwargs: dict[str, Any]) -> None:

@@ -8,15 +8,15 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
-from scipy import sparse
-from scipy.sparse.linalg import lsqr
 
 from .._validation import as_fraction, as_gain, as_int, as_positive
 from ..errors import InvalidParameterError
 from ..fuzzy import GridRuleBase
+from ..fuzzy.kernels import grid_scratch_size, pack_grid
 from ..models import Manipulator
-from .base import Controller
-from .sliding import SlotineLiTerm
+from .base import Layout
+from .compiled import CompiledController
+from .laws import FIDLC
 
 Array = NDArray[np.float64]
 
@@ -138,6 +138,9 @@ class FuzzyNonlinearEstimator:
         Gaussian firing strengths fall off fast, so each sample fires few rules noticeably;
         entries below 1e-10 are dropped (their share of any output is below 1e-10 of θ).
         """
+        from scipy import sparse  # only this option needs it; kept off the import path
+        from scipy.sparse.linalg import lsqr
+
         x = self.sample_states(n_samples, seed)
         y = self._nominal(x)
         rb = self.rule_base
@@ -184,7 +187,7 @@ class FuzzyNonlinearEstimator:
         }
 
 
-class FuzzyInverseDynamicControl(Controller):
+class FuzzyInverseDynamicControl(CompiledController):
     """FIDLC: inverse dynamic control with a fuzzy estimate of N̂ (method.md C3).
 
         τ = M̂(q) [q̈_d + K_v ė + K_p e] + N̂_F(q, q̇)
@@ -199,9 +202,13 @@ class FuzzyInverseDynamicControl(Controller):
         A ready estimator; otherwise one is built from the remaining arguments.
     sets_per_input, q_range, dq_range, overlap, refine, n_samples, seed, damping
         Passed to :class:`FuzzyNonlinearEstimator`.
+
+    The law is :func:`armcontrol.controllers.laws.fidlc_law`; N̂_F is evaluated there from the
+    packed rule base (:func:`armcontrol.fuzzy.kernels.grid_eval`).
     """
 
     name = "fidlc"
+    kind = FIDLC
 
     def __init__(
         self,
@@ -240,7 +247,10 @@ class FuzzyInverseDynamicControl(Controller):
                 f"estimator must be a FuzzyNonlinearEstimator, got {type(estimator).__name__}"
             )
         self.estimator = estimator
-        self._term = SlotineLiTerm(model)
+        self._p = np.concatenate([self.kp, self.kv])
+        self._aux = pack_grid(estimator.rule_base)
+        self._cwork_size = 5 * n + grid_scratch_size(self._aux)
+        self._signal_layout = Layout((("nonlinear_estimate", (n,)),))
 
     @property
     def n_rules(self) -> int:
@@ -260,14 +270,3 @@ class FuzzyInverseDynamicControl(Controller):
             "seed": self.estimator.seed,
             "damping": self.estimator.damping,
         }
-
-    def compute(
-        self, t: float, q: Array, dq: Array, q_d: Array, dq_d: Array, ddq_d: Array
-    ) -> Array:
-        e = q_d - q
-        v = ddq_d + self.kv * (dq_d - dq) + self.kp * e
-        n_hat = self.estimator(q, dq)
-        tau = self._term.inertial(q, v) + n_hat
-        if self.logging:
-            self._signals = {"nonlinear_estimate": n_hat}
-        return tau

@@ -5,17 +5,18 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_gain
 from ..models import Manipulator
-from .base import Controller
+from .base import Layout
+from .compiled import CompiledController
+from .laws import IDC
 
 Array = NDArray[np.float64]
 
 
-class InverseDynamicControl(Controller):
+class InverseDynamicControl(CompiledController):
     """Computed-torque control with the nominal model (method.md C1).
 
         τ = M̂(q) v + N̂(q, q̇)
@@ -23,7 +24,8 @@ class InverseDynamicControl(Controller):
 
     with e = q_d − q. With a perfect model the error obeys ë + K_v ė + K_p e (+ K_i ∫e) = 0
     (eq 14). τ is computed by one recursive Newton–Euler call, rnea(q, q̇, v) = M̂ v + N̂,
-    which is the same quantity as crba + nonlinear effects at a fraction of the cost.
+    which is the same quantity as crba + nonlinear effects at a fraction of the cost. The law
+    is :func:`armcontrol.controllers.laws.idc_law`.
 
     Parameters
     ----------
@@ -37,6 +39,7 @@ class InverseDynamicControl(Controller):
     """
 
     name = "idc"
+    kind = IDC
 
     def __init__(
         self,
@@ -50,30 +53,9 @@ class InverseDynamicControl(Controller):
         self.kp = as_gain("kp", kp, n)
         self.kv = as_gain("kv", kv, n)
         self.ki = as_gain("ki", ki, n, allow_zero=True)
-        self._pid = bool(np.any(self.ki > 0))
-        self._pin_model = model.pinocchio_model
-        self._pin_data = self._pin_model.createData()
-        self._integral = np.zeros(n)
-
-    def _reset_state(self) -> None:
-        self._integral = np.zeros(self.n_joints)
-
-    @property
-    def state(self) -> dict[str, Array]:
-        return {"error_integral": self._integral.copy()}
+        self._p = np.concatenate([self.kp, self.kv, self.ki, [float(np.any(self.ki > 0))]])
+        self._state_layout = Layout((("error_integral", (n,)),))
+        self._signal_layout = Layout((("error", (n,)),))
 
     def parameters(self) -> dict[str, Any]:
         return {"kp": self.kp.tolist(), "kv": self.kv.tolist(), "ki": self.ki.tolist()}
-
-    def compute(
-        self, t: float, q: Array, dq: Array, q_d: Array, dq_d: Array, ddq_d: Array
-    ) -> Array:
-        e = q_d - q
-        v = ddq_d + self.kv * (dq_d - dq) + self.kp * e
-        if self._pid:
-            self._integral = self._integral + self.sample_time * e  # type: ignore[operator]
-            v = v + self.ki * self._integral
-        tau: Array = pin.rnea(self._pin_model, self._pin_data, q, dq, v)
-        if self.logging:
-            self._signals = {"error": e}
-        return tau

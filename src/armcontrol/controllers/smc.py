@@ -9,13 +9,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_gain, one_of
 from ..models import Manipulator
-from .base import Controller
-from .sliding import SlotineLiTerm, check_sampled_stability, sliding_variables
+from .base import Layout
+from .compiled import CompiledController
+from .laws import SMC
+from .sliding import check_sampled_stability
 
 Array = NDArray[np.float64]
 
 
-class SlidingModeControl(Controller):
+class SlidingModeControl(CompiledController):
     """Sliding mode control with the nominal M̂, Ĉ, Ĝ (method.md C2).
 
         τ = M̂(q) q̈_r + Ĉ(q, q̇) q̇_r + Ĝ(q) + A S + K sgn(S)        (eq 21)
@@ -43,10 +45,12 @@ class SlidingModeControl(Controller):
 
     ``reset(sample_time)`` rejects gains the sampled loop cannot sustain: inside the boundary
     layer the feedback gain is A + K/Φ, and T_s λ_max(M̂⁻¹(A + K/Φ)) must stay below 2 (see
-    :func:`~armcontrol.controllers.sliding.check_sampled_stability`).
+    :func:`~armcontrol.controllers.sliding.check_sampled_stability`). The law is
+    :func:`armcontrol.controllers.laws.smc_law`.
     """
 
     name = "smc"
+    kind = SMC
 
     def __init__(
         self,
@@ -64,7 +68,10 @@ class SlidingModeControl(Controller):
         self.k = as_gain("k", k, n, allow_zero=True)
         self.switching = one_of("switching", switching, ("sat", "sgn"))
         self.boundary_layer = as_gain("boundary_layer", boundary_layer, n)
-        self._term = SlotineLiTerm(model)
+        self._p = np.concatenate(
+            [self.lam, self.a, self.k, self.boundary_layer, [float(self.switching == "sgn")]]
+        )
+        self._signal_layout = Layout((("sliding_surface", (n,)),))
 
     def parameters(self) -> dict[str, Any]:
         return {
@@ -75,22 +82,9 @@ class SlidingModeControl(Controller):
             "boundary_layer": self.boundary_layer.tolist(),
         }
 
-    def _reset_state(self) -> None:
+    def check_sample_time(self, sample_time: float) -> float:
+        ts = super().check_sample_time(sample_time)
         gain = self.a if self.switching == "sgn" else self.a + self.k / self.boundary_layer
         what = "a" if self.switching == "sgn" else "a + k / boundary_layer"
-        check_sampled_stability(self.model, gain, self.sample_time, what)  # type: ignore[arg-type]
-
-    def switching_term(self, S: Array) -> Array:
-        """K sgn(S) or K sat(S/Φ)."""
-        if self.switching == "sgn":
-            return self.k * np.sign(S)
-        return self.k * np.clip(S / self.boundary_layer, -1.0, 1.0)
-
-    def compute(
-        self, t: float, q: Array, dq: Array, q_d: Array, dq_d: Array, ddq_d: Array
-    ) -> Array:
-        S, dq_r, ddq_r = sliding_variables(self.lam, q, dq, q_d, dq_d, ddq_d)
-        tau = self._term.full(q, dq, dq_r, ddq_r) + self.a * S + self.switching_term(S)
-        if self.logging:
-            self._signals = {"sliding_surface": S}
-        return tau
+        check_sampled_stability(self.model, gain, ts, what)
+        return ts

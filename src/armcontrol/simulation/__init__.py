@@ -1,8 +1,20 @@
-"""The sampled closed loop: plant, simulator, result."""
+"""The sampled closed loop: plant, simulator (one run or a batch), result."""
 
+from .batch import BatchMetrics, BatchResult, simulate_batch, stable_substeps
 from .integrators import rk4_step
 from .plant import Plant, PlantLike, StepIntegrator
 from .result import SimulationResult
 from .simulator import simulate
 
-__all__ = ["Plant", "PlantLike", "SimulationResult", "StepIntegrator", "rk4_step", "simulate"]
+__all__ = [
+    "BatchMetrics",
+    "BatchResult",
+    "Plant",
+    "PlantLike",
+    "SimulationResult",
+    "StepIntegrator",
+    "rk4_step",
+    "simulate",
+    "simulate_batch",
+    "stable_substeps",
+]

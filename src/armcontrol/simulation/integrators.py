@@ -1,10 +1,11 @@
+# mypy: disable-error-code="no-untyped-def"
 """Fixed-step RK4 for the plant q̈ = M⁻¹(τ + τ_dist − N − F) with the input held over a step.
 
-Pinocchio's articulated-body algorithm evaluates q̈; the arithmetic between its four calls
-(stage states, friction torque, the weighted sum) runs in small Numba-compiled kernels. For a
-3-joint arm a NumPy expression costs ~0.5–1 µs of interpreter overhead per 3-element
-operation, which made that glue 3× the cost of the dynamics itself
-(``benchmarks/bench_simulation.py`` measures both).
+:func:`rk4_plant_step` is the plant integrator of every built-in run, compiled: four
+articulated-body evaluations (:func:`armcontrol.models.kernels.aba`, the algorithm of
+Pinocchio's ``aba``) with the friction torque taken at each stage's velocity. The compiled
+closed loop calls it directly; :class:`RK4Plant` calls it from Python for the Python loop
+of :func:`~armcontrol.simulation.simulate`, so both loops integrate the same way.
 """
 
 from __future__ import annotations
@@ -13,10 +14,10 @@ from collections.abc import Callable
 
 import numba
 import numpy as np
-import pinocchio as pin
 from numpy.typing import NDArray
 
-from ..models import JointFriction
+from ..models import JointFriction, Manipulator
+from ..models.kernels import WORK_COLS, aba, pack_inertials, pack_kinematics
 
 Array = NDArray[np.float64]
 
@@ -31,20 +32,55 @@ def rk4_step(f: Callable[[Array], Array], x: Array, h: float) -> Array:
 
 
 @numba.njit(cache=True)
-def _stage(q, dq, a, v_prev, c, u, visc, c_odd, c_even, q_out, v_out, u_out):  # type: ignore[no-untyped-def]
-    """Stage state (q + c v_prev, q̇ + c a) and the net joint torque u − F(q̇_stage)."""
-    for j in range(q.shape[0]):
-        q_out[j] = q[j] + c * v_prev[j]
-        v = dq[j] + c * a[j]
-        v_out[j] = v
+def rk4_plant_step(kin, inert, g, visc, c_odd, c_even, q, dq, u, h, w, dwork):
+    """One RK4 step of q̈ = M⁻¹(u − N − F(q̇)) in place; ``w`` is (11, n) scratch.
+
+    Stage torques subtract friction at the stage velocity, exactly as the reference form
+    :func:`armcontrol.simulation.integrators.rk4_step` with f(x) = (q̇, q̈(x)).
+    """
+    n = q.shape[0]
+    q1, q2, q3, v2, v3, v4, a1, a2, a3, a4, us = (
+        w[0],
+        w[1],
+        w[2],
+        w[3],
+        w[4],
+        w[5],
+        w[6],
+        w[7],
+        w[8],
+        w[9],
+        w[10],
+    )
+    for j in range(n):
+        v = dq[j]
         s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        u_out[j] = u[j] - visc[j] * v - s * (c_odd[j] + c_even[j] * s)
-
-
-@numba.njit(cache=True)
-def _combine(q, dq, v2, v3, v4, a1, a2, a3, a4, h6):  # type: ignore[no-untyped-def]
-    """In place: q += h/6 (q̇ + 2 v₂ + 2 v₃ + v₄), q̇ += h/6 (a₁ + 2 a₂ + 2 a₃ + a₄)."""
-    for j in range(q.shape[0]):
+        us[j] = u[j] - visc[j] * v - s * (c_odd[j] + c_even[j] * s)
+    aba(kin, inert, g, q, dq, us, dwork, a1)
+    c = 0.5 * h
+    for j in range(n):
+        q1[j] = q[j] + c * dq[j]
+        v = dq[j] + c * a1[j]
+        v2[j] = v
+        s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+        us[j] = u[j] - visc[j] * v - s * (c_odd[j] + c_even[j] * s)
+    aba(kin, inert, g, q1, v2, us, dwork, a2)
+    for j in range(n):
+        q2[j] = q[j] + c * v2[j]
+        v = dq[j] + c * a2[j]
+        v3[j] = v
+        s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+        us[j] = u[j] - visc[j] * v - s * (c_odd[j] + c_even[j] * s)
+    aba(kin, inert, g, q2, v3, us, dwork, a3)
+    for j in range(n):
+        q3[j] = q[j] + h * v3[j]
+        v = dq[j] + h * a3[j]
+        v4[j] = v
+        s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+        us[j] = u[j] - visc[j] * v - s * (c_odd[j] + c_even[j] * s)
+    aba(kin, inert, g, q3, v4, us, dwork, a4)
+    h6 = h / 6.0
+    for j in range(n):
         q[j] += h6 * (dq[j] + 2.0 * (v2[j] + v3[j]) + v4[j])
         dq[j] += h6 * (a1[j] + 2.0 * (a2[j] + a3[j]) + a4[j])
 
@@ -54,15 +90,17 @@ class RK4Plant:
 
     Parameters
     ----------
-    model : pinocchio.Model
+    model : Manipulator
         True dynamics.
     friction : JointFriction, optional
     """
 
-    def __init__(self, model: pin.Model, friction: JointFriction | None) -> None:
-        n = model.nv
-        self._model = model
-        self._data = model.createData()
+    def __init__(self, model: Manipulator, friction: JointFriction | None) -> None:
+        pm = model.pinocchio_model
+        n = pm.nv
+        self._kin = pack_kinematics(pm)
+        self._inert = pack_inertials(pm)
+        self._gravity = np.array(pm.gravity.linear, dtype=float)
         if friction is None:
             self._visc = np.zeros(n)
             self._odd = np.zeros(n)
@@ -71,20 +109,22 @@ class RK4Plant:
             self._visc = friction.viscous.copy()
             self._odd = 0.5 * (friction.coulomb_positive - friction.coulomb_negative)
             self._even = 0.5 * (friction.coulomb_positive + friction.coulomb_negative)
-        self._zero = np.zeros(n)
-        self._buf = np.empty((11, n))
+        self._w = np.empty((11, n))
+        self._dwork = np.empty((n, WORK_COLS))
 
     def step(self, q: Array, dq: Array, u: Array, h: float) -> None:
         """Advance (q, q̇) in place by one step h with joint input torque ``u`` held."""
-        model, data, aba = self._model, self._data, pin.aba
-        visc, odd, even = self._visc, self._odd, self._even
-        q1, q2, q3, v1, v2, v3, v4, u1, u2, u3, u4 = self._buf
-        _stage(q, dq, self._zero, self._zero, 0.0, u, visc, odd, even, q1, v1, u1)
-        a1 = aba(model, data, q, dq, u1)
-        _stage(q, dq, a1, dq, 0.5 * h, u, visc, odd, even, q2, v2, u2)
-        a2 = aba(model, data, q2, v2, u2)
-        _stage(q, dq, a2, v2, 0.5 * h, u, visc, odd, even, q3, v3, u3)
-        a3 = aba(model, data, q3, v3, u3)
-        _stage(q, dq, a3, v3, h, u, visc, odd, even, q1, v4, u4)
-        a4 = aba(model, data, q1, v4, u4)
-        _combine(q, dq, v2, v3, v4, a1, a2, a3, a4, h / 6.0)
+        rk4_plant_step(
+            self._kin,
+            self._inert,
+            self._gravity,
+            self._visc,
+            self._odd,
+            self._even,
+            q,
+            dq,
+            np.asarray(u, dtype=float),
+            float(h),
+            self._w,
+            self._dwork,
+        )

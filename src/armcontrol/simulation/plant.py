@@ -67,7 +67,7 @@ class Plant:
         """A fixed-step RK4 integrator of this plant with its own scratch data."""
         from .integrators import RK4Plant
 
-        return RK4Plant(self.model.pinocchio_model, self.friction)
+        return RK4Plant(self.model, self.friction)
 
     def acceleration(self, q: Array, dq: Array, tau: Array) -> Array:
         """q̈ = M⁻¹(τ − N − F), where ``tau`` already includes the disturbance."""

@@ -7,24 +7,33 @@ is piecewise constant on its own grid (a whole number of steps h), so the input 
 within every RK4 step and the integrator keeps its fourth order (for a smooth plant:
 the Coulomb friction term is discontinuous at q̇ = 0).
 
-A run is a pure function of (plant, controller, reference, disturbance, seed): the controller
-is copied and reset at the start, and every random number comes from ``seed``.
+A run is a pure function of (plant, controller, reference, disturbance, seed): the loop
+starts from the controller's :meth:`~armcontrol.controllers.Controller.initial_state` and
+never touches the controller object's own state, and every random number comes from
+``seed``. With the built-in :class:`~armcontrol.simulation.Plant` and a compiled controller
+(the paper's four) the run is one call of the compiled loop of
+:mod:`armcontrol.simulation.engine` (a batch of one, so :func:`simulate_batch` members equal
+``simulate`` runs bit for bit); any other plant or controller runs the same sampled loop in
+Python.
 """
 
 from __future__ import annotations
 
-import copy
 import time
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_int, as_positive, as_vector
 from ..controllers.base import Controller
+from ..controllers.compiled import CompiledController
 from ..disturbances import BandLimitedNoise, ConstantDisturbance, Disturbance, SensorNoise
 from ..errors import InvalidParameterError, SimulationError
 from ..references import Reference
-from .plant import PlantLike
+from . import engine
+from .batch import assemble, prepare, run_prepared, stable_substeps
+from .plant import Plant, PlantLike
 from .result import SimulationResult
 
 Array = NDArray[np.float64]
@@ -37,7 +46,7 @@ def simulate(
     *,
     duration: float,
     sample_time: float = 1e-3,
-    substeps: int = 1,
+    substeps: int | None = None,
     disturbance: Disturbance | None = None,
     sensor_noise: SensorNoise | None = None,
     seed: int = 0,
@@ -55,15 +64,19 @@ def simulate(
     plant : Plant or PlantLike
         True dynamics and friction (the built-in RK4 plant, or e.g. a MuJoCo plant).
     controller : Controller
-        Copied, then reset with ``sample_time``; the caller's object is left untouched.
+        The law; the run starts from its ``initial_state(sample_time)`` and the caller's object
+        is left untouched.
     reference : Reference
         q_d, q̇_d, q̈_d; sampled at the control instants.
     duration : float, s
         A whole number N of samples.
     sample_time : float, s
         Control period T_s (default 1 ms).
-    substeps : int
-        Integration steps per control period (RK4 for :class:`Plant`).
+    substeps : int, optional
+        Integration steps per control period (RK4 for :class:`Plant`). Default: the fewest
+        that keep RK4 stable on the plant's viscous friction
+        (:func:`~armcontrol.simulation.batch.stable_substeps`; 1 for a plant without it and for
+        other plants); too few for the plant raises before the run.
     disturbance : BandLimitedNoise or ConstantDisturbance, optional
         External torque added to τ at the plant input; a band-limited noise's correlation
         time must be a whole number of integration steps h = T_s / substeps.
@@ -80,7 +93,7 @@ def simulate(
     log_signals : bool
         Ask the controller to log its internal signals (θ, S, V, ...).
     progress : bool
-        Show a progress bar.
+        Show a progress bar (Python loop only: the compiled loop needs none).
 
     Returns
     -------
@@ -99,6 +112,23 @@ def simulate(
         raise InvalidParameterError(
             f"reference must be a Reference, got {type(reference).__name__}"
         )
+    if isinstance(plant, Plant) and isinstance(controller, CompiledController):
+        return _simulate_compiled(
+            plant,
+            controller,
+            reference,
+            duration=duration,
+            sample_time=sample_time,
+            substeps=substeps,
+            disturbance=disturbance,
+            sensor_noise=sensor_noise,
+            seed=seed,
+            q0=q0,
+            dq0=dq0,
+            position_bound=position_bound,
+            velocity_bound=velocity_bound,
+            log_signals=log_signals,
+        )
     n = plant.n_joints
     if controller.n_joints != n or reference.n_joints != n:
         raise InvalidParameterError(
@@ -107,7 +137,6 @@ def simulate(
         )
     ts = as_positive("sample_time", sample_time)
     as_positive("duration", duration)
-    m = as_int("substeps", substeps)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InvalidParameterError(f"seed must be an integer >= 0, got {seed!r}")
     n_steps = int(round(duration / ts))
@@ -117,14 +146,19 @@ def simulate(
         )
     qb = as_positive("position_bound", position_bound)
     vb = as_positive("velocity_bound", velocity_bound)
-    h = ts / m
     t_grid: Array = np.arange(n_steps + 1, dtype=float) * ts
     q_ref, dq_ref, ddq_ref = reference.evaluate(t_grid)
-
+    if substeps is None:
+        m = (
+            stable_substeps(plant, ts, q_ref[:: max(1, n_steps // 20)])
+            if isinstance(plant, Plant)
+            else 1
+        )
+    else:
+        m = as_int("substeps", substeps)
     # Default start: where the reference starts (for a step at t = 0, before the step).
     q = as_vector("q0", reference.start if q0 is None else q0, n).copy()
     dq = as_vector("dq0", dq_ref[0] if dq0 is None else dq0, n).copy()
-
     noise_rng, sensor_rng = (
         np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)
     )
@@ -139,6 +173,7 @@ def simulate(
         raise InvalidParameterError(
             f"sensor_noise must be a SensorNoise, got {type(sensor_noise).__name__}"
         )
+    h = ts / m
     if disturbance is not None:
         if disturbance.n_joints != n:
             raise InvalidParameterError(
@@ -154,10 +189,7 @@ def simulate(
         meas_noise = sensor_rng.standard_normal((n_steps, 2, n)) * np.stack([q_std, dq_std])
     else:
         meas_noise = None
-
-    ctrl = copy.deepcopy(controller)
-    ctrl.reset(ts, log=log_signals)
-
+    state = controller.initial_state(ts)
     q_log = np.empty((n_steps + 1, n))
     dq_log = np.empty((n_steps + 1, n))
     tau_log = np.empty((n_steps, n))
@@ -165,10 +197,9 @@ def simulate(
     ctime = np.empty(n_steps)
     signals: dict[str, Array] = {}
     q_log[0], dq_log[0] = q, dq
-
     rk4 = plant.make_integrator().step
     qb2, vb2 = qb * qb, vb * vb
-    compute = ctrl.compute
+    step = controller.step
     perf = time.perf_counter
     bar = _progress(n_steps, progress)
     sub = 0  # integration step counter, for the disturbance grid
@@ -188,8 +219,12 @@ def simulate(
             signals={key: v[:steps].copy() for key, v in signals.items()},
             sample_time=ts,
             completed=completed,
-            info={"controller": ctrl.name, "controller_parameters": ctrl.parameters()},
-            controller_state=ctrl.state,
+            info={
+                "controller": controller.name,
+                "controller_parameters": controller.parameters(),
+                "substeps": m,
+            },
+            controller_state=controller.unpack_state(state),
         )
 
     filled = 0  # intervals whose torque and end state are both logged
@@ -204,7 +239,17 @@ def simulate(
                 qm, dqm = q + meas_noise[k, 0], dq + meas_noise[k, 1]
             c0 = perf()
             try:
-                tau = compute(t, qm, dqm, q_ref[k], dq_ref[k], ddq_ref[k])
+                tau, state, sig = step(
+                    state,
+                    t,
+                    qm,
+                    dqm,
+                    q_ref[k],
+                    dq_ref[k],
+                    ddq_ref[k],
+                    sample_time=ts,
+                    log=log_signals,
+                )
             except Exception as exc:
                 raise SimulationError(
                     f"simulation failed at t = {t:.6g} s: the controller raised "
@@ -216,15 +261,11 @@ def simulate(
             ctime[k] = perf() - c0
             if getattr(tau, "shape", None) != shape:
                 tau = _check_torque(tau, n, float(t))
-            if k == 0:
-                if ctrl.logging:
-                    signals = {
-                        key: np.empty((n_steps, *np.shape(val)))
-                        for key, val in ctrl.signals.items()
-                    }
+            if k == 0 and log_signals:
+                signals = {key: np.empty((n_steps, *np.shape(val))) for key, val in sig.items()}
             tau_log[k] = tau
             for key, arr in signals.items():
-                arr[k] = ctrl.signals[key]
+                arr[k] = sig[key]
             d = held[sub // hold_steps]
             dist_log[k] = d
             for _ in range(m):
@@ -246,6 +287,126 @@ def simulate(
         if bar is not None:
             bar.close()
     return finish(n_steps, completed=True)
+
+
+def _simulate_compiled(
+    plant: Plant,
+    controller: CompiledController,
+    reference: Reference,
+    *,
+    duration: float,
+    sample_time: float,
+    substeps: int | None,
+    disturbance: Disturbance | None,
+    sensor_noise: SensorNoise | None,
+    seed: int,
+    q0: ArrayLike | None,
+    dq0: ArrayLike | None,
+    position_bound: float,
+    velocity_bound: float,
+    log_signals: bool,
+) -> SimulationResult:
+    """simulate() as a batch of one in the compiled loop."""
+    prep = prepare(
+        plant,
+        controller,
+        reference,
+        duration=duration,
+        sample_time=sample_time,
+        substeps=substeps,
+        disturbance=disturbance,
+        sensor_noise=sensor_noise,
+        seeds=seed,
+        q0=q0,
+        dq0=dq0,
+        position_bound=position_bound,
+        velocity_bound=velocity_bound,
+    )
+    batch = assemble(
+        prep, [run_prepared(prep, range(1), log_every=1, log_signals=log_signals)], 1, log_signals
+    )
+    steps = int(batch.steps_completed[0])
+    per_call = law_seconds_per_call(controller, prep.ts, prep.q0, prep.dq0, reference)
+    result = SimulationResult(
+        t=batch.t[: steps + 1],
+        q=batch.q[0, : steps + 1],
+        dq=batch.dq[0, : steps + 1],
+        q_ref=batch.q_ref[: steps + 1],
+        dq_ref=batch.dq_ref[: steps + 1],
+        ddq_ref=batch.ddq_ref[: steps + 1],
+        tau=batch.tau[0, :steps],
+        disturbance=batch.disturbance[0, :steps],
+        controller_time=np.full(steps, per_call),
+        signals={k: v[0, :steps] for k, v in batch.signals.items()},
+        sample_time=prep.ts,
+        completed=batch.failure_reason[0] == "",
+        info={**batch.info, "seeds": None, "seed": seed},
+        controller_state={k: v[0] for k, v in batch.controller_state.items()},
+    )
+    if not result.completed:
+        t_fail = float(batch.failure_time[0])
+        joint = int(batch.failure_joint[0])
+        raise SimulationError(
+            f"simulation failed at t = {t_fail:.6g} s: {_describe(batch, joint)}",
+            time=t_fail,
+            joint=joint,
+            result=result,
+        )
+    return result
+
+
+def _describe(batch: Any, joint: int) -> str:
+    """The failure of member 0 in the words of :func:`_check_state`."""
+    reason = batch.failure_reason[0]
+    q, dq = batch.q_final[0], batch.dq_final[0]
+    j = joint
+    if "torque" in reason:
+        return f"the controller returned a non-finite torque on joint {j + 1}"
+    name, x, unit, bound = (
+        ("q", q[j], "rad", batch.info["position_bound"])
+        if reason.endswith(("q is not finite", "position bound")) and "dq" not in reason
+        else ("dq", dq[j], "rad/s", batch.info["velocity_bound"])
+    )
+    what = "is not finite" if not np.isfinite(x) else f"exceeds the bound {bound:g} {unit}"
+    return f"joint {j + 1} {name} = {x:.6g} {what}"
+
+
+def law_seconds_per_call(
+    controller: CompiledController,
+    sample_time: float,
+    q: Array,
+    dq: Array,
+    reference: Reference,
+    calls: int = 2000,
+) -> float:
+    """Measured cost of one call of the compiled law (s), at the run's first state.
+
+    Per-call timing inside the compiled loop is not possible, so the compiled runs report
+    this calibration as their ``controller_time``.
+    """
+    q_d, dq_d, ddq_d = (np.asarray(x, dtype=float) for x in reference.evaluate(0.0))
+    kin, inert, gravity = controller.nominal_arrays()
+    args = (
+        controller.kind,
+        sample_time,
+        0.0,
+        q,
+        dq,
+        q_d,
+        dq_d,
+        ddq_d,
+        controller.parameter_vector(),
+        controller.aux_data(),
+        controller.initial_state(sample_time),
+        kin,
+        inert,
+        gravity,
+        controller.cwork_size,
+    )
+    engine.time_law(*args, 1)
+    t0 = time.perf_counter()
+    engine.time_law(*args, calls)
+    return (time.perf_counter() - t0) / calls
 
 
 def _check_torque(tau: object, n: int, t: float) -> Array:

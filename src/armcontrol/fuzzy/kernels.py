@@ -1,0 +1,120 @@
+"""Compiled evaluation of the fuzzy systems used inside the control laws.
+
+:func:`pack_grid` flattens a :class:`~armcontrol.fuzzy.GridRuleBase` into one float vector
+that a compiled law carries in its ``aux`` data; :func:`grid_eval` evaluates it (eq 44) with
+the same log-domain stabilisation and the same order of contractions as
+``GridRuleBase.__call__``; :func:`normalized_basis` is eq 54 for one SISO system.
+
+Packed grid layout (float64): ``[p, n_out, m_1 … m_p, centres (Σm), widths (Σm),
+consequents (R·n_out, C order of the grid)]``.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from .membership import _D_MAX
+from .rulebase import GridRuleBase
+
+Array = NDArray[np.float64]
+
+
+def pack_grid(rule_base: GridRuleBase) -> Array:
+    """The flat vector of a grid rule base (layout in the module docstring)."""
+    shape = rule_base.grid_shape
+    n_out = int(np.prod(rule_base.output_shape)) if rule_base.output_shape else 1
+    return np.concatenate(
+        [
+            [float(len(shape)), float(n_out)],
+            np.asarray(shape, dtype=float),
+            np.concatenate(rule_base.centers),
+            np.concatenate(rule_base.widths),
+            np.asarray(rule_base.consequents, dtype=float).reshape(-1),
+        ]
+    )
+
+
+def grid_scratch_size(packed: Array) -> int:
+    """Scratch floats :func:`grid_eval` needs for this packed grid (0 for an empty vector)."""
+    if packed.size == 0:
+        return 0
+    p, n_out = int(packed[0]), int(packed[1])
+    m = packed[2 : 2 + p].astype(np.int64)
+    return int(m.sum() + np.prod(m) * n_out // m[0])
+
+
+@numba.njit(cache=True)
+def grid_eval(packed, x, out, scratch):  # type: ignore[no-untyped-def]
+    """f(x) of the packed grid rule base into ``out`` (n_out,); ``scratch`` as sized above."""
+    p = int(packed[0])
+    n_out = int(packed[1])
+    total = 0
+    for i in range(p):
+        total += int(packed[2 + i])
+    c0 = 2 + p
+    w0 = c0 + total
+    th0 = w0 + total
+    phi = scratch[:total]
+    buf = scratch[total:]
+    # per-input normalised memberships, stabilised by the smallest distance of each input
+    start = 0
+    for i in range(p):
+        m = int(packed[2 + i])
+        dmin = _D_MAX
+        for j in range(m):
+            z = (x[i] - packed[c0 + start + j]) / packed[w0 + start + j]
+            d = min(z * z, _D_MAX)
+            phi[start + j] = d
+            dmin = min(dmin, d)
+        s = 0.0
+        for j in range(m):
+            e = np.exp(dmin - phi[start + j])
+            phi[start + j] = e
+            s += e
+        for j in range(m):
+            phi[start + j] /= s
+        start += m
+    # contract input 1, then 2, ... (in place: entry r of the result reads entries >= r)
+    m1 = int(packed[2])
+    size = 1
+    for i in range(1, p):
+        size *= int(packed[2 + i])
+    size *= n_out
+    for r in range(size):
+        acc = 0.0
+        for j in range(m1):
+            acc += phi[j] * packed[th0 + j * size + r]
+        buf[r] = acc
+    start = m1
+    for i in range(1, p):
+        m = int(packed[2 + i])
+        size //= m
+        for r in range(size):
+            acc = 0.0
+            for j in range(m):
+                acc += phi[start + j] * buf[j * size + r]
+            buf[r] = acc
+        start += m
+    for o in range(n_out):
+        out[o] = buf[o]
+
+
+@numba.njit(cache=True)
+def normalized_basis(x, centers, widths, out):  # type: ignore[no-untyped-def]
+    """ζ_i(x) = μ_i(x) / Σ_k μ_k(x) of eq 54 for one input ``x`` and M sets, into ``out``."""
+    m = centers.shape[0]
+    dmin = _D_MAX
+    for i in range(m):
+        z = (x - centers[i]) / widths[i]
+        d = min(z * z, _D_MAX)
+        out[i] = d
+        dmin = min(dmin, d)
+    s = 0.0
+    for i in range(m):
+        e = np.exp(dmin - out[i])
+        out[i] = e
+        s += e
+    for i in range(m):
+        out[i] /= s

@@ -1,0 +1,358 @@
+"""The batched closed loop and the explicit-state controllers it runs.
+
+A batch member must be the run that ``simulate`` gives for the same (plant, gains, seed), bit
+for bit, whatever the batch size and chunking; a diverging member is marked and frozen while
+the others go on; online metrics equal :func:`armcontrol.metrics.compute_metrics`; the object
+API, run in a hand-written loop, gives the same numbers as the simulator.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+import pytest
+
+from armcontrol.controllers import CONTROLLERS, make_controller
+from armcontrol.controllers.compiled import CompiledController
+from armcontrol.disturbances import BandLimitedNoise, SensorNoise
+from armcontrol.errors import InvalidParameterError, SimulationError
+from armcontrol.metrics import compute_metrics
+from armcontrol.models import (
+    JointFriction,
+    Manipulator,
+    puma560,
+    puma560_3dof,
+    puma560_friction,
+)
+from armcontrol.references import Ramp
+from armcontrol.simulation import Plant, simulate, simulate_batch
+from armcontrol.simulation.batch import ONLINE_METRICS
+
+COMPILED = sorted(k for k, v in CONTROLLERS.items() if issubclass(v, CompiledController))
+DURATION = 0.6
+
+
+@functools.cache
+def nominal() -> Manipulator:
+    return puma560_3dof()
+
+
+def reference() -> Ramp:
+    return Ramp(nominal().poses["ready"], nominal().poses["ready"] + [0.3, -0.2, 0.25], 0.4)
+
+
+def controller(name: str, **extra: Any) -> CompiledController:
+    kwargs: dict[str, Any] = {"fidlc": {"sets_per_input": 3}}.get(name, {})
+    ctrl = make_controller(name, nominal(), **kwargs, **extra)
+    assert isinstance(ctrl, CompiledController)
+    return ctrl
+
+
+def plants(count: int) -> list[Plant]:
+    """Distinct uncertain plants: masses, inertias, payload and friction all differ."""
+    rng = np.random.default_rng(7)
+    out = []
+    for _ in range(count):
+        model = nominal().perturbed(
+            mass_scale=rng.uniform(0.8, 1.3, 3),
+            inertia_scale=rng.uniform(0.8, 1.3, 3),
+            payload_mass=rng.uniform(0.0, 2.0),
+        )
+        out.append(Plant(model, puma560_friction(3).scaled(rng.uniform(0.2, 1.0))))
+    return out
+
+
+def noise() -> BandLimitedNoise:
+    return BandLimitedNoise.relative_to_nominal(nominal(), reference(), DURATION, level=0.4)
+
+
+SENSOR = SensorNoise(q_std=1e-4, dq_std=1e-3)
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_batch_member_equals_simulate_bit_for_bit(name: str) -> None:
+    members = plants(3)
+    seeds = [3, 11, 5]
+    batch = simulate_batch(
+        members,
+        controller(name),
+        reference(),
+        duration=DURATION,
+        disturbance=noise(),
+        sensor_noise=SENSOR,
+        seeds=seeds,
+    )
+    assert batch.completed.all()
+    for i, plant in enumerate(members):
+        single = simulate(
+            plant,
+            controller(name),
+            reference(),
+            duration=DURATION,
+            disturbance=noise(),
+            sensor_noise=SENSOR,
+            seed=seeds[i],
+        )
+        for field in ("q", "dq", "tau", "disturbance"):
+            np.testing.assert_array_equal(getattr(batch, field)[i], getattr(single, field))
+        assert batch.signals.keys() == single.signals.keys() and single.signals
+        for key, value in single.signals.items():
+            np.testing.assert_array_equal(batch.signals[key][i], value, err_msg=key)
+        for key, value in single.controller_state.items():
+            np.testing.assert_array_equal(batch.controller_state[key][i], value)
+
+
+@pytest.mark.parametrize("name", ["idc", "aidlc"])
+def test_batch_of_gain_sets_equals_separate_runs(name: str) -> None:
+    gains = (
+        [{"kp": 100.0 * s, "kv": 20.0 * np.sqrt(s), "ki": 50.0 * s} for s in (0.5, 1.0, 2.0)]
+        if name == "idc"
+        else [{"adaptation_rate": g, "lam": 8.0 + g / 20} for g in (10.0, 50.0, 200.0)]
+    )
+    ctrls = [controller(name, **g) for g in gains]
+    plant = plants(1)[0]
+    batch = simulate_batch(
+        plant, ctrls, reference(), duration=DURATION, disturbance=noise(), seeds=4
+    )
+    for i, ctrl in enumerate(ctrls):
+        single = simulate(plant, ctrl, reference(), duration=DURATION, disturbance=noise(), seed=4)
+        np.testing.assert_array_equal(batch.q[i], single.q)
+        np.testing.assert_array_equal(batch.tau[i], single.tau)
+    assert not np.array_equal(batch.q[0], batch.q[2])  # the gains did act
+
+
+def test_batch_result_does_not_depend_on_size_or_split() -> None:
+    members = plants(6)
+    kwargs: dict[str, Any] = {
+        "duration": DURATION,
+        "disturbance": noise(),
+        "seeds": list(range(6)),
+        "log": "decimated",
+        "log_every": 7,
+    }
+    whole = simulate_batch(members, controller("aidlc"), reference(), **kwargs, chunk_size=6)
+    split = simulate_batch(members, controller("aidlc"), reference(), **kwargs, chunk_size=4)
+    kwargs["seeds"] = [2, 3]
+    part = simulate_batch(members[2:4], controller("aidlc"), reference(), **kwargs)
+    for field in ("q", "dq", "tau", "q_final"):
+        np.testing.assert_array_equal(getattr(whole, field), getattr(split, field))
+        np.testing.assert_array_equal(getattr(whole, field)[2:4], getattr(part, field))
+    for key in ONLINE_METRICS:
+        np.testing.assert_array_equal(whole.metrics.totals[key], split.metrics.totals[key])
+        np.testing.assert_array_equal(whole.metrics.totals[key][2:4], part.metrics.totals[key])
+
+
+def test_diverging_member_is_marked_and_frozen_while_the_others_finish() -> None:
+    """Member 1's plant is 50× lighter than the model: IDC's torque throws it out of the
+    position bound; members 0 and 2 are unaffected and nothing raises."""
+    good = plants(2)
+    light = Plant(nominal().perturbed(mass_scale=0.02, inertia_scale=0.02))
+    batch = simulate_batch(
+        [good[0], light, good[1]],
+        controller("idc", kp=2500.0, kv=100.0),
+        reference(),
+        duration=DURATION,
+        position_bound=4.0,
+        velocity_bound=20.0,
+        seeds=[1, 2, 3],
+    )
+    assert batch.completed.tolist() == [True, False, True]
+    assert batch.n_members == 3
+    fail = batch.failures()
+    assert [f["member"] for f in fail] == [1]
+    steps = int(batch.steps_completed[1])
+    assert 0 < steps < int(round(DURATION / 1e-3))
+    assert batch.failure_time[1] == pytest.approx(steps * 1e-3)
+    assert "bound" in fail[0]["reason"] or "finite" in fail[0]["reason"]
+    assert 1 <= fail[0]["joint"] <= 3
+    # logs are finite up to and including the state that failed, NaN after
+    assert np.all(np.isfinite(batch.tau[1, :steps])) and np.all(np.isnan(batch.tau[1, steps:]))
+    assert np.all(np.isnan(batch.q[1, steps + 1 :]))
+    # the same member alone raises with the same time and joint, and keeps its log
+    with pytest.raises(SimulationError) as info:
+        simulate(
+            light,
+            controller("idc", kp=2500.0, kv=100.0),
+            reference(),
+            duration=DURATION,
+            position_bound=4.0,
+            velocity_bound=20.0,
+            seed=2,
+        )
+    assert info.value.time == pytest.approx(batch.failure_time[1])
+    assert info.value.joint == fail[0]["joint"] - 1
+    np.testing.assert_array_equal(info.value.result.q, batch.q[1, : steps + 1])
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_online_metrics_equal_compute_metrics(name: str) -> None:
+    members = plants(2)
+    batch = simulate_batch(
+        members, controller(name), reference(), duration=DURATION, disturbance=noise(), seeds=9
+    )
+    for i, plant in enumerate(members):
+        single = simulate(
+            plant, controller(name), reference(), duration=DURATION, disturbance=noise(), seed=9
+        )
+        want = compute_metrics(single)
+        for key in ONLINE_METRICS:
+            np.testing.assert_allclose(
+                batch.metrics.per_joint[key][i], want.joint(key), rtol=1e-12, atol=1e-15
+            )
+            np.testing.assert_allclose(
+                batch.metrics.totals[key][i], want.totals[key], rtol=1e-12, atol=1e-15
+            )
+
+
+def test_log_modes_agree() -> None:
+    members = plants(2)
+    kwargs: dict[str, Any] = {"duration": DURATION, "disturbance": noise(), "seeds": [1, 2]}
+    full = simulate_batch(members, controller("aidlc"), reference(), **kwargs, log="full")
+    dec = simulate_batch(
+        members, controller("aidlc"), reference(), **kwargs, log="decimated", log_every=25
+    )
+    bare = simulate_batch(members, controller("aidlc"), reference(), **kwargs, log="metrics")
+    np.testing.assert_array_equal(dec.q, full.q[:, ::25])
+    np.testing.assert_array_equal(dec.tau, full.tau[:, ::25])
+    np.testing.assert_array_equal(dec.signals["theta"], full.signals["theta"][:, ::25])
+    np.testing.assert_array_equal(dec.t, full.t[::25])
+    assert bare.q.shape == (2, 0, 3) and bare.tau.shape == (2, 0, 3) and bare.signals == {}
+    for other in (dec, bare):
+        np.testing.assert_array_equal(other.q_final, full.q_final)
+        np.testing.assert_array_equal(
+            other.controller_state["theta"], full.controller_state["theta"]
+        )
+        for key in ONLINE_METRICS:
+            np.testing.assert_array_equal(other.metrics.totals[key], full.metrics.totals[key])
+
+
+def test_logs_too_large_are_refused_before_work() -> None:
+    with pytest.raises(InvalidParameterError, match="GiB"):
+        simulate_batch(
+            plants(1) * 1000,
+            controller("aidlc"),
+            reference(),
+            duration=10.0,
+            max_log_bytes=2**30,
+        )
+
+
+def test_batch_refuses_members_it_cannot_run_together() -> None:
+    with pytest.raises(InvalidParameterError, match="one type"):
+        simulate_batch(
+            plants(1), [controller("idc"), controller("smc")], reference(), duration=0.01
+        )
+    with pytest.raises(InvalidParameterError, match="plants has 2, seeds has 3"):
+        simulate_batch(plants(2), controller("idc"), reference(), duration=0.01, seeds=[1, 2, 3])
+    with pytest.raises(InvalidParameterError, match="log"):
+        simulate_batch(plants(1), controller("idc"), reference(), duration=0.01, log="some")
+
+
+def test_stiff_six_joint_puma_with_friction_gets_the_substeps_it_needs() -> None:
+    """The wrist's viscous friction is too stiff for RK4 at 1 ms (h·B₆/M₆₆ ≈ 5.4 > 2.785; the run
+    used to fail at t = 2 ms): the run chooses more sub-steps, refuses too few, and with the
+    viscous part alone agrees with a 4× finer integration. (With the Coulomb part too the
+    wrist chatters around q̇ = 0, where no step size converges; the run must still finish.)"""
+    model = puma560()
+    published = puma560_friction(6)
+    viscous = JointFriction(published.viscous, np.zeros(6), np.zeros(6))
+    ready = model.poses["ready"]
+    ref = Ramp(ready, ready + 0.2, 0.5)
+    w = np.diag(model.mass_matrix(ready)) / model.mass_matrix(ready)[0, 0]
+    ctrl = make_controller("aidlc", model, a=20.0 * w, adaptation_rate=50.0 * w)
+    full = simulate(Plant(model, published), ctrl, ref, duration=1.0)
+    assert full.completed and full.info["substeps"] >= 2
+    res = simulate(Plant(model, viscous), ctrl, ref, duration=1.0)
+    assert res.info["substeps"] == full.info["substeps"]
+    finer = simulate(
+        Plant(model, viscous), ctrl, ref, duration=1.0, substeps=4 * res.info["substeps"]
+    )
+    assert np.max(np.abs(res.q - finer.q)) < 1e-6
+    for plant in (Plant(model, published), Plant(model, viscous)):
+        with pytest.raises(InvalidParameterError, match=f"substeps >= {res.info['substeps']}"):
+            simulate(plant, ctrl, ref, duration=1.0, substeps=1)
+
+
+# -------------------------------------------------------------------------------------------
+# explicit state and the object API
+# -------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_object_api_in_a_hand_written_loop_equals_simulate(name: str) -> None:
+    """The same law, held by the object and called from a user's loop with the built-in
+    integrator, gives simulate()'s numbers bit for bit."""
+    plant = plants(1)[0]
+    ref = reference()
+    ts, steps = 1e-3, 300
+    res = simulate(plant, controller(name), ref, duration=steps * ts, log_signals=False)
+    ctrl = controller(name)
+    ctrl.reset(ts)
+    integrator = plant.make_integrator()
+    q, dq = ref.start.copy(), np.zeros(3)
+    for k in range(steps):
+        tau = ctrl(k * ts, q, dq, *ref.evaluate(k * ts))
+        np.testing.assert_array_equal(tau, res.tau[k])
+        integrator.step(q, dq, tau, ts)
+    np.testing.assert_array_equal(q, res.q[-1])
+    for key, value in res.controller_state.items():
+        np.testing.assert_array_equal(ctrl.state[key], value)
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_step_carries_a_batch_axis(name: str) -> None:
+    ctrl = controller(name)
+    rng = np.random.default_rng(0)
+    q = nominal().poses["ready"] + rng.uniform(-0.1, 0.1, (2, 4, 3))
+    dq = rng.uniform(-0.5, 0.5, (2, 4, 3))
+    q_d, dq_d, ddq_d = reference().evaluate(0.2)
+    s0 = ctrl.initial_state(1e-3)
+    state = np.broadcast_to(s0, (2, 4, s0.size)) + rng.uniform(-1, 1, (2, 4, s0.size))
+    tau, s1, sig = ctrl.step(state, 0.2, q, dq, q_d, dq_d, ddq_d, sample_time=1e-3, log=True)
+    assert tau.shape == (2, 4, 3) and s1.shape == state.shape
+    for i in range(2):
+        for j in range(4):
+            t1, n1, g1 = ctrl.step(
+                state[i, j], 0.2, q[i, j], dq[i, j], q_d, dq_d, ddq_d, sample_time=1e-3, log=True
+            )
+            np.testing.assert_array_equal(tau[i, j], t1)
+            np.testing.assert_array_equal(s1[i, j], n1)
+            for key in g1:
+                np.testing.assert_array_equal(sig[key][i, j], g1[key])
+
+
+def test_state_can_be_inspected_set_copied_and_restarted() -> None:
+    ctrl = controller("aidlc")
+    ctrl.reset(1e-3)
+    start = ctrl.state_vector
+    q_d, dq_d, ddq_d = reference().evaluate(0.1)
+    q = q_d + 0.05
+    for _ in range(5):
+        ctrl(0.1, q, dq_d, q_d, dq_d, ddq_d)
+    moved = ctrl.state
+    assert moved["theta"].shape == (3, ctrl.n_sets) and np.any(moved["theta"] != 0)
+    saved = ctrl.state_vector
+    tau_a = ctrl(0.1, q, dq_d, q_d, dq_d, ddq_d)
+    ctrl.set_state(saved)  # back to the saved state: the same call gives the same torque
+    np.testing.assert_array_equal(ctrl(0.1, q, dq_d, q_d, dq_d, ddq_d), tau_a)
+    ctrl.set_state(moved)  # named arrays work too
+    np.testing.assert_array_equal(ctrl.state_vector, saved)
+    ctrl.reset(1e-3)
+    np.testing.assert_array_equal(ctrl.state_vector, start)
+    with pytest.raises(InvalidParameterError, match="theta"):
+        ctrl.set_state({"theta": np.zeros(3)})
+    with pytest.raises(InvalidParameterError, match="state"):
+        ctrl.set_state(np.zeros(2))
+
+
+def test_object_api_checks_its_inputs() -> None:
+    ctrl = controller("idc")
+    with pytest.raises(InvalidParameterError, match="reset"):
+        ctrl(0.0, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
+    ctrl.reset(1e-3)
+    with pytest.raises(InvalidParameterError, match="dq"):
+        ctrl(0.0, np.zeros(3), [0.0, np.nan, 0.0], np.zeros(3), np.zeros(3), np.zeros(3))
+    with pytest.raises(InvalidParameterError, match="q_d"):
+        ctrl(0.0, np.zeros(3), np.zeros(3), np.zeros(2), np.zeros(3), np.zeros(3))
