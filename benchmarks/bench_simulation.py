@@ -1,147 +1,203 @@
-"""Speed of the closed loop: 10 s of the 3-joint PUMA 560 under IDC at 1 kHz with RK4.
+"""Speed of the closed loop, one arm and thousands, each figure beside a reference of the same run.
 
-Run: ``python benchmarks/bench_simulation.py``. Compares, in the same run,
+Run: ``python benchmarks/bench_simulation.py [--quick]`` (about 3 minutes; ``--quick`` runs
+100 plants instead of 1000 and skips the cold-start runs). The scenario is the 3-joint PUMA
+560 on an uncertain plant (masses and inertias ×1.2 for the single run, drawn per plant for the
+batches; 1 kg payload; the PUMA joint friction) with the 40 % band-limited torque noise, a
+ramp to (0.6, 0.5, −0.4) rad in 2 s, 10 s at 1 kHz with RK4.
 
-* the package's simulator against a straightforward NumPy loop with the same physics
-  (the same Pinocchio ``aba`` calls, the arithmetic written as NumPy expressions);
-* where the simulator's time goes (controller calls, plant integration, loop and logging);
-* the cost of one call of each controller against Pinocchio's own ``crba`` + ``rnea`` calls.
+It prints
+
+1. one 10 s AIDLC run: ``simulate`` against real time, and its cost per 1 ms sample against
+   calling Pinocchio's ``crba`` + ``rnea`` + 4 × ``aba`` from Python for the same step;
+2. B = 1, 10, 100, 1000 plants × 10 s in one ``simulate_batch`` call (metrics only) for AIDLC,
+   IDC, SMC and FIDLC (729 rules): plant-steps per second against the sequential loop of
+   ``simulate``, and the peak memory of the process;
+3. one controller call from Python: the object API (``ctrl(t, q, ...)``, checked) against the
+   explicit-state ``step`` and the law alone inside compiled code;
+4. the whole-process time of ``armcontrol simulate`` against ``python -c "import numpy,
+   pinocchio"`` (median of 5).
 """
 
 from __future__ import annotations
 
+import argparse
+import resource
+import statistics
+import subprocess
+import sys
 import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from armcontrol.controllers import make_controller
 from armcontrol.disturbances import BandLimitedNoise
-from armcontrol.models import puma560_3dof, puma560_friction
+from armcontrol.models import Manipulator, puma560_3dof, puma560_friction
 from armcontrol.references import Ramp
-from armcontrol.simulation import Plant, simulate
+from armcontrol.simulation import Plant, simulate, simulate_batch
+from armcontrol.simulation.simulator import law_seconds_per_call
 
 DURATION = 10.0
 TS = 1e-3
+STEPS = int(round(DURATION / TS))
+GOAL = [0.6, 0.5, -0.4]
+#: Controller settings of the batch runs (FIDLC: 3 sets per input, 3^6 = 729 rules).
+CONTROLLERS: dict[str, dict[str, Any]] = {
+    "aidlc": {},
+    "idc": {},
+    "smc": {},
+    "fidlc": {
+        "sets_per_input": 3,
+        "q_range": [[-0.2, 0.8], [-0.2, 0.7], [-0.6, 0.2]],
+        "dq_range": [[-1.0, 1.0]] * 3,
+    },
+}
 
 
-def scenario() -> tuple[Plant, object, Ramp, BandLimitedNoise]:
-    nominal = puma560_3dof()
-    plant = Plant(nominal.perturbed(mass_scale=1.2, payload_mass=1.0), puma560_friction(3))
-    reference = Ramp([0.0, 0.0, 0.0], [0.6, 0.5, -0.4], duration=2.0)
-    noise = BandLimitedNoise.relative_to_nominal(nominal, reference, DURATION, level=0.4)
-    return plant, make_controller("idc", nominal, kp=100.0, kv=20.0), reference, noise
-
-
-def straightforward_loop(  # type: ignore[no-untyped-def]
-    plant: Plant, controller, reference: Ramp, noise_held: np.ndarray, hold_time: float
-) -> float:
-    """The same closed loop written plainly with NumPy; returns the final q[0] as a check."""
-    model = plant.model.pinocchio_model
-    data = model.createData()
-    fr = plant.friction
-    assert fr is not None
-
-    def accel(q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
-        friction = (
-            fr.viscous * dq
-            + np.where(dq > 0, fr.coulomb_positive, 0.0)
-            + np.where(dq < 0, fr.coulomb_negative, 0.0)
-        )
-        return pin.aba(model, data, q, dq, u - friction)
-
-    n_steps = int(round(DURATION / TS))
-    hold = int(round(hold_time / TS))
-    t_grid = np.arange(n_steps + 1) * TS
-    q_ref, dq_ref, ddq_ref = reference.evaluate(t_grid)
-    q, dq = q_ref[0].copy(), dq_ref[0].copy()
-    controller.reset(TS)
-    log = np.empty((n_steps + 1, 3))
-    for k in range(n_steps):
-        tau = controller.compute(t_grid[k], q, dq, q_ref[k], dq_ref[k], ddq_ref[k])
-        u = tau + noise_held[k // hold]
-        a1 = accel(q, dq, u)
-        a2 = accel(q + 0.5 * TS * dq, dq + 0.5 * TS * a1, u)
-        a3 = accel(q + 0.5 * TS * (dq + 0.5 * TS * a1), dq + 0.5 * TS * a2, u)
-        a4 = accel(q + TS * (dq + 0.5 * TS * a2), dq + TS * a3, u)
-        v2, v3, v4 = dq + 0.5 * TS * a1, dq + 0.5 * TS * a2, dq + TS * a3
-        q = q + TS / 6.0 * (dq + 2 * v2 + 2 * v3 + v4)
-        dq = dq + TS / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
-        log[k + 1] = q
-    return float(q[0])
-
-
-def best_of(fn, repeats: int = 3) -> float:  # type: ignore[no-untyped-def]
+def median_time(fn: Callable[[], object], repeats: int) -> float:
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return min(times)
+    return statistics.median(times)
 
 
-def per_call(fn, n: int = 20000) -> float:  # type: ignore[no-untyped-def]
+def uncertain_plants(nominal: Manipulator, count: int, seed: int = 0) -> list[Plant]:
+    """Plants with masses and inertias ×U(0.8, 1.4) per link, payload U(0, 2) kg, friction
+    ×U(0.5, 1)."""
+    rng = np.random.default_rng(seed)
+    friction = puma560_friction(3)
+    return [
+        Plant(
+            nominal.perturbed(
+                mass_scale=rng.uniform(0.8, 1.4, 3),
+                inertia_scale=rng.uniform(0.8, 1.4, 3),
+                payload_mass=rng.uniform(0.0, 2.0),
+            ),
+            friction.scaled(rng.uniform(0.5, 1.0)),
+        )
+        for _ in range(count)
+    ]
+
+
+def single_run(nominal: Manipulator, reference: Ramp, noise: BandLimitedNoise) -> None:
+    plant = Plant(nominal.perturbed(mass_scale=1.2, inertia_scale=1.2, payload_mass=1.0),
+                  puma560_friction(3))  # fmt: skip
+    ctrl = make_controller("aidlc", nominal)
+
+    def run() -> object:
+        return simulate(plant, ctrl, reference, duration=DURATION, disturbance=noise, seed=1)
+
+    run()  # loads the compiled code
+    t_sim = median_time(run, 5)
+    # the reference: Pinocchio's own calls for one sample (controller crba + rnea, 4 × aba)
+    m, d = plant.model.pinocchio_model, plant.model.pinocchio_model.createData()
+    q, v, a = np.array([0.1, 0.2, -0.3]), np.array([0.3, -0.2, 0.1]), np.ones(3)
+
+    def pinocchio_step() -> None:
+        pin.crba(m, d, q)
+        pin.rnea(m, d, q, v, a)
+        for _ in range(4):
+            pin.aba(m, d, q, v, a)
+
+    n_ref = 20000
     t0 = time.perf_counter()
-    for _ in range(n):
-        fn()
-    return (time.perf_counter() - t0) / n
+    for _ in range(n_ref):
+        pinocchio_step()
+    t_ref = (time.perf_counter() - t0) / n_ref
+    print("1. one run: 10 s of the 3-joint PUMA 560, AIDLC, uncertain plant, friction, 40 % noise")
+    print(f"   simulate                          {t_sim:7.3f} s   {DURATION / t_sim:6.0f}x real time")
+    print(f"   per 1 ms sample                   {t_sim / STEPS * 1e6:7.2f} us (whole run)")
+    print(f"   Pinocchio crba + rnea + 4 x aba   {t_ref * 1e6:7.2f} us from Python, same step")
+
+
+def batches(nominal: Manipulator, reference: Ramp, noise: BandLimitedNoise, sizes: list[int]) -> None:
+    print("\n2. B plants x 10 s in one simulate_batch call (log='metrics'), plant-steps/s")
+    print("   controller  " + "".join(f"{'B=' + str(b):>12}" for b in sizes) + "   sequential simulate")
+    plants = uncertain_plants(nominal, max(sizes))
+    for name, options in CONTROLLERS.items():
+        ctrl = make_controller(name, nominal, **options)
+        simulate_batch(plants[:2], ctrl, reference, duration=0.01, disturbance=noise, log="metrics")
+        rates = []
+        for b in sizes:
+            t0 = time.perf_counter()
+            res = simulate_batch(
+                plants[:b], ctrl, reference, duration=DURATION, disturbance=noise,
+                seeds=list(range(b)), log="metrics",
+            )  # fmt: skip
+            dt = time.perf_counter() - t0
+            assert res.completed.all(), res.failures()[:3]
+            rates.append(b * STEPS / dt)
+        t_seq = median_time(
+            lambda: simulate(plants[0], ctrl, reference, duration=DURATION, disturbance=noise), 3
+        )
+        cells = "".join(f"{r:12.3g}" for r in rates)
+        print(f"   {name:<11} {cells}   {STEPS / t_seq:10.3g}   ({max(sizes)} plants: "
+              f"{max(sizes) * STEPS / rates[-1]:.1f} s)")  # fmt: skip
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
+    print(f"   peak memory of this process: {peak:.2f} GiB")
+
+
+def call_costs(nominal: Manipulator, reference: Ramp) -> None:
+    print("\n3. one controller call from Python (3-joint PUMA)")
+    print("   controller   ctrl(...) checked   step()   law in compiled code")
+    q = nominal.poses["ready"] + 0.01
+    dq = np.full(3, 0.1)
+    q_d, dq_d, ddq_d = (np.asarray(x, dtype=float) for x in reference.evaluate(0.5))
+    for name, options in CONTROLLERS.items():
+        ctrl = make_controller(name, nominal, **options)
+        ctrl.reset(TS)
+        state = ctrl.initial_state(TS)
+        ctrl(0.5, q, dq, q_d, dq_d, ddq_d)
+        n = 20000
+        t0 = time.perf_counter()
+        for _ in range(n):
+            ctrl(0.5, q, dq, q_d, dq_d, ddq_d)
+        t_call = (time.perf_counter() - t0) / n
+        t0 = time.perf_counter()
+        for _ in range(n):
+            ctrl.step(state, 0.5, q, dq, q_d, dq_d, ddq_d, sample_time=TS)
+        t_step = (time.perf_counter() - t0) / n
+        t_law = law_seconds_per_call(ctrl, TS, q, dq, reference, budget=0.05)  # type: ignore[arg-type]
+        print(f"   {name:<11} {t_call * 1e6:10.2f} us {t_step * 1e6:12.2f} us {t_law * 1e6:11.2f} us"
+              f"   (ctrl/step = {t_call / t_step:.2f})")  # fmt: skip
+
+
+def cold_start() -> None:
+    exe = [sys.executable, "-m", "armcontrol.cli"]
+    sim = [*exe, "simulate", "--robot", "puma560-3dof", "--controller", "aidlc",
+           "--duration", "10", "--out", "/tmp/armcontrol-bench", "--no-progress"]  # fmt: skip
+    base = [sys.executable, "-c", "import numpy, pinocchio"]
+
+    def wall(cmd: list[str]) -> float:
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        return time.perf_counter() - t0
+
+    wall(sim)  # compiled code cached on disk
+    t_sim = statistics.median(wall(sim) for _ in range(5))
+    t_base = statistics.median(wall(base) for _ in range(5))
+    print("\n4. whole process (median of 5)")
+    print(f"   armcontrol simulate (10 s AIDLC, no figures)  {t_sim:6.2f} s")
+    print(f"   python -c 'import numpy, pinocchio'           {t_base:6.2f} s   ratio {t_sim / t_base:.1f}")
 
 
 def main() -> None:
-    plant, controller, reference, noise = scenario()
-    simulate(plant, controller, reference, duration=0.01, disturbance=noise)  # JIT warm-up
-    result = simulate(plant, controller, reference, duration=DURATION, disturbance=noise, seed=1)
-    t_sim = best_of(
-        lambda: simulate(plant, controller, reference, duration=DURATION, disturbance=noise, seed=1)
-    )
-    held = noise.samples(DURATION, np.random.default_rng(1))
-    t_plain = best_of(
-        lambda: straightforward_loop(plant, controller, reference, held, noise.correlation_time),
-        repeats=1,
-    )
-
-    integrator = plant.make_integrator()
-    q, dq, u = np.full(3, 0.1), np.full(3, 0.2), np.ones(3)
-    t_rk4 = per_call(lambda: integrator.step(q, dq, u, TS), 10000)
-    t_ctrl = float(np.mean(result.controller_time))
-    n = int(round(DURATION / TS))
-
-    print("10 s of 3-joint PUMA 560, IDC, 1 kHz, RK4, uncertain plant with friction and noise")
-    print(f"  armcontrol.simulate        {t_sim:6.3f} s   {DURATION / t_sim:5.1f}x real time")
-    print(f"  straightforward NumPy loop {t_plain:6.3f} s   {DURATION / t_plain:5.1f}x real time")
-    print("  where the simulator's time goes (per 1 ms sample):")
-    print(
-        f"    controller call          {t_ctrl * 1e6:6.2f} us  ({100 * t_ctrl * n / t_sim:4.1f} %)"
-    )
-    print(f"    RK4 step (4 x aba)       {t_rk4 * 1e6:6.2f} us  ({100 * t_rk4 * n / t_sim:4.1f} %)")
-    rest = t_sim / n - t_ctrl - t_rk4
-    print(f"    loop, logging, checks    {rest * 1e6:6.2f} us  ({100 * rest * n / t_sim:4.1f} %)")
-
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="100 plants, no cold start")
+    args = parser.parse_args()
     nominal = puma560_3dof()
-    m, d = nominal.pinocchio_model, nominal.pinocchio_model.createData()
-    x = np.array([0.1, 0.2, -0.3])
-    v = np.array([0.3, -0.2, 0.1])
-    t_aba = per_call(lambda: pin.aba(m, d, x, v, v))
-    t_pin = per_call(lambda: (pin.crba(m, d, x), pin.rnea(m, d, x, v, v)))
-    print("\none controller call vs Pinocchio's own calls (3-joint PUMA):")
-    print(f"  pin.crba + pin.rnea        {t_pin * 1e6:6.2f} us")
-    print(f"  pin.aba                    {t_aba * 1e6:6.2f} us")
-    options = {
-        "idc": {},
-        "smc": {},
-        "fidlc": {
-            "sets_per_input": 5,
-            "q_range": [[-0.2, 0.8], [-0.2, 0.7], [-0.6, 0.2]],
-            "dq_range": [[-1.0, 1.0]] * 3,
-        },
-        "aidlc": {},
-    }
-    for name, params in options.items():
-        c = make_controller(name, nominal, **params)
-        c.reset(TS)
-        extra = f"  ({c.n_rules} rules)" if hasattr(c, "n_rules") else ""
-        cost = per_call(lambda c=c: c.compute(0.0, x, v, x, v, v), 5000)
-        print(f"  {name:<26} {cost * 1e6:6.2f} us  = {cost / t_pin:4.1f}x crba+rnea{extra}")
+    reference = Ramp([0.0, 0.0, 0.0], GOAL, duration=2.0)
+    noise = BandLimitedNoise.relative_to_nominal(nominal, reference, DURATION, level=0.4)
+    single_run(nominal, reference, noise)
+    batches(nominal, reference, noise, [1, 10, 100] if args.quick else [1, 10, 100, 1000])
+    call_costs(nominal, reference)
+    if not args.quick:
+        cold_start()
 
 
 if __name__ == "__main__":

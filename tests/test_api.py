@@ -70,6 +70,7 @@ def test_cli_simulate_writes_figures_data_and_settings(tmp_path: Path, capsys) -
             "--out",
             str(out),
             "--no-progress",
+            "--plot",
         ]
     )
     assert code == 0
@@ -77,6 +78,10 @@ def test_cli_simulate_writes_figures_data_and_settings(tmp_path: Path, capsys) -
     assert "iae" in printed and "rms_error" in printed
     for name in ("tracking.png", "error.png", "torque.png", "signals.png", "run.npz"):
         assert (out / name).stat().st_size > 0, name
+    # without --plot: the data only, and Matplotlib is never needed
+    bare = tmp_path / "bare"
+    assert cli.main(["simulate", "--duration", "0.05", "--out", str(bare), "--no-progress"]) == 0
+    assert (bare / "run.npz").is_file() and not list(bare.glob("*.png"))
     settings = json.loads((out / "settings.json").read_text())
     assert settings["controller"] == "aidlc" and settings["disturbance"] == 0.4
     assert len(settings["disturbance_std"]) == 2
@@ -206,14 +211,15 @@ def test_cli_failed_run_keeps_its_log(tmp_path: Path, capsys) -> None:  # type: 
 
 
 def test_readme_python_examples_run() -> None:
-    """The README's Python snippets stay true (the second one uses the first one's objects)."""
+    """The README's Python snippets stay true (each uses the objects of the ones before)."""
     import re
 
     blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
-    assert len(blocks) == 2
+    assert len(blocks) == 3
     namespace: dict[str, object] = {}
-    exec(blocks[0], namespace)
-    namespace.update(t=0.1, q=np.zeros(3), dq=np.zeros(3))
-    exec(blocks[1], namespace)
+    for block in blocks:
+        exec(block, namespace)
     tau = namespace["tau"]
     assert isinstance(tau, np.ndarray) and tau.shape == (3,) and np.all(np.isfinite(tau))
+    batch = namespace["batch"]
+    assert batch.completed.all() and batch.metrics.totals["iae"].shape == (4,)

@@ -194,10 +194,10 @@ def test_batch_against_pinocchio(robot):
         G = pin.computeGeneralizedGravity(pm, data, q[k]).copy()
         ref = {
             "M": M,
-            "rnea": pin.rnea(pm, data, q[k], dq[k], ddq[k]),
-            "aba": pin.aba(pm, data, q[k], dq[k], tau[k]),
+            "rnea": pin.rnea(pm, data, q[k], dq[k], ddq[k]).copy(),
+            "aba": pin.aba(pm, data, q[k], dq[k], tau[k]).copy(),
             "G": G,
-            "N": pin.nonLinearEffects(pm, data, q[k], dq[k]),
+            "N": pin.nonLinearEffects(pm, data, q[k], dq[k]).copy(),
             "C": C,
             "slotine_li": M @ ddq[k] + C @ dq_r[k] + G,
         }
@@ -255,7 +255,7 @@ def test_polarisation_identity_in_pinocchio(robot):
 
         C = pin.computeCoriolisMatrix(pm, data, q[k], a[k]).copy()
         polar = quad(0.5 * (a[k] + b[k])) - quad(0.5 * (a[k] - b[k]))
-        assert rel_err(polar, C @ b[k]) <= 1e-9
+        assert rel_err(polar, C @ b[k]) <= RTOL
 
 
 # --------------------------------------------------------------------------------------------
@@ -322,14 +322,14 @@ def test_batch_of_perturbed_plants(name):
             G = pin.computeGeneralizedGravity(pm, data, q[b]).copy()
             ref = {
                 "M": M,
-                "rnea": pin.rnea(pm, data, q[b], dq[b], ddq[b]),
-                "aba": pin.aba(pm, data, q[b], dq[b], tau[b]),
+                "rnea": pin.rnea(pm, data, q[b], dq[b], ddq[b]).copy(),
+                "aba": pin.aba(pm, data, q[b], dq[b], tau[b]).copy(),
                 "G": G,
-                "N": pin.nonLinearEffects(pm, data, q[b], dq[b]),
+                "N": pin.nonLinearEffects(pm, data, q[b], dq[b]).copy(),
                 "C": C,
                 "slotine_li": M @ ddq[b] + C @ dq_r[b] + G,
                 "M0": sym(pin.crba(pm, data, q[0])),
-                "aba0": pin.aba(pm, data, q[0], dq[0], tau[0]),
+                "aba0": pin.aba(pm, data, q[0], dq[0], tau[0]).copy(),
             }
             for key, value in ref.items():
                 assert rel_err(got[key][b], value) <= RTOL, (name, b, key)
@@ -375,7 +375,9 @@ def test_from_models_refuses_different_kinematics_naming_the_joint():
         model.jointPlacements[5] = placement
 
     with pytest.raises(ModelError, match=rf"{re.escape(repr(str(pm.names[5])))}.*rotation"):
-        K.ChainDynamics.from_models([puma, puma.perturbed(mass_scale=2.0), _with_model(puma, turn, "t")])
+        K.ChainDynamics.from_models(
+            [puma, puma.perturbed(mass_scale=2.0), _with_model(puma, turn, "t")]
+        )
 
     def heavier_world(model: pin.Model) -> None:
         model.gravity = pin.Motion(np.array([0.0, 0.0, -9.80]), np.zeros(3))

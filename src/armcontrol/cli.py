@@ -122,7 +122,12 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--correlation-time", type=float, default=0.01, help="noise hold time (s)")
     s.add_argument("--duration", type=float, default=5.0, help="simulated time (s)")
     s.add_argument("--sample-time", type=float, default=1e-3, help="control period T_s (s)")
-    s.add_argument("--substeps", type=int, default=1, help="integration steps per T_s")
+    s.add_argument(
+        "--substeps",
+        type=int,
+        default=None,
+        help="RK4 steps per T_s (default: the fewest that keep the plant's friction stable)",
+    )
     s.add_argument(
         "--plant",
         default="builtin",
@@ -132,6 +137,11 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--out", default="results/simulate", help="output folder")
     s.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    s.add_argument(
+        "--plot",
+        action="store_true",
+        help="also write tracking, error, torque (and signals) PNG figures",
+    )
 
     r = sub.add_parser(
         "reproduce", help="reproduce the paper's Section 4 (figures, tables, report)"
@@ -239,23 +249,27 @@ def _simulate(args: argparse.Namespace) -> int:
         # Keep what was logged up to the failure, for diagnosis.
         if exc.result is not None and exc.result.tau.shape[0] > 0:
             settings["failed"] = str(exc)
-            _write_run(out, exc.result, compute_metrics(exc.result), settings)
+            _write_run(out, exc.result, compute_metrics(exc.result), settings, plot=args.plot)
             print(f"wrote the log up to the failure to {out}/", file=sys.stderr)
         raise
     metrics = compute_metrics(result)
     print(f"{nominal.name}, {args.controller}, {args.duration:g} s, seed {args.seed}")
     print(metrics.table(nominal.joint_names))
-    _write_run(out, result, metrics, settings)
+    _write_run(out, result, metrics, settings, plot=args.plot)
     print(f"wrote {out}/")
     return 0
 
 
-def _write_run(out: Path, result: Any, metrics: Any, settings: dict[str, Any]) -> None:
-    from . import plotting
-
+def _write_run(
+    out: Path, result: Any, metrics: Any, settings: dict[str, Any], *, plot: bool
+) -> None:
     result.to_npz(str(out / "run.npz"))
     (out / "settings.json").write_text(json.dumps(settings, indent=2))
     (out / "metrics.json").write_text(json.dumps(metrics.as_dict(), indent=2))
+    if not plot:
+        return
+    from . import plotting  # Matplotlib only when figures are asked for
+
     figures = {
         "tracking": plotting.plot_tracking(result),
         "error": plotting.plot_error(result),

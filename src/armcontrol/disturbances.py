@@ -124,7 +124,9 @@ def nominal_torque_rms(
     as_positive("sample_time", sample_time)
     t = np.arange(0.0, duration + 0.5 * sample_time, sample_time)
     qd, dqd, ddqd = reference.evaluate(t)
-    tau = np.array([model.inverse_dynamics(a, b, c) for a, b, c in zip(qd, dqd, ddqd, strict=True)])
+    from .models.kernels import ChainDynamics
+
+    tau = ChainDynamics.from_model(model).inverse_dynamics(qd, dqd, ddqd)
     return np.sqrt(np.mean(tau**2, axis=0))
 
 

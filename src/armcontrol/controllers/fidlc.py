@@ -2,18 +2,17 @@
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_fraction, as_gain, as_int, as_positive
 from ..errors import InvalidParameterError
 from ..fuzzy import GridRuleBase
-from ..fuzzy.kernels import grid_scratch_size, pack_grid
+from ..fuzzy.kernels import grid_scratch_size, grid_seconds_per_call, pack_grid
 from ..models import Manipulator
+from ..models.kernels import ChainDynamics
 from .base import Layout
 from .compiled import CompiledController
 from .laws import FIDLC
@@ -120,10 +119,9 @@ class FuzzyNonlinearEstimator:
         return self.rule_base.n_rules
 
     def _nominal(self, x: Array) -> Array:
-        """N̂(q, q̇) at each row of x = (q, q̇), shape (B, n)."""
+        """N̂(q, q̇) at each row of x = (q, q̇), shape (B, n) (compiled, in parallel)."""
         n = self.model.n_joints
-        m, d = self.model.pinocchio_model, self.model.pinocchio_model.createData()
-        return np.array([pin.nonLinearEffects(m, d, row[:n], row[n:]) for row in x])
+        return ChainDynamics.from_model(self.model).nonlinear_effects(x[:, :n], x[:, n:])
 
     def sample_states(self, n_samples: int, seed: int) -> Array:
         """Uniform random states x = (q, q̇) in the ranges, shape (n_samples, 2n)."""
@@ -166,16 +164,14 @@ class FuzzyNonlinearEstimator:
         """Error of N̂_F against the nominal N̂ on held-out random states in the ranges.
 
         Returns max and RMS absolute error (N·m), the RMS of N̂ itself, their ratio, and the
-        mean cost of one estimator call (s).
+        mean cost (s) of one evaluation by the compiled kernel the control law uses
+        (:func:`armcontrol.fuzzy.kernels.grid_eval`, timed inside compiled code).
         """
         x = self.sample_states(n_samples, seed)
         y = self._nominal(x)
         f = np.asarray(self.rule_base(x))
         err = f - y
-        t0 = time.perf_counter()
-        for row in x[:200]:
-            self.rule_base(row)
-        per_call = (time.perf_counter() - t0) / min(200, n_samples)
+        per_call = grid_seconds_per_call(pack_grid(self.rule_base), x[0])
         rms = float(np.sqrt(np.mean(err**2)))
         ref = float(np.sqrt(np.mean(y**2)))
         return {

@@ -340,7 +340,9 @@ def control_batch(
 
 
 @numba.njit(cache=True)
-def control_one(kind, ts, t, q, dq, qd, dqd, ddqd, p, aux, s, s_next, tau, sig, log, kin, inert, g, dwork, cwork):
+def control_one(
+    kind, ts, t, q, dq, qd, dqd, ddqd, p, aux, s, s_next, tau, sig, log, kin, inert, g, dwork, cwork
+):
     """One sample of law ``kind`` for one state, after checking the inputs are finite.
 
     Returns −1, or the index (0–4) of the first of q, dq, q_d, dq_d, ddq_d that is not
@@ -351,5 +353,26 @@ def control_one(kind, ts, t, q, dq, qd, dqd, ddqd, p, aux, s, s_next, tau, sig, 
         for j in range(n):
             if not np.isfinite(x[j]):
                 return i
-    control_law(kind, ts, t, q, dq, qd, dqd, ddqd, p, aux, s, s_next, tau, sig, log, kin, inert, g, dwork, cwork)
+    control_law(
+        kind,
+        ts,
+        t,
+        q,
+        dq,
+        qd,
+        dqd,
+        ddqd,
+        p,
+        aux,
+        s,
+        s_next,
+        tau,
+        sig,
+        log,
+        kin,
+        inert,
+        g,
+        dwork,
+        cwork,
+    )
     return -1

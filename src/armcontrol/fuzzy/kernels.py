@@ -11,6 +11,8 @@ consequents (R·n_out, C order of the grid)]``.
 
 from __future__ import annotations
 
+import time
+
 import numba
 import numpy as np
 from numpy.typing import NDArray
@@ -76,26 +78,39 @@ def grid_eval(packed, x, out, scratch):  # type: ignore[no-untyped-def]
         for j in range(m):
             phi[start + j] /= s
         start += m
-    # contract input 1, then 2, ... (in place: entry r of the result reads entries >= r)
+    # contract input 1, then 2, ...; the set index j is the outer loop and each inner loop
+    # runs over a slice with a range index, so that it vectorises (an index the compiler
+    # cannot prove non-negative keeps Numba's wraparound check and a scalar loop, 4-6×
+    # slower). In place: the result's entry r (< size) reads only its own entry (j = 0)
+    # and entries >= size.
     m1 = int(packed[2])
     size = 1
     for i in range(1, p):
         size *= int(packed[2 + i])
     size *= n_out
+    acc = buf[:size]
+    src = packed[th0 : th0 + size]
+    w = phi[0]
     for r in range(size):
-        acc = 0.0
-        for j in range(m1):
-            acc += phi[j] * packed[th0 + j * size + r]
-        buf[r] = acc
+        acc[r] = w * src[r]
+    for j in range(1, m1):
+        w = phi[j]
+        src = packed[th0 + j * size : th0 + (j + 1) * size]
+        for r in range(size):
+            acc[r] += w * src[r]
     start = m1
     for i in range(1, p):
         m = int(packed[2 + i])
         size //= m
+        acc = buf[:size]
+        w = phi[start]
         for r in range(size):
-            acc = 0.0
-            for j in range(m):
-                acc += phi[start + j] * buf[j * size + r]
-            buf[r] = acc
+            acc[r] = w * acc[r]
+        for j in range(1, m):
+            w = phi[start + j]
+            src = buf[j * size : (j + 1) * size]
+            for r in range(size):
+                acc[r] += w * src[r]
         start += m
     for o in range(n_out):
         out[o] = buf[o]
@@ -118,3 +133,38 @@ def normalized_basis(x, centers, widths, out):  # type: ignore[no-untyped-def]
         s += e
     for i in range(m):
         out[i] /= s
+
+
+@numba.njit(cache=True)
+def _grid_loop(packed, x, calls):  # type: ignore[no-untyped-def]
+    out = np.empty(int(packed[1]))
+    scratch = np.empty(grid_scratch_size_compiled(packed))
+    total = 0.0
+    for _ in range(calls):
+        grid_eval(packed, x, out, scratch)
+        total += out[0]
+    return total
+
+
+@numba.njit(cache=True)
+def grid_scratch_size_compiled(packed):  # type: ignore[no-untyped-def]
+    """:func:`grid_scratch_size` inside compiled code."""
+    p, n_out = int(packed[0]), int(packed[1])
+    total, rules = 0, 1
+    for i in range(p):
+        m = int(packed[2 + i])
+        total += m
+        rules *= m
+    return total + rules * n_out // int(packed[2])
+
+
+def grid_seconds_per_call(packed: Array, x: Array, budget: float = 2e-3) -> float:
+    """Mean cost (s) of one :func:`grid_eval` at ``x``, timed over about ``budget`` seconds."""
+    _grid_loop(packed, x, 1)
+    t0 = time.perf_counter()
+    _grid_loop(packed, x, 10)
+    first = (time.perf_counter() - t0) / 10
+    calls = max(10, min(100_000, int(budget / max(first, 1e-9))))
+    t0 = time.perf_counter()
+    _grid_loop(packed, x, calls)
+    return (time.perf_counter() - t0) / calls

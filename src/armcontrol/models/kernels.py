@@ -45,9 +45,14 @@ Q(v) = rnea(q, v, 0, no gravity) = Γ(q)[v, v], its column j is
 C e_j = Γ[q̇, e_j] = Q((q̇ + e_j)/2) − Q((q̇ − e_j)/2) (polarisation). :func:`slotine_li`
 uses the same identity to compute M q̈_r + C(q, q̇) q̇_r + G in two Newton–Euler passes.
 
-All kernels are ``@numba.njit(cache=True, fastmath=False)``: they follow IEEE arithmetic and
-agree with Pinocchio to rounding (≈ 1e-15 relative). Arrays passed to them must be
-C-contiguous float64 (a row ``a[b]`` of a C-contiguous 2-D array is).
+All kernels are ``@numba.njit(cache=True, fastmath=False)``: they follow IEEE arithmetic (no
+reassociation, no FMA contraction) and agree with Pinocchio to rounding (≈ 1e-15 relative).
+Arrays passed to them must be C-contiguous float64 (a row ``a[b]`` of a C-contiguous 2-D array
+is); each thread needs its own ``work``. A zero pivot D_j in :func:`aba` (a massless distal
+body without armature) raises ``ZeroDivisionError``, where Pinocchio would return inf/NaN.
+
+Cost (n = 6, inside an njit loop, 2.3 GHz Xeon): ``aba`` ≈ 1.5 µs, ``rnea`` ≈ 1.1 µs,
+``crba`` ≈ 1 µs; about 250 ns per joint for ``aba``, of which ≈ 20 ns is ``sincos``.
 """
 
 from __future__ import annotations
@@ -97,6 +102,8 @@ _TAU = 14  # joint torque out of a Newton-Euler pass
 _F = 15  # 15..20 body force (rnea) / bias force pA (aba)
 _C = 21  # 21..26 bias acceleration c = v x S qd (aba)
 _U = 27  # 27..32 U = Ia S (aba)
+_V = 21  # 21..26 body velocity (rnea, and aba's pass 1, before c replaces it)
+_A = 27  # 27..32 body acceleration (rnea)
 _DINV = 33  # 1 / (S^T U + armature) (aba)
 _UU = 34  # u = tau - S^T pA (aba)
 
@@ -108,9 +115,11 @@ def WORK_SHAPE(n: int) -> tuple[int, int]:
 
 _JIT: dict[str, Any] = {"cache": True, "fastmath": False}
 _PJIT: dict[str, Any] = {"cache": True, "fastmath": False, "parallel": True}
+#: Inlined into the caller at Numba-IR level: no call, no reference counting of the arrays.
+_IJIT: dict[str, Any] = {"cache": True, "fastmath": False, "inline": "always"}
 
 
-# -- 3-vector / 3x3 helpers (tuples of floats, inlined by LLVM) ------------------------------------
+# -- 3-vector / 3x3 helpers (tuples of floats, inlined by LLVM) ---------------------------
 @numba.njit(**_JIT)
 def _cross(a, b):  # type: ignore[no-untyped-def]
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
@@ -328,7 +337,7 @@ def _inertia_about_origin(m, c, ic):  # type: ignore[no-untyped-def]
     )
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_IJIT)
 def _placement(kin, q, j):  # type: ignore[no-untyped-def]
     """liMi of joint j: (R, p) = jointPlacement ∘ joint motion(q_j).
 
@@ -442,10 +451,13 @@ def _kinematics(kin, q, work):  # type: ignore[no-untyped-def]
 
 
 @numba.njit(**_JIT)
-def _ne_pass(kin, inert, gx, gy, gz, work):  # type: ignore[no-untyped-def]
+def _ne_pass(kin, inert, gx, gy, gz, q, with_kinematics, work):  # type: ignore[no-untyped-def]
     """Newton–Euler: work[:, TAU] = M q̈ + C q̇ + (g-term) for q̇ = work[:, QD], q̈ = work[:, QDD].
 
-    Needs :func:`_kinematics` first; the base acceleration is (−g, 0).
+    The base acceleration is (−g, 0). With ``with_kinematics`` the joint placements are
+    computed from ``q`` (and stored); otherwise they are read from ``work`` (an earlier pass).
+    The recursive part (velocities, accelerations) is kept apart from the per-body forces,
+    which are independent of each other and so overlap well.
     """
     n = kin.shape[0]
     vl = (0.0, 0.0, 0.0)
@@ -453,28 +465,39 @@ def _ne_pass(kin, inert, gx, gy, gz, work):  # type: ignore[no-untyped-def]
     al = (-gx, -gy, -gz)
     aa = (0.0, 0.0, 0.0)
     for j in range(n):
-        r = _get_rot(work, j)
-        p = _get3(work, j, _P)
+        if with_kinematics:
+            r, p = _placement(kin, q, j)
+            _store_placement(work, j, r, p)
+        else:
+            r = _get_rot(work, j)
+            p = _get3(work, j, _P)
         axis = (kin[j, 1], kin[j, 2], kin[j, 3])
         qd = work[j, _QD]
         qdd = work[j, _QDD]
         vl, va = _motion_to_child(r, p, vl, va)
         al, aa = _motion_to_child(r, p, al, aa)
+        sw = (axis[0] * qd, axis[1] * qd, axis[2] * qd)
         if kin[j, 0] == 0.0:
-            va = _axpy(qd, axis, va)
-            sw = (axis[0] * qd, axis[1] * qd, axis[2] * qd)
+            va = _add(va, sw)
             # a += S q̈ + v × (S q̇),  v × (0, s) = (v_l × s, ω × s)
             al = _add(al, _cross(vl, sw))
             aa = _add(_axpy(qdd, axis, aa), _cross(va, sw))
         else:
-            vl = _axpy(qd, axis, vl)
-            sv = (axis[0] * qd, axis[1] * qd, axis[2] * qd)
+            vl = _add(vl, sw)
             # v × (s, 0) = (ω × s, 0)
-            al = _add(_axpy(qdd, axis, al), _cross(va, sv))
+            al = _add(_axpy(qdd, axis, al), _cross(va, sw))
+        _set3(work, j, _V, vl)
+        _set3(work, j, _V + 3, va)
+        _set3(work, j, _A, al)
+        _set3(work, j, _A + 3, aa)
+    # body forces f = I a + v ×* I v
+    for j in range(n):
+        vl = _get3(work, j, _V)
+        va = _get3(work, j, _V + 3)
         m, c, ic = _inertial(inert, j)
         hl, ha = _rigid_apply(m, c, ic, vl, va)
         bl, ba = _cross_force(vl, va, hl, ha)
-        fl, fa = _rigid_apply(m, c, ic, al, aa)
+        fl, fa = _rigid_apply(m, c, ic, _get3(work, j, _A), _get3(work, j, _A + 3))
         _set3(work, j, _F, _add(fl, bl))
         _set3(work, j, _F + 3, _add(fa, ba))
     fl = (0.0, 0.0, 0.0)
@@ -512,14 +535,14 @@ def rnea(kin, inert, gravity, q, dq, ddq, with_gravity, work, out):  # type: ign
         Receives τ.
     """
     n = kin.shape[0]
-    _kinematics(kin, q, work)
     for j in range(n):
         work[j, _QD] = dq[j]
         work[j, _QDD] = ddq[j]
     if with_gravity:
-        _ne_pass(kin, inert, gravity[0], gravity[1], gravity[2], work)
+        gx, gy, gz = gravity[0], gravity[1], gravity[2]
     else:
-        _ne_pass(kin, inert, 0.0, 0.0, 0.0, work)
+        gx, gy, gz = 0.0, 0.0, 0.0
+    _ne_pass(kin, inert, gx, gy, gz, q, True, work)
     for j in range(n):
         out[j] = work[j, _TAU]
 
@@ -533,16 +556,15 @@ def slotine_li(kin, inert, gravity, q, dq, dq_r, ddq_r, work, out):  # type: ign
     Coriolis matrix (Pinocchio's ``computeCoriolisMatrix``). Arguments as for :func:`rnea`.
     """
     n = kin.shape[0]
-    _kinematics(kin, q, work)
     for j in range(n):
         work[j, _QD] = 0.5 * (dq[j] + dq_r[j])
         work[j, _QDD] = ddq_r[j]
-    _ne_pass(kin, inert, gravity[0], gravity[1], gravity[2], work)
+    _ne_pass(kin, inert, gravity[0], gravity[1], gravity[2], q, True, work)
     for j in range(n):
         out[j] = work[j, _TAU]
         work[j, _QD] = 0.5 * (dq[j] - dq_r[j])
         work[j, _QDD] = 0.0
-    _ne_pass(kin, inert, 0.0, 0.0, 0.0, work)
+    _ne_pass(kin, inert, 0.0, 0.0, 0.0, q, False, work)
     for j in range(n):
         out[j] -= work[j, _TAU]
 
@@ -559,13 +581,14 @@ def coriolis(kin, inert, q, dq, work, out_nn):  # type: ignore[no-untyped-def]
     n = kin.shape[0]
     big = 0.0
     for j in range(n):
-        big = max(big, abs(dq[j]))
+        a = abs(dq[j])
+        if not a <= big:  # NaN propagates
+            big = a
     if big == 0.0:
         for i in range(n):
             for j in range(n):
                 out_nn[i, j] = 0.0
         return
-    _kinematics(kin, q, work)
     mant, expo = math.frexp(big)
     scale = math.ldexp(1.0, expo) if mant >= 0.7071067811865476 else math.ldexp(1.0, expo - 1)
     half = 0.5 * scale
@@ -575,12 +598,12 @@ def coriolis(kin, inert, q, dq, work, out_nn):  # type: ignore[no-untyped-def]
         for k in range(n):
             work[k, _QD] = 0.5 * dq[k]
         work[j, _QD] += half
-        _ne_pass(kin, inert, 0.0, 0.0, 0.0, work)
+        _ne_pass(kin, inert, 0.0, 0.0, 0.0, q, j == 0, work)
         for k in range(n):
             out_nn[k, j] = work[k, _TAU]
             work[k, _QD] = 0.5 * dq[k]
         work[j, _QD] -= half
-        _ne_pass(kin, inert, 0.0, 0.0, 0.0, work)
+        _ne_pass(kin, inert, 0.0, 0.0, 0.0, q, False, work)
         for k in range(n):
             out_nn[k, j] = (out_nn[k, j] - work[k, _TAU]) / scale
 
@@ -660,33 +683,41 @@ def aba(kin, inert, gravity, q, dq, tau, work, out):  # type: ignore[no-untyped-
         Receives q̈.
     """
     n = kin.shape[0]
-    # pass 1 (with the kinematics): velocities, bias accelerations c = v × S q̇, bias forces
-    # v ×* I v
+    # pass 1 (with the kinematics): velocities, then per body (independent of each other)
+    # the bias acceleration c = v × S q̇ and the bias force v ×* I v
     vl = (0.0, 0.0, 0.0)
     va = (0.0, 0.0, 0.0)
     for j in range(n):
         r, p = _placement(kin, q, j)
         _store_placement(work, j, r, p)
-        axis = (kin[j, 1], kin[j, 2], kin[j, 3])
-        qd = dq[j]
-        sw = (axis[0] * qd, axis[1] * qd, axis[2] * qd)
         if j > 0:
             vl, va = _motion_to_child(r, p, vl, va)
+        qd = dq[j]
+        sw = (kin[j, 1] * qd, kin[j, 2] * qd, kin[j, 3] * qd)
         if kin[j, 0] == 0.0:
             va = _add(va, sw)
+        else:
+            vl = _add(vl, sw)
+        _set3(work, j, _V, vl)
+        _set3(work, j, _V + 3, va)
+    for j in range(n):
+        vl = _get3(work, j, _V)
+        va = _get3(work, j, _V + 3)
+        qd = dq[j]
+        sw = (kin[j, 1] * qd, kin[j, 2] * qd, kin[j, 3] * qd)
+        if kin[j, 0] == 0.0:
             cl = _cross(vl, sw)
             ca = _cross(va, sw)
         else:
-            vl = _add(vl, sw)
             cl = _cross(va, sw)
             ca = (0.0, 0.0, 0.0)
-        _set3(work, j, _C, cl)
-        _set3(work, j, _C + 3, ca)
         m, c, ic = _inertial(inert, j)
         hl, ha = _rigid_apply(m, c, ic, vl, va)
         bl, ba = _cross_force(vl, va, hl, ha)
         _set3(work, j, _F, bl)
         _set3(work, j, _F + 3, ba)
+        _set3(work, j, _C, cl)  # overwrites v (same columns), no longer needed
+        _set3(work, j, _C + 3, ca)
     # pass 2: articulated inertias [[A, B], [Bᵀ, D]] (A, D symmetric) from the tip; the
     # child's contribution (already in this joint's frame) is carried along in acc_*
     acc_a = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -832,35 +863,29 @@ def aba(kin, inert, gravity, q, dq, tau, work, out):  # type: ignore[no-untyped-
             al = (al[0] + qdd * kin[j, 1], al[1] + qdd * kin[j, 2], al[2] + qdd * kin[j, 3])
 
 
-# -- batch loops (prange over plants) ----------------------------------------------------------
-@numba.njit(**_PJIT)
-def _batch_rnea(kin, inert, gravity, q, dq, ddq, with_gravity, work, out):  # type: ignore[no-untyped-def]
-    for b in numba.prange(inert.shape[0]):
-        rnea(kin, inert[b], gravity, q[b], dq[b], ddq[b], with_gravity, work[b], out[b])
+# -- batch loop (prange over plants) ----------------------------------------------------------
+_OP_RNEA = 0
+_OP_ABA = 1
+_OP_CRBA = 2
+_OP_CORIOLIS = 3
+_OP_SLOTINE_LI = 4
 
 
 @numba.njit(**_PJIT)
-def _batch_aba(kin, inert, gravity, q, dq, tau, work, out):  # type: ignore[no-untyped-def]
+def _batch_kernel(op, kin, inert, gravity, x1, x2, x3, x4, with_gravity, work, vec, mat):  # type: ignore[no-untyped-def]
+    """One kernel (``op``) for every plant b, in parallel: x1..x4 are (B, n) inputs, ``vec``
+    (B, n) or ``mat`` (B, n, n) the output; one compiled parallel loop serves all kernels."""
     for b in numba.prange(inert.shape[0]):
-        aba(kin, inert[b], gravity, q[b], dq[b], tau[b], work[b], out[b])
-
-
-@numba.njit(**_PJIT)
-def _batch_crba(kin, inert, q, work, out):  # type: ignore[no-untyped-def]
-    for b in numba.prange(inert.shape[0]):
-        crba(kin, inert[b], q[b], work[b], out[b])
-
-
-@numba.njit(**_PJIT)
-def _batch_coriolis(kin, inert, q, dq, work, out):  # type: ignore[no-untyped-def]
-    for b in numba.prange(inert.shape[0]):
-        coriolis(kin, inert[b], q[b], dq[b], work[b], out[b])
-
-
-@numba.njit(**_PJIT)
-def _batch_slotine_li(kin, inert, gravity, q, dq, dq_r, ddq_r, work, out):  # type: ignore[no-untyped-def]
-    for b in numba.prange(inert.shape[0]):
-        slotine_li(kin, inert[b], gravity, q[b], dq[b], dq_r[b], ddq_r[b], work[b], out[b])
+        if op == _OP_RNEA:
+            rnea(kin, inert[b], gravity, x1[b], x2[b], x3[b], with_gravity, work[b], vec[b])
+        elif op == _OP_ABA:
+            aba(kin, inert[b], gravity, x1[b], x2[b], x3[b], work[b], vec[b])
+        elif op == _OP_CRBA:
+            crba(kin, inert[b], x1[b], work[b], mat[b])
+        elif op == _OP_CORIOLIS:
+            coriolis(kin, inert[b], x1[b], x2[b], work[b], mat[b])
+        else:
+            slotine_li(kin, inert[b], gravity, x1[b], x2[b], x3[b], x4[b], work[b], vec[b])
 
 
 # -- packing -----------------------------------------------------------------------------------
@@ -936,7 +961,8 @@ class ChainDynamics:
 
     Each method accepts joint vectors of shape (n,) (the same for every plant) or (B, n) (one
     per plant) and returns arrays with a leading batch axis B. The work is done by the
-    :mod:`numba` kernels of this module, in parallel over plants.
+    :mod:`numba` kernels of this module, in parallel over plants (``numba.prange``; the number
+    of threads is Numba's, ``NUMBA_NUM_THREADS`` / ``numba.set_num_threads``).
 
     Parameters
     ----------
@@ -1050,80 +1076,77 @@ class ChainDynamics:
         return f"ChainDynamics(n_joints={self.n_joints}, n_plants={self.n_plants})"
 
     # -- helpers -----------------------------------------------------------------------------
-    def _batch(self, name: str, value: ArrayLike) -> Array:
+    def _states(self, name: str, value: ArrayLike) -> Array:
+        """``value`` as a fresh (B, n) float array; (n,) is broadcast to every plant. A single
+        plant (B = 1) also takes (S, n): S states of that plant."""
         arr = _as_array(name, value)
         n, b = self.n_joints, self.n_plants
-        if arr.shape == (n,):
-            arr = np.broadcast_to(arr, (b, n))
-        elif arr.shape != (b, n):
+        ok = arr.shape in ((n,), (b, n)) or (b == 1 and arr.ndim == 2 and arr.shape[1] == n)
+        if not ok:
+            more = f" or (S, {n}) for one plant" if b == 1 else ""
             raise InvalidParameterError(
-                f"{name} must have shape ({n},) or ({b}, {n}), got shape {arr.shape}"
+                f"{name} must have shape ({n},) or ({b}, {n}){more}, got shape {arr.shape}"
             )
         if not np.all(np.isfinite(arr)):
             raise InvalidParameterError(f"{name} must be finite")
-        return np.ascontiguousarray(arr, dtype=np.float64)
+        # a fresh writeable C array (a read-only one would compile another specialisation)
+        out = np.empty((arr.shape[0] if arr.ndim == 2 else b, n))
+        out[...] = arr
+        return out
 
-    def _work(self) -> Array:
-        return np.empty((self.n_plants, *WORK_SHAPE(self.n_joints)))
-
-    def _vec_out(self) -> Array:
-        return np.empty((self.n_plants, self.n_joints))
-
-    def _mat_out(self) -> Array:
-        return np.empty((self.n_plants, self.n_joints, self.n_joints))
+    def _run(self, op: int, x: list[Array], *, matrix: bool = False) -> Array:
+        """Run kernel ``op`` on every plant (in parallel); a (B, n) or (B, n, n) result."""
+        n = self.n_joints
+        b = max(v.shape[0] for v in x)
+        x = [v if v.shape[0] == b else np.repeat(v, b, axis=0) for v in x]
+        inert = self.inert if self.n_plants == b else np.repeat(self.inert, b, axis=0)
+        work = np.empty((b, *WORK_SHAPE(n)))
+        vec = np.empty((b, 0 if matrix else n))
+        mat = np.empty((b, n, n) if matrix else (b, 0, 0))
+        x = x + [x[0]] * (4 - len(x))
+        _batch_kernel(op, self.kin, inert, self.gravity, *x, True, work, vec, mat)
+        return mat if matrix else vec
 
     # -- dynamics ----------------------------------------------------------------------------
     def mass_matrix(self, q: ArrayLike) -> Array:
         """M(q), shape (B, n, n), symmetric positive definite, armature included."""
-        qb = self._batch("q", q)
-        out = self._mat_out()
-        _batch_crba(self.kin, self.inert, qb, self._work(), out)
-        return out
+        return self._run(_OP_CRBA, [self._states("q", q)], matrix=True)
 
     def inverse_dynamics(self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike) -> Array:
         """τ = M(q) q̈ + C(q, q̇) q̇ + G(q), shape (B, n) (Newton–Euler)."""
-        qb, vb, ab = self._batch("q", q), self._batch("dq", dq), self._batch("ddq", ddq)
-        out = self._vec_out()
-        _batch_rnea(self.kin, self.inert, self.gravity, qb, vb, ab, True, self._work(), out)
-        return out
+        x = [self._states("q", q), self._states("dq", dq), self._states("ddq", ddq)]
+        return self._run(_OP_RNEA, x)
 
     def nonlinear_effects(self, q: ArrayLike, dq: ArrayLike) -> Array:
         """N(q, q̇) = C(q, q̇) q̇ + G(q), shape (B, n)."""
-        qb, vb = self._batch("q", q), self._batch("dq", dq)
-        zero = np.zeros_like(qb)
-        out = self._vec_out()
-        _batch_rnea(self.kin, self.inert, self.gravity, qb, vb, zero, True, self._work(), out)
-        return out
+        qb, vb = self._states("q", q), self._states("dq", dq)
+        return self._run(_OP_RNEA, [qb, vb, np.zeros_like(qb)])
 
     def gravity_torque(self, q: ArrayLike) -> Array:
         """G(q), shape (B, n)."""
-        qb = self._batch("q", q)
+        qb = self._states("q", q)
         zero = np.zeros_like(qb)
-        out = self._vec_out()
-        _batch_rnea(self.kin, self.inert, self.gravity, qb, zero, zero, True, self._work(), out)
-        return out
+        return self._run(_OP_RNEA, [qb, zero, zero])
 
     def forward_dynamics(self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike) -> Array:
         """q̈ = M(q)⁻¹ (τ − N(q, q̇)), shape (B, n) (articulated-body algorithm)."""
-        qb, vb, tb = self._batch("q", q), self._batch("dq", dq), self._batch("tau", tau)
-        out = self._vec_out()
-        _batch_aba(self.kin, self.inert, self.gravity, qb, vb, tb, self._work(), out)
-        return out
+        x = [self._states("q", q), self._states("dq", dq), self._states("tau", tau)]
+        return self._run(_OP_ABA, x)
 
     def coriolis_matrix(self, q: ArrayLike, dq: ArrayLike) -> Array:
         """C(q, q̇), shape (B, n, n): Pinocchio's ``computeCoriolisMatrix`` (Ṁ − 2C skew)."""
-        qb, vb = self._batch("q", q), self._batch("dq", dq)
-        out = self._mat_out()
-        _batch_coriolis(self.kin, self.inert, qb, vb, self._work(), out)
-        return out
+        x = [self._states("q", q), self._states("dq", dq)]
+        return self._run(_OP_CORIOLIS, x, matrix=True)
 
     def slotine_li(self, q: ArrayLike, dq: ArrayLike, dq_r: ArrayLike, ddq_r: ArrayLike) -> Array:
         """M(q) q̈_r + C(q, q̇) q̇_r + G(q), shape (B, n) (two Newton–Euler passes)."""
-        qb, vb = self._batch("q", q), self._batch("dq", dq)
-        rb, ab = self._batch("dq_r", dq_r), self._batch("ddq_r", ddq_r)
-        out = self._vec_out()
-        _batch_slotine_li(self.kin, self.inert, self.gravity, qb, vb, rb, ab, self._work(), out)
-        return out
+        x = [
+            self._states("q", q),
+            self._states("dq", dq),
+            self._states("dq_r", dq_r),
+            self._states("ddq_r", ddq_r),
+        ]
+        return self._run(_OP_SLOTINE_LI, x)
 
 
 def _as_array(name: str, value: ArrayLike) -> Array:

@@ -625,7 +625,7 @@ def assemble(
     """The BatchResult of chunks run by :func:`run_prepared`, in member order."""
 
     def cat(key: str) -> Array:
-        return np.concatenate([p[key] for p in parts])
+        return parts[0][key] if len(parts) == 1 else np.concatenate([p[key] for p in parts])
 
     ctrl0 = prep.controllers[0]
     status = cat("status")

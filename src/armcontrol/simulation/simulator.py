@@ -377,12 +377,13 @@ def law_seconds_per_call(
     q: Array,
     dq: Array,
     reference: Reference,
-    calls: int = 2000,
+    budget: float = 2e-3,
 ) -> float:
     """Measured cost of one call of the compiled law (s), at the run's first state.
 
     Per-call timing inside the compiled loop is not possible, so the compiled runs report
-    this calibration as their ``controller_time``.
+    this calibration as their ``controller_time``: the law is called on the same inputs for
+    about ``budget`` seconds (at least 20 calls) and the mean is returned.
     """
     q_d, dq_d, ddq_d = (np.asarray(x, dtype=float) for x in reference.evaluate(0.0))
     kin, inert, gravity = controller.nominal_arrays()
@@ -403,7 +404,10 @@ def law_seconds_per_call(
         gravity,
         controller.cwork_size,
     )
-    engine.time_law(*args, 1)
+    t0 = time.perf_counter()
+    engine.time_law(*args, 20)
+    first = (time.perf_counter() - t0) / 20
+    calls = max(20, min(100_000, int(budget / max(first, 1e-9))))
     t0 = time.perf_counter()
     engine.time_law(*args, calls)
     return (time.perf_counter() - t0) / calls
