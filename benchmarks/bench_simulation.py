@@ -110,14 +110,22 @@ def single_run(nominal: Manipulator, reference: Ramp, noise: BandLimitedNoise) -
         pinocchio_step()
     t_ref = (time.perf_counter() - t0) / n_ref
     print("1. one run: 10 s of the 3-joint PUMA 560, AIDLC, uncertain plant, friction, 40 % noise")
-    print(f"   simulate                          {t_sim:7.3f} s   {DURATION / t_sim:6.0f}x real time")
+    print(
+        f"   simulate                          {t_sim:7.3f} s   {DURATION / t_sim:6.0f}x real time"
+    )
     print(f"   per 1 ms sample                   {t_sim / STEPS * 1e6:7.2f} us (whole run)")
     print(f"   Pinocchio crba + rnea + 4 x aba   {t_ref * 1e6:7.2f} us from Python, same step")
 
 
-def batches(nominal: Manipulator, reference: Ramp, noise: BandLimitedNoise, sizes: list[int]) -> None:
+def batches(
+    nominal: Manipulator, reference: Ramp, noise: BandLimitedNoise, sizes: list[int]
+) -> None:
     print("\n2. B plants x 10 s in one simulate_batch call (log='metrics'), plant-steps/s")
-    print("   controller  " + "".join(f"{'B=' + str(b):>12}" for b in sizes) + "   sequential simulate")
+    print(
+        "   controller  "
+        + "".join(f"{'B=' + str(b):>12}" for b in sizes)
+        + "   sequential simulate"
+    )
     plants = uncertain_plants(nominal, max(sizes))
     for name, options in CONTROLLERS.items():
         ctrl = make_controller(name, nominal, **options)
@@ -133,7 +141,8 @@ def batches(nominal: Manipulator, reference: Ramp, noise: BandLimitedNoise, size
             assert res.completed.all(), res.failures()[:3]
             rates.append(b * STEPS / dt)
         t_seq = median_time(
-            lambda: simulate(plants[0], ctrl, reference, duration=DURATION, disturbance=noise), 3
+            lambda c=ctrl: simulate(plants[0], c, reference, duration=DURATION, disturbance=noise),
+            3,
         )
         cells = "".join(f"{r:12.3g}" for r in rates)
         print(f"   {name:<11} {cells}   {STEPS / t_seq:10.3g}   ({max(sizes)} plants: "
@@ -183,7 +192,9 @@ def cold_start() -> None:
     t_base = statistics.median(wall(base) for _ in range(5))
     print("\n4. whole process (median of 5)")
     print(f"   armcontrol simulate (10 s AIDLC, no figures)  {t_sim:6.2f} s")
-    print(f"   python -c 'import numpy, pinocchio'           {t_base:6.2f} s   ratio {t_sim / t_base:.1f}")
+    print(
+        f"   python -c 'import numpy, pinocchio'           {t_base:6.2f} s   ratio {t_sim / t_base:.1f}"
+    )
 
 
 def main() -> None:

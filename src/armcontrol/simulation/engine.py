@@ -82,7 +82,7 @@ def run_member(
     p, aux, s0, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
     dist, hold, meas, qb, vb, target, direction,
     log_every, log_sig, cwork_size,
-    q_log, dq_log, tau_log, dist_log, sig_log, acc, s_out, q_out, dq_out, status,
+    q_log, dq_log, tau_log, dist_log, sig_log, acc_out, s_out, q_out, dq_out, status_out,
 ):  # fmt: skip
     """Run one member for ``n_steps`` samples (see the module docstring); returns nothing.
 
@@ -92,6 +92,17 @@ def run_member(
     """
     n = q0.shape[0]
     h = ts / m_sub
+    # Private copies of everything members share: every view of an array (a row, a slice)
+    # touches its reference count atomically, and members on other threads touching the same
+    # counts would contend for one cache line at every step.
+    t_grid, qref, dqref, ddqref = t_grid.copy(), qref.copy(), dqref.copy(), ddqref.copy()
+    p, aux, kin, nom_inert, g = p.copy(), aux.copy(), kin.copy(), nom_inert.copy(), g.copy()
+    plant_inert, visc, c_odd, c_even = plant_inert.copy(), visc.copy(), c_odd.copy(), c_even.copy()
+    dist, meas, target, direction = dist.copy(), meas.copy(), target.copy(), direction.copy()
+    # accumulators and status are written at every step: private too (no false sharing of
+    # a cache line with the neighbouring member's row), copied out at the end
+    acc = np.zeros_like(acc_out)
+    status = np.zeros(status_out.shape[0])
     q = q0.copy()
     dq = dq0.copy()
     s = s0.copy()
@@ -203,6 +214,8 @@ def run_member(
     s_out[:] = s
     q_out[:] = q
     dq_out[:] = dq
+    acc_out[:] = acc
+    status_out[:] = status
 
 
 @numba.njit(cache=True, parallel=True)

@@ -74,7 +74,7 @@ class SimulationResult:
         return self.t[:-1]
 
     def to_npz(self, path: str) -> None:
-        """Write every array (and the signals, prefixed ``signal_``) to a compressed NPZ file."""
+        """Write every array (and the signals, prefixed ``signal_``) to an NPZ file."""
         arrays = {
             name: getattr(self, name)
             for name in (
@@ -90,4 +90,5 @@ class SimulationResult:
             )
         }
         arrays.update({f"signal_{k}": v for k, v in self.signals.items()})
-        np.savez_compressed(path, sample_time=self.sample_time, completed=self.completed, **arrays)
+        # uncompressed: zlib took longer than the 10 s run itself; the logs are a few MB
+        np.savez(path, sample_time=self.sample_time, completed=self.completed, **arrays)
