@@ -102,7 +102,7 @@ _TAU = 14  # joint torque out of a Newton-Euler pass
 _F = 15  # 15..20 body force (rnea) / bias force pA (aba)
 _C = 21  # 21..26 bias acceleration c = v x S qd (aba)
 _U = 27  # 27..32 U = Ia S (aba)
-_V = 21  # 21..26 body velocity (rnea, and aba's pass 1, before c replaces it)
+_V = 21  # 21..26 body velocity (rnea)
 _A = 27  # 27..32 body acceleration (rnea)
 _DINV = 33  # 1 / (S^T U + armature) (aba)
 _UU = 34  # u = tau - S^T pA (aba)
@@ -451,13 +451,12 @@ def _kinematics(kin, q, work):  # type: ignore[no-untyped-def]
 
 
 @numba.njit(**_JIT)
-def _ne_pass(kin, inert, gx, gy, gz, q, with_kinematics, work):  # type: ignore[no-untyped-def]
+def _ne_pass(kin, inert, gx, gy, gz, work):  # type: ignore[no-untyped-def]
     """Newton–Euler: work[:, TAU] = M q̈ + C q̇ + (g-term) for q̇ = work[:, QD], q̈ = work[:, QDD].
 
-    The base acceleration is (−g, 0). With ``with_kinematics`` the joint placements are
-    computed from ``q`` (and stored); otherwise they are read from ``work`` (an earlier pass).
-    The recursive part (velocities, accelerations) is kept apart from the per-body forces,
-    which are independent of each other and so overlap well.
+    Needs :func:`_kinematics` first; the base acceleration is (−g, 0). The recursive part
+    (velocities, accelerations) is kept apart from the per-body forces, which are independent
+    of each other and so overlap well.
     """
     n = kin.shape[0]
     vl = (0.0, 0.0, 0.0)
@@ -465,12 +464,8 @@ def _ne_pass(kin, inert, gx, gy, gz, q, with_kinematics, work):  # type: ignore[
     al = (-gx, -gy, -gz)
     aa = (0.0, 0.0, 0.0)
     for j in range(n):
-        if with_kinematics:
-            r, p = _placement(kin, q, j)
-            _store_placement(work, j, r, p)
-        else:
-            r = _get_rot(work, j)
-            p = _get3(work, j, _P)
+        r = _get_rot(work, j)
+        p = _get3(work, j, _P)
         axis = (kin[j, 1], kin[j, 2], kin[j, 3])
         qd = work[j, _QD]
         qdd = work[j, _QDD]
@@ -535,14 +530,14 @@ def rnea(kin, inert, gravity, q, dq, ddq, with_gravity, work, out):  # type: ign
         Receives τ.
     """
     n = kin.shape[0]
+    _kinematics(kin, q, work)
     for j in range(n):
         work[j, _QD] = dq[j]
         work[j, _QDD] = ddq[j]
     if with_gravity:
-        gx, gy, gz = gravity[0], gravity[1], gravity[2]
+        _ne_pass(kin, inert, gravity[0], gravity[1], gravity[2], work)
     else:
-        gx, gy, gz = 0.0, 0.0, 0.0
-    _ne_pass(kin, inert, gx, gy, gz, q, True, work)
+        _ne_pass(kin, inert, 0.0, 0.0, 0.0, work)
     for j in range(n):
         out[j] = work[j, _TAU]
 
@@ -556,15 +551,16 @@ def slotine_li(kin, inert, gravity, q, dq, dq_r, ddq_r, work, out):  # type: ign
     Coriolis matrix (Pinocchio's ``computeCoriolisMatrix``). Arguments as for :func:`rnea`.
     """
     n = kin.shape[0]
+    _kinematics(kin, q, work)
     for j in range(n):
         work[j, _QD] = 0.5 * (dq[j] + dq_r[j])
         work[j, _QDD] = ddq_r[j]
-    _ne_pass(kin, inert, gravity[0], gravity[1], gravity[2], q, True, work)
+    _ne_pass(kin, inert, gravity[0], gravity[1], gravity[2], work)
     for j in range(n):
         out[j] = work[j, _TAU]
         work[j, _QD] = 0.5 * (dq[j] - dq_r[j])
         work[j, _QDD] = 0.0
-    _ne_pass(kin, inert, 0.0, 0.0, 0.0, q, False, work)
+    _ne_pass(kin, inert, 0.0, 0.0, 0.0, work)
     for j in range(n):
         out[j] -= work[j, _TAU]
 
@@ -589,6 +585,7 @@ def coriolis(kin, inert, q, dq, work, out_nn):  # type: ignore[no-untyped-def]
             for j in range(n):
                 out_nn[i, j] = 0.0
         return
+    _kinematics(kin, q, work)
     mant, expo = math.frexp(big)
     scale = math.ldexp(1.0, expo) if mant >= 0.7071067811865476 else math.ldexp(1.0, expo - 1)
     half = 0.5 * scale
@@ -598,12 +595,12 @@ def coriolis(kin, inert, q, dq, work, out_nn):  # type: ignore[no-untyped-def]
         for k in range(n):
             work[k, _QD] = 0.5 * dq[k]
         work[j, _QD] += half
-        _ne_pass(kin, inert, 0.0, 0.0, 0.0, q, j == 0, work)
+        _ne_pass(kin, inert, 0.0, 0.0, 0.0, work)
         for k in range(n):
             out_nn[k, j] = work[k, _TAU]
             work[k, _QD] = 0.5 * dq[k]
         work[j, _QD] -= half
-        _ne_pass(kin, inert, 0.0, 0.0, 0.0, q, False, work)
+        _ne_pass(kin, inert, 0.0, 0.0, 0.0, work)
         for k in range(n):
             out_nn[k, j] = (out_nn[k, j] - work[k, _TAU]) / scale
 
@@ -683,41 +680,33 @@ def aba(kin, inert, gravity, q, dq, tau, work, out):  # type: ignore[no-untyped-
         Receives q̈.
     """
     n = kin.shape[0]
-    # pass 1 (with the kinematics): velocities, then per body (independent of each other)
-    # the bias acceleration c = v × S q̇ and the bias force v ×* I v
+    # pass 1 (with the kinematics): velocities, bias accelerations c = v × S q̇, bias forces
+    # v ×* I v
     vl = (0.0, 0.0, 0.0)
     va = (0.0, 0.0, 0.0)
     for j in range(n):
         r, p = _placement(kin, q, j)
         _store_placement(work, j, r, p)
+        axis = (kin[j, 1], kin[j, 2], kin[j, 3])
+        qd = dq[j]
+        sw = (axis[0] * qd, axis[1] * qd, axis[2] * qd)
         if j > 0:
             vl, va = _motion_to_child(r, p, vl, va)
-        qd = dq[j]
-        sw = (kin[j, 1] * qd, kin[j, 2] * qd, kin[j, 3] * qd)
         if kin[j, 0] == 0.0:
             va = _add(va, sw)
-        else:
-            vl = _add(vl, sw)
-        _set3(work, j, _V, vl)
-        _set3(work, j, _V + 3, va)
-    for j in range(n):
-        vl = _get3(work, j, _V)
-        va = _get3(work, j, _V + 3)
-        qd = dq[j]
-        sw = (kin[j, 1] * qd, kin[j, 2] * qd, kin[j, 3] * qd)
-        if kin[j, 0] == 0.0:
             cl = _cross(vl, sw)
             ca = _cross(va, sw)
         else:
+            vl = _add(vl, sw)
             cl = _cross(va, sw)
             ca = (0.0, 0.0, 0.0)
+        _set3(work, j, _C, cl)
+        _set3(work, j, _C + 3, ca)
         m, c, ic = _inertial(inert, j)
         hl, ha = _rigid_apply(m, c, ic, vl, va)
         bl, ba = _cross_force(vl, va, hl, ha)
         _set3(work, j, _F, bl)
         _set3(work, j, _F + 3, ba)
-        _set3(work, j, _C, cl)  # overwrites v (same columns), no longer needed
-        _set3(work, j, _C + 3, ca)
     # pass 2: articulated inertias [[A, B], [Bᵀ, D]] (A, D symmetric) from the tip; the
     # child's contribution (already in this joint's frame) is carried along in acc_*
     acc_a = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)

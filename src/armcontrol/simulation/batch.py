@@ -212,6 +212,94 @@ def stable_substeps(plant: Plant, sample_time: float, q_samples: Array) -> int:
 RK4_VISCOUS_LIMIT = 2.5
 
 
+@dataclass(frozen=True)
+class RunGrid:
+    """The checked settings every sampled run shares (one member or a batch)."""
+
+    ts: float
+    n_steps: int
+    substeps: int
+    t_grid: Array
+    q_ref: Array
+    dq_ref: Array
+    ddq_ref: Array
+    q0: Array
+    dq0: Array
+    position_bound: float
+    velocity_bound: float
+
+    @property
+    def h(self) -> float:
+        """Integration step T_s / substeps, s."""
+        return self.ts / self.substeps
+
+
+def check_run(
+    n: int,
+    reference: Reference,
+    *,
+    duration: float,
+    sample_time: float,
+    substeps: int | None,
+    plants: Sequence[Any],
+    disturbances: Sequence[Disturbance | None],
+    sensor_noise: SensorNoise | None,
+    seeds: Sequence[Any],
+    q0: ArrayLike | None,
+    dq0: ArrayLike | None,
+    position_bound: float,
+    velocity_bound: float,
+) -> RunGrid:
+    """Check the settings of a run of ``n`` joints (both loops use this), before any work.
+
+    ``substeps=None`` takes the fewest that every built-in :class:`Plant` among ``plants``
+    needs (:func:`stable_substeps`; 1 for other plants); fewer than that raise.
+    """
+    ts = as_positive("sample_time", sample_time)
+    as_positive("duration", duration)
+    for s in seeds:
+        if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0:
+            raise InvalidParameterError(f"seed must be an integer >= 0, got {s!r}")
+    n_steps = int(round(duration / ts))
+    if n_steps < 1 or abs(n_steps * ts - duration) > 1e-9 * max(1.0, duration):
+        raise InvalidParameterError(
+            f"duration must be a whole number (>= 1) of sample_time = {ts:g} s, got {duration:g} s"
+        )
+    qb = as_positive("position_bound", position_bound)
+    vb = as_positive("velocity_bound", velocity_bound)
+    for d in disturbances:
+        if d is not None and not isinstance(d, (BandLimitedNoise, ConstantDisturbance)):
+            raise InvalidParameterError(
+                f"disturbance must be a BandLimitedNoise or ConstantDisturbance, "
+                f"got {type(d).__name__}"
+            )
+        if d is not None and d.n_joints != n:
+            raise InvalidParameterError(f"disturbance has {d.n_joints} joints, plant has {n}")
+    if sensor_noise is not None and not isinstance(sensor_noise, SensorNoise):
+        raise InvalidParameterError(
+            f"sensor_noise must be a SensorNoise, got {type(sensor_noise).__name__}"
+        )
+    t_grid: Array = np.arange(n_steps + 1, dtype=float) * ts
+    q_ref, dq_ref, ddq_ref = reference.evaluate(t_grid)
+    # Default start: where the reference starts (for a step at t = 0, before the step).
+    start = as_vector("q0", reference.start if q0 is None else q0, n).copy()
+    vel = as_vector("dq0", dq_ref[0] if dq0 is None else dq0, n).copy()
+    # the sub-steps the stiffest plant needs, checked on configurations along the reference
+    probe = q_ref[:: max(1, n_steps // 20)]
+    need = max([stable_substeps(p, ts, probe) for p in plants if isinstance(p, Plant)] + [1])
+    if substeps is None:
+        m_sub = need
+    else:
+        m_sub = as_int("substeps", substeps)
+        if m_sub < need:
+            raise InvalidParameterError(
+                f"substeps = {m_sub} is too few for the plant's viscous friction: RK4 at "
+                f"h = {ts / m_sub:g} s would be unstable (h·λ_max(M⁻¹B) > "
+                f"{RK4_VISCOUS_LIMIT}); use substeps >= {need} (or None to choose it)"
+            )
+    return RunGrid(ts, n_steps, m_sub, t_grid, q_ref, dq_ref, ddq_ref, start, vel, qb, vb)
+
+
 def prepare(
     plants: Plant | Sequence[Plant],
     controllers: CompiledController | Sequence[CompiledController],
@@ -258,75 +346,48 @@ def prepare(
             f"joint counts differ: plant {n}, controller {ctrl_list[0].n_joints}, "
             f"reference {reference.n_joints}"
         )
-    ts = as_positive("sample_time", sample_time)
-    as_positive("duration", duration)
-    for s in seed_list:
-        if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0:
-            raise InvalidParameterError(f"seed must be an integer >= 0, got {s!r}")
-    n_steps = int(round(duration / ts))
-    if n_steps < 1 or abs(n_steps * ts - duration) > 1e-9 * max(1.0, duration):
-        raise InvalidParameterError(
-            f"duration must be a whole number (>= 1) of sample_time = {ts:g} s, got {duration:g} s"
-        )
-    qb = as_positive("position_bound", position_bound)
-    vb = as_positive("velocity_bound", velocity_bound)
-    for d in dist_list:
-        if d is not None and not isinstance(d, (BandLimitedNoise, ConstantDisturbance)):
-            raise InvalidParameterError(
-                f"disturbance must be a BandLimitedNoise or ConstantDisturbance, "
-                f"got {type(d).__name__}"
-            )
-        if d is not None and d.n_joints != n:
-            raise InvalidParameterError(f"disturbance has {d.n_joints} joints, plant has {n}")
-    if sensor_noise is not None and not isinstance(sensor_noise, SensorNoise):
-        raise InvalidParameterError(
-            f"sensor_noise must be a SensorNoise, got {type(sensor_noise).__name__}"
-        )
-    t_grid: Array = np.arange(n_steps + 1, dtype=float) * ts
-    q_ref, dq_ref, ddq_ref = reference.evaluate(t_grid)
-    start = as_vector("q0", reference.start if q0 is None else q0, n).copy()
-    vel = as_vector("dq0", dq_ref[0] if dq0 is None else dq0, n).copy()
-    # the sub-steps the stiffest plant needs, checked on configurations along the reference
-    probe = q_ref[:: max(1, n_steps // 20)]
-    need = max(stable_substeps(p, ts, probe) for p in _distinct(plant_list))
-    if substeps is None:
-        m_sub = need
-    else:
-        m_sub = as_int("substeps", substeps)
-        if m_sub < need:
-            raise InvalidParameterError(
-                f"substeps = {m_sub} is too few for the plant's viscous friction: RK4 at "
-                f"h = {ts / m_sub:g} s would be unstable (h·λ_max(M⁻¹B) > "
-                f"{RK4_VISCOUS_LIMIT}); use substeps >= {need} (or None to choose it)"
-            )
-    h = ts / m_sub
-    holds = {d.hold_steps(h) for d in dist_list if d is not None}
+    run = check_run(
+        n,
+        reference,
+        duration=duration,
+        sample_time=sample_time,
+        substeps=substeps,
+        plants=_distinct(plant_list),
+        disturbances=dist_list,
+        sensor_noise=sensor_noise,
+        seeds=seed_list,
+        q0=q0,
+        dq0=dq0,
+        position_bound=position_bound,
+        velocity_bound=velocity_bound,
+    )
+    holds = {d.hold_steps(run.h) for d in dist_list if d is not None}
     if len(holds) > 1:
         raise InvalidParameterError(
             "disturbances of one batch must have one correlation time, got several"
         )
-    hold = holds.pop() if holds else n_steps * m_sub + 1
+    hold = holds.pop() if holds else run.n_steps * run.substeps + 1
     batch_parameters(ctrl_list)  # checks that the controllers can share one batch
     for c in _distinct(ctrl_list):
-        c.check_sample_time(ts)
+        c.check_sample_time(run.ts)
     return _Prepared(
         ctrl_list,
         plant_list,
         [int(s) for s in seed_list],
         dist_list,
         sensor_noise,
-        ts,
-        m_sub,
-        n_steps,
-        t_grid,
-        q_ref,
-        dq_ref,
-        ddq_ref,
-        start,
-        vel,
+        run.ts,
+        run.substeps,
+        run.n_steps,
+        run.t_grid,
+        run.q_ref,
+        run.dq_ref,
+        run.ddq_ref,
+        run.q0,
+        run.dq0,
         hold,
-        qb,
-        vb,
+        run.position_bound,
+        run.velocity_bound,
     )
 
 

@@ -25,14 +25,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_int, as_positive, as_vector
 from ..controllers.base import Controller
 from ..controllers.compiled import CompiledController
-from ..disturbances import BandLimitedNoise, ConstantDisturbance, Disturbance, SensorNoise
+from ..disturbances import Disturbance, SensorNoise
 from ..errors import InvalidParameterError, SimulationError
 from ..references import Reference
 from . import engine
-from .batch import assemble, prepare, run_prepared, stable_substeps
+from .batch import assemble, check_run, prepare, run_prepared
 from .plant import Plant, PlantLike
 from .result import SimulationResult
 
@@ -135,50 +134,30 @@ def simulate(
             f"joint counts differ: plant {n}, controller {controller.n_joints}, "
             f"reference {reference.n_joints}"
         )
-    ts = as_positive("sample_time", sample_time)
-    as_positive("duration", duration)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InvalidParameterError(f"seed must be an integer >= 0, got {seed!r}")
-    n_steps = int(round(duration / ts))
-    if n_steps < 1 or abs(n_steps * ts - duration) > 1e-9 * max(1.0, duration):
-        raise InvalidParameterError(
-            f"duration must be a whole number (>= 1) of sample_time = {ts:g} s, got {duration:g} s"
-        )
-    qb = as_positive("position_bound", position_bound)
-    vb = as_positive("velocity_bound", velocity_bound)
-    t_grid: Array = np.arange(n_steps + 1, dtype=float) * ts
-    q_ref, dq_ref, ddq_ref = reference.evaluate(t_grid)
-    if substeps is None:
-        m = (
-            stable_substeps(plant, ts, q_ref[:: max(1, n_steps // 20)])
-            if isinstance(plant, Plant)
-            else 1
-        )
-    else:
-        m = as_int("substeps", substeps)
-    # Default start: where the reference starts (for a step at t = 0, before the step).
-    q = as_vector("q0", reference.start if q0 is None else q0, n).copy()
-    dq = as_vector("dq0", dq_ref[0] if dq0 is None else dq0, n).copy()
+    run = check_run(
+        n,
+        reference,
+        duration=duration,
+        sample_time=sample_time,
+        substeps=substeps,
+        plants=[plant],
+        disturbances=[disturbance],
+        sensor_noise=sensor_noise,
+        seeds=[seed],
+        q0=q0,
+        dq0=dq0,
+        position_bound=position_bound,
+        velocity_bound=velocity_bound,
+    )
+    ts, n_steps, m, t_grid = run.ts, run.n_steps, run.substeps, run.t_grid
+    q_ref, dq_ref, ddq_ref = run.q_ref, run.dq_ref, run.ddq_ref
+    q, dq = run.q0, run.dq0
+    qb, vb = run.position_bound, run.velocity_bound
     noise_rng, sensor_rng = (
         np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)
     )
-    if disturbance is not None and not isinstance(
-        disturbance, (BandLimitedNoise, ConstantDisturbance)
-    ):
-        raise InvalidParameterError(
-            f"disturbance must be a BandLimitedNoise or ConstantDisturbance, "
-            f"got {type(disturbance).__name__}"
-        )
-    if sensor_noise is not None and not isinstance(sensor_noise, SensorNoise):
-        raise InvalidParameterError(
-            f"sensor_noise must be a SensorNoise, got {type(sensor_noise).__name__}"
-        )
     h = ts / m
     if disturbance is not None:
-        if disturbance.n_joints != n:
-            raise InvalidParameterError(
-                f"disturbance has {disturbance.n_joints} joints, plant has {n}"
-            )
         hold_steps = disturbance.hold_steps(h)
         held = disturbance.samples(n_steps * ts, noise_rng)
     else:
