@@ -347,6 +347,21 @@ def test_from_model_is_one_plant():
     assert "n_plants=1" in repr(dyn)
 
 
+def test_one_plant_takes_many_states():
+    robot = ROBOTS["puma560-3dof"]()
+    pm = robot.pinocchio_model
+    data = pm.createData()
+    dyn = K.ChainDynamics.from_model(robot)
+    q, dq, _, tau = states(robot, np.random.default_rng(31), 7)
+    got = dyn.forward_dynamics(q, dq[0], tau)  # (S, n) mixed with (n,)
+    assert got.shape == (7, 3)
+    for k in range(7):
+        assert rel_err(got[k], pin.aba(pm, data, q[k], dq[0], tau[k])) <= RTOL
+    assert dyn.mass_matrix(q).shape == (7, 3, 3)
+    with pytest.raises(InvalidParameterError, match="same shape"):
+        dyn.inverse_dynamics(q, dq[:5], tau)
+
+
 # --------------------------------------------------------------------------------------------
 # refusals
 # --------------------------------------------------------------------------------------------

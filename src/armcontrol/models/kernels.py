@@ -949,7 +949,8 @@ class ChainDynamics:
     """Batched dynamics of B plants sharing one serial chain's kinematics.
 
     Each method accepts joint vectors of shape (n,) (the same for every plant) or (B, n) (one
-    per plant) and returns arrays with a leading batch axis B. The work is done by the
+    per plant) and returns arrays with a leading batch axis B; a single plant (B = 1) also takes
+    (S, n), S states of that plant, and returns a leading axis S. The work is done by the
     :mod:`numba` kernels of this module, in parallel over plants (``numba.prange``; the number
     of threads is Numba's, ``NUMBA_NUM_THREADS`` / ``numba.set_num_threads``).
 
@@ -1087,6 +1088,12 @@ class ChainDynamics:
         """Run kernel ``op`` on every plant (in parallel); a (B, n) or (B, n, n) result."""
         n = self.n_joints
         b = max(v.shape[0] for v in x)
+        rows = [v.shape[0] for v in x]
+        if any(r not in (1, b) for r in rows):
+            raise InvalidParameterError(
+                f"the joint-vector arguments of one plant must all have shape ({n},) or the "
+                f"same shape (S, {n}); got {rows} rows, in argument order"
+            )
         x = [v if v.shape[0] == b else np.repeat(v, b, axis=0) for v in x]
         inert = self.inert if self.n_plants == b else np.repeat(self.inert, b, axis=0)
         work = np.empty((b, *WORK_SHAPE(n)))
