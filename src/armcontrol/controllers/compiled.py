@@ -61,10 +61,6 @@ class CompiledController(Controller):
         return self._state_layout
 
     @property
-    def _n_signals(self) -> int:
-        return self._signal_layout.size
-
-    @property
     def signal_layout(self) -> Layout:
         """Names and shapes of the flat signal vector written when logging."""
         return self._signal_layout
@@ -176,7 +172,7 @@ class CompiledController(Controller):
             self._cwork = np.empty(self._cwork_size)
         tau = np.empty(self.n_joints)
         s_next = np.empty(state.shape[0])
-        sig = np.empty(self._n_signals if log else 0)
+        sig = np.empty(self._signal_layout.size if log else 0)
         bad = control_one(
             self.kind,
             sample_time,

@@ -464,7 +464,13 @@ def run_prepared(
             fric[1, row] = 0.5 * (f.coulomb_positive - f.coulomb_negative)
             fric[2, row] = 0.5 * (f.coulomb_positive + f.coulomb_negative)
     dist, meas = _noise(prep, members)
-    s0 = np.stack([prep.controllers[i].initial_state(prep.ts) for i in members])
+    # one initial state per distinct controller (its sample-time checks ran in prepare())
+    first: dict[int, Array] = {}
+    for i in members:
+        c = prep.controllers[i]
+        if id(c) not in first:
+            first[id(c)] = c.initial_state(prep.ts)
+    s0 = np.stack([first[id(prep.controllers[i])] for i in members])
     n_sig = ctrl0.signal_layout.size if log_signals else 0
     if log_every > 0:
         rows, rows_tau = prep.n_steps // log_every + 1, -(-prep.n_steps // log_every)
