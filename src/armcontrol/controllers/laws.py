@@ -23,6 +23,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .._borrowed import borrow
 from ..fuzzy.kernels import grid_eval, normalized_basis
 from ..models.kernels import WORK_COLS, rnea, slotine_li
 
@@ -210,7 +211,27 @@ def aidlc_law(
 def control_law(
     kind, ts, t, q, dq, qd, dqd, ddqd, p, aux, s, s_next, tau, sig, log, kin, inert, g, dwork, cwork
 ):
-    """Run law ``kind`` (:data:`IDC`, :data:`SMC`, :data:`FIDLC`, :data:`AIDLC`) for one sample."""
+    """Run law ``kind`` (:data:`IDC`, :data:`SMC`, :data:`FIDLC`, :data:`AIDLC`) for one sample.
+
+    The arrays are borrowed for the call (see :mod:`armcontrol._borrowed`): the law and the
+    dynamics it calls then count no references.
+    """
+    q, dq, qd, dqd, ddqd = borrow(q), borrow(dq), borrow(qd), borrow(dqd), borrow(ddqd)
+    p, aux, s, s_next, tau, sig = (
+        borrow(p),
+        borrow(aux),
+        borrow(s),
+        borrow(s_next),
+        borrow(tau),
+        borrow(sig),
+    )
+    kin, inert, g, dwork, cwork = (
+        borrow(kin),
+        borrow(inert),
+        borrow(g),
+        borrow(dwork),
+        borrow(cwork),
+    )
     if kind == IDC:
         idc_law(
             ts,

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .._borrowed import borrow
 from ..controllers.laws import control_law
 from ..models.kernels import WORK_COLS
 from .integrators import rk4_plant_step
@@ -87,38 +88,62 @@ def run_member(
     """Run one member for ``n_steps`` samples (see the module docstring); returns nothing.
 
     ``status`` (5,) receives [completed intervals, reason, time, joint, error samples in the
-    metrics]. ``direction`` is
-    sign(target − q0) per joint (0 for a joint that does not move).
+    metrics]. ``direction`` is sign(target − q0) per joint (0 for a joint that does not
+    move).
     """
     n = q0.shape[0]
-    h = ts / m_sub
-    # Private copies of everything members share: every view of an array (a row, a slice)
-    # touches its reference count atomically, and members on other threads touching the same
-    # counts would contend for one cache line at every step.
-    t_grid, qref, dqref, ddqref = t_grid.copy(), qref.copy(), dqref.copy(), ddqref.copy()
-    p, aux, kin, nom_inert, g = p.copy(), aux.copy(), kin.copy(), nom_inert.copy(), g.copy()
-    plant_inert, visc, c_odd, c_even = plant_inert.copy(), visc.copy(), c_odd.copy(), c_even.copy()
-    dist, meas, target, direction = dist.copy(), meas.copy(), target.copy(), direction.copy()
-    # accumulators and status are written at every step: private too (no false sharing of
-    # a cache line with the neighbouring member's row), copied out at the end
+    # accumulators and status are written at every step: private (no false sharing of a
+    # cache line with the neighbouring member's row), copied out at the end
     acc = np.zeros_like(acc_out)
     status = np.zeros(status_out.shape[0])
     q = q0.copy()
     dq = dq0.copy()
     s = s0.copy()
-    s_next = np.empty_like(s)
-    tau = np.empty(n)
-    u = np.empty(n)
-    qm = np.empty(n)
-    dqm = np.empty(n)
-    e = np.empty(n)
-    e_prev = np.zeros(n)
-    tau_prev = np.zeros(n)
     n_sig = sig_log.shape[1]
+    # scratch: tau, u, qm, dqm, e, e_prev, tau_prev; s_next; sig; RK4 stages; dynamics; law
+    vec = np.zeros((7, n))
+    s_next = np.empty_like(s)
     sig = np.zeros(n_sig if log_sig else 0)
+    w = np.empty((11, n))
     dwork = np.empty((n, WORK_COLS))
     cwork = np.empty(cwork_size)
-    w = np.empty((11, n))
+    _member_loop(
+        kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref,
+        p, aux, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
+        dist, hold, meas, qb, vb, target, direction, log_every, log_sig,
+        q_log, dq_log, tau_log, dist_log, sig_log,
+        acc, status, q, dq, s, s_next, vec, sig, w, dwork, cwork,
+    )  # fmt: skip
+    s_out[:] = s
+    q_out[:] = q
+    dq_out[:] = dq
+    acc_out[:] = acc
+    status_out[:] = status
+
+
+@numba.njit(cache=True)
+def _member_loop(
+    kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref,
+    p, aux, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
+    dist, hold, meas, qb, vb, target, direction, log_every, log_sig,
+    q_log, dq_log, tau_log, dist_log, sig_log,
+    acc, status, q, dq, s, s_next, vec, sig, w, dwork, cwork,
+):  # fmt: skip
+    """The sampled loop of :func:`run_member` on borrowed arrays (all owned by the caller)."""
+    t_grid, qref, dqref, ddqref = borrow(t_grid), borrow(qref), borrow(dqref), borrow(ddqref)
+    p, aux, kin, nom_inert, g = borrow(p), borrow(aux), borrow(kin), borrow(nom_inert), borrow(g)
+    plant_inert, visc = borrow(plant_inert), borrow(visc)
+    c_odd, c_even, dist, meas = borrow(c_odd), borrow(c_even), borrow(dist), borrow(meas)
+    target, direction = borrow(target), borrow(direction)
+    q_log, dq_log, tau_log = borrow(q_log), borrow(dq_log), borrow(tau_log)
+    dist_log, sig_log = borrow(dist_log), borrow(sig_log)
+    acc, status, q, dq = borrow(acc), borrow(status), borrow(q), borrow(dq)
+    s, s_next, vec, sig = borrow(s), borrow(s_next), borrow(vec), borrow(sig)
+    w, dwork, cwork = borrow(w), borrow(dwork), borrow(cwork)
+    tau, u, qm, dqm, e, e_prev, tau_prev = vec[0], vec[1], vec[2], vec[3], vec[4], vec[5], vec[6]
+    state = s  # the last state is copied back into the caller's s
+    n = q.shape[0]
+    h = ts / m_sub
     has_meas = meas.shape[0] > 0
     logging = q_log.shape[0] > 0
     if logging:
@@ -211,11 +236,7 @@ def run_member(
                 acc[j, ACC_EXCESS] = x
         _accumulate_error(acc, e_prev, e, t, t1, t_grid[0], False)
         status[4] = k + 2
-    s_out[:] = s
-    q_out[:] = q
-    dq_out[:] = dq
-    acc_out[:] = acc
-    status_out[:] = status
+    state[:] = s
 
 
 @numba.njit(cache=True, parallel=True)

@@ -16,6 +16,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from .._borrowed import borrow
 from ..models import JointFriction, Manipulator
 from ..models.kernels import WORK_COLS, aba, pack_inertials, pack_kinematics
 
@@ -36,8 +37,13 @@ def rk4_plant_step(kin, inert, g, visc, c_odd, c_even, q, dq, u, h, w, dwork):
     """One RK4 step of q̈ = M⁻¹(u − N − F(q̇)) in place; ``w`` is (11, n) scratch.
 
     Stage torques subtract friction at the stage velocity, exactly as the reference form
-    :func:`armcontrol.simulation.integrators.rk4_step` with f(x) = (q̇, q̈(x)).
+    :func:`armcontrol.simulation.integrators.rk4_step` with f(x) = (q̇, q̈(x)). The arrays
+    are borrowed for the call (see :mod:`armcontrol._borrowed`).
     """
+    kin, inert, g, visc, c_odd, c_even = (
+        borrow(kin), borrow(inert), borrow(g), borrow(visc), borrow(c_odd), borrow(c_even)
+    )  # fmt: skip
+    q, dq, u, w, dwork = borrow(q), borrow(dq), borrow(u), borrow(w), borrow(dwork)
     n = q.shape[0]
     q1, q2, q3, v2, v3, v4, a1, a2, a3, a4, us = (
         w[0],
