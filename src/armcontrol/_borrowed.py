@@ -16,6 +16,9 @@ borrows them — and never return or store it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 from numba.core import cgutils
 from numba.extending import intrinsic
 
@@ -23,7 +26,7 @@ __all__ = ["borrow"]
 
 
 @intrinsic
-def borrow(typingctx, arr):
+def _borrow(typingctx, arr):
     """The array ``arr`` (same data, shape and strides) without a reference count."""
 
     def codegen(context, builder, signature, args):
@@ -36,3 +39,7 @@ def borrow(typingctx, arr):
         return out._getvalue()
 
     return arr(arr), codegen
+
+
+#: ``borrow(arr)`` inside compiled code (typed here for callers; the object is the intrinsic).
+borrow: Callable[[Any], Any] = _borrow  # type: ignore[assignment]

@@ -25,7 +25,7 @@ from .definition import (
     validate_experiment,
 )
 from .report import PAPER, evaluate_claims, evaluate_findings
-from .runner import Reproduction, run_experiment
+from .runner import Reproduction, run_experiment, start_workers
 from .tuning import equivalent_pid, match_sliding_gains
 
 __all__ = [
@@ -72,10 +72,20 @@ def run_experiment_file(
     progress : bool
         Show a progress bar.
     """
-    definition = load_experiment(path)
-    repro = run_experiment(
-        definition, out=out, jobs=jobs, duration_scale=duration_scale, progress=progress
-    )
+    # the workers start while this process reads and checks the file
+    pool = start_workers(jobs)
+    try:
+        definition = load_experiment(path)
+        repro = run_experiment(
+            definition,
+            out=out,
+            jobs=jobs,
+            duration_scale=duration_scale,
+            progress=progress,
+            pool=pool,
+        )
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
     held = sum(c["holds"] for c in repro.report["claims"])
     print(
         f"{definition.name}: {held} of {len(repro.report['claims'])} claims of the paper hold; "

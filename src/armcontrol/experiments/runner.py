@@ -852,6 +852,46 @@ class _Inline:
         f.set_result(fn(*args))
         return f
 
+    def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
+        pass
+
+
+def warm_up() -> None:
+    """Load what the tasks need into a new worker: the compiled loop (from Numba's cache) and
+    Matplotlib's figure machinery. Run while the main process validates the experiment."""
+    import matplotlib.figure  # noqa: F401
+
+    from ..controllers import InverseDynamicControl
+    from ..models import two_link_arm
+    from ..references import Ramp
+    from ..simulation import Plant, simulate
+
+    model = two_link_arm()
+    reference = Ramp(np.zeros(2), np.full(2, 0.1), duration=0.01)
+    simulate(Plant(model), InverseDynamicControl(model), reference, duration=0.005)
+
+
+def worker_count(jobs: int) -> int:
+    """The number of workers for ``jobs`` (0 = every core), checked."""
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 0:
+        raise InvalidParameterError(f"jobs must be an integer >= 0 (0 = all cores), got {jobs!r}")
+    return jobs or os.cpu_count() or 1
+
+
+Workers = ProcessPoolExecutor | _Inline
+
+
+def start_workers(jobs: int) -> Workers:
+    """The worker pool of a run (``jobs`` = 1: this process, 0: every core), each worker
+    warming up at once (:func:`warm_up`) while the caller goes on."""
+    count = worker_count(jobs)
+    if count == 1:
+        return _Inline()
+    pool = ProcessPoolExecutor(max_workers=count, mp_context=multiprocessing.get_context("spawn"))
+    for _ in range(count):
+        pool.submit(warm_up)
+    return pool
+
 
 def _critical_path(nodes: Mapping[str, _Node]) -> dict[str, float]:
     children: dict[str, list[str]] = defaultdict(list)
@@ -868,7 +908,10 @@ def _critical_path(nodes: Mapping[str, _Node]) -> dict[str, float]:
     return {k: cp(k) for k in nodes}
 
 
-def _execute(nodes: Mapping[str, _Node], jobs: int, progress: bool) -> dict[str, Any]:
+def _execute(
+    nodes: Mapping[str, _Node], jobs: int, progress: bool, pool: Workers
+) -> dict[str, Any]:
+    """Run the task graph on ``pool`` (``jobs`` tasks in flight), longest critical path first."""
     from tqdm import tqdm
 
     for k, n in nodes.items():
@@ -909,13 +952,6 @@ def _execute(nodes: Mapping[str, _Node], jobs: int, progress: bool) -> dict[str,
     for k, n in nodes.items():
         if not n.deps:
             release(k)
-    pool: Any
-    if jobs == 1:
-        pool = _Inline()
-    else:
-        pool = ProcessPoolExecutor(
-            max_workers=jobs, mp_context=multiprocessing.get_context("spawn")
-        )
     try:
         in_flight: dict[Future[Any], str] = {}
         while ready or in_flight:
@@ -930,8 +966,6 @@ def _execute(nodes: Mapping[str, _Node], jobs: int, progress: bool) -> dict[str,
                 finish(k, f.result())
     finally:
         bar.close()
-        if jobs != 1:
-            pool.shutdown(wait=True, cancel_futures=True)
     missing = [k for k in nodes if k not in values]
     if missing:
         raise RuntimeError(f"tasks never became ready (dependency cycle?): {missing[:5]}")
@@ -974,6 +1008,7 @@ def run_experiment(
     jobs: int = 0,
     duration_scale: float = 1.0,
     progress: bool = True,
+    pool: Workers | None = None,
 ) -> Reproduction:
     """Run a validated experiment and write its report, figures, tables into ``out``.
 
@@ -991,6 +1026,10 @@ def run_experiment(
         flags a scaled run: its numbers are not the reproduction's.
     progress : bool
         A progress bar over the runs.
+    pool : optional
+        Workers already started with :func:`start_workers` (their start then overlaps with
+        whatever the caller does first); the caller shuts them down. Default: ``jobs``
+        workers started and shut down here.
 
     Returns
     -------
@@ -1000,22 +1039,27 @@ def run_experiment(
     from .report import write_report
 
     t0 = time.perf_counter()
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 0:
-        raise InvalidParameterError(f"jobs must be an integer >= 0 (0 = all cores), got {jobs!r}")
+    workers = worker_count(jobs)
     if not (
         isinstance(duration_scale, (int, float))
         and np.isfinite(duration_scale)
         and duration_scale > 0
     ):
         raise InvalidParameterError(f"duration_scale must be a number > 0, got {duration_scale!r}")
-    workers = jobs or os.cpu_count() or 1
-    nominal = validate_experiment(definition)
-    out_path = Path(out)
-    out_path.mkdir(parents=True, exist_ok=True)
-    design = make_design(definition, nominal)
-    planner = _Planner(definition, design, nominal, float(duration_scale), out_path)
-    planner.plan()
-    values = _execute(planner.nodes, workers, progress)
+    # the workers start (and load the compiled code) while this process validates
+    own = pool is None
+    workers_pool = start_workers(workers) if pool is None else pool
+    try:
+        nominal = validate_experiment(definition)
+        out_path = Path(out)
+        out_path.mkdir(parents=True, exist_ok=True)
+        design = make_design(definition, nominal)
+        planner = _Planner(definition, design, nominal, float(duration_scale), out_path)
+        planner.plan()
+        values = _execute(planner.nodes, workers, progress, workers_pool)
+    finally:
+        if own:
+            workers_pool.shutdown(wait=True, cancel_futures=True)
     runs = {k: v for k, v in values.items() if isinstance(v, RunOutput)}
     params = {}
     for k in runs:

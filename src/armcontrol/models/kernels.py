@@ -66,6 +66,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from .._borrowed import borrow
 from ..errors import InvalidParameterError, ModelError
 from .urdf import check_serial, joint_axis
 
@@ -861,20 +862,41 @@ _OP_SLOTINE_LI = 4
 
 
 @numba.njit(**_PJIT)
-def _batch_kernel(op, kin, inert, gravity, x1, x2, x3, x4, with_gravity, work, vec, mat):  # type: ignore[no-untyped-def]
-    """One kernel (``op``) for every plant b, in parallel: x1..x4 are (B, n) inputs, ``vec``
-    (B, n) or ``mat`` (B, n, n) the output; one compiled parallel loop serves all kernels."""
-    for b in numba.prange(inert.shape[0]):
-        if op == _OP_RNEA:
-            rnea(kin, inert[b], gravity, x1[b], x2[b], x3[b], with_gravity, work[b], vec[b])
-        elif op == _OP_ABA:
-            aba(kin, inert[b], gravity, x1[b], x2[b], x3[b], work[b], vec[b])
-        elif op == _OP_CRBA:
-            crba(kin, inert[b], x1[b], work[b], mat[b])
-        elif op == _OP_CORIOLIS:
-            coriolis(kin, inert[b], x1[b], x2[b], work[b], mat[b])
-        else:
-            slotine_li(kin, inert[b], gravity, x1[b], x2[b], x3[b], x4[b], work[b], vec[b])
+def _batch_kernel(op, kin, inert, gravity, x1, x2, x3, x4, with_gravity, vec, mat, chunks):  # type: ignore[no-untyped-def]
+    """One kernel (``op``) for every row b of the inputs, in parallel: x1..x4 are (B, n),
+    ``inert`` (B, n, 11) or (1, n, 11) (one plant for every row), ``vec`` (B, n) or ``mat``
+    (B, n, n) the output; one compiled parallel loop serves all kernels.
+
+    The rows are split into ``chunks`` chunks (a few per thread), each with its own scratch. The arrays are
+    borrowed (see :mod:`armcontrol._borrowed`): the rows the threads take count no references
+    on the shared arrays.
+    """
+    kin, inert, gravity, vec, mat = (
+        borrow(kin),
+        borrow(inert),
+        borrow(gravity),
+        borrow(vec),
+        borrow(mat),
+    )
+    x1, x2, x3, x4 = borrow(x1), borrow(x2), borrow(x3), borrow(x4)
+    n = kin.shape[0]
+    rows = x1.shape[0]
+    shared = inert.shape[0] == 1
+    chunks = max(1, min(rows, chunks))
+    for c in numba.prange(chunks):
+        work = np.empty((n, WORK_COLS))
+        for b in range(c * rows // chunks, (c + 1) * rows // chunks):
+            ib = 0 if shared else b
+            if op == _OP_RNEA:
+                rnea(kin, inert[ib], gravity, x1[b], x2[b], x3[b], with_gravity, work, vec[b])
+            elif op == _OP_ABA:
+                aba(kin, inert[ib], gravity, x1[b], x2[b], x3[b], work, vec[b])
+            elif op == _OP_CRBA:
+                crba(kin, inert[ib], x1[b], work, mat[b])
+            elif op == _OP_CORIOLIS:
+                coriolis(kin, inert[ib], x1[b], x2[b], work, mat[b])
+            else:
+                slotine_li(kin, inert[ib], gravity, x1[b], x2[b], x3[b], x4[b], work, vec[b])
 
 
 # -- packing -----------------------------------------------------------------------------------
@@ -1095,12 +1117,13 @@ class ChainDynamics:
                 f"same shape (S, {n}); got {rows} rows, in argument order"
             )
         x = [v if v.shape[0] == b else np.repeat(v, b, axis=0) for v in x]
-        inert = self.inert if self.n_plants == b else np.repeat(self.inert, b, axis=0)
-        work = np.empty((b, *WORK_SHAPE(n)))
         vec = np.empty((b, 0 if matrix else n))
         mat = np.empty((b, n, n) if matrix else (b, 0, 0))
         x = x + [x[0]] * (4 - len(x))
-        _batch_kernel(op, self.kin, inert, self.gravity, *x, True, work, vec, mat)
+        # B plants (one row each), or one plant for every row
+        _batch_kernel(
+            op, self.kin, self.inert, self.gravity, *x, True, vec, mat, 4 * numba.get_num_threads()
+        )
         return mat if matrix else vec
 
     # -- dynamics ----------------------------------------------------------------------------
