@@ -27,20 +27,18 @@ from armcontrol.errors import DependencyNotInstalled, InvalidParameterError, Mod
 from armcontrol.models import (
     JointFriction,
     Manipulator,
+    check_physical_inertials,
+    friction_to_mujoco,
+    make_inertials_physical,
     puma560,
     puma560_3dof,
     puma560_friction,
+    to_mjcf,
     two_link_arm,
 )
 from armcontrol.references import Quintic
 from armcontrol.simulation import Plant, PlantLike, SimulationResult, simulate
-from armcontrol.simulation.mujoco_plant import (
-    MujocoPlant,
-    check_physical_inertials,
-    friction_to_mujoco,
-    make_inertials_physical,
-    to_mjcf,
-)
+from armcontrol.simulation.mujoco_plant import MujocoPlant
 
 States = Callable[..., tuple[np.ndarray, np.ndarray]]
 ROBOTS: dict[str, Callable[[], Manipulator]] = {

@@ -1,9 +1,12 @@
-"""Manipulator models: the model type, DH (and URDF) builders, shipped robots, friction."""
+"""Manipulator models: the model type, DH and URDF builders, shipped robots, friction, physical
+inertials, and the URDF and MJCF writers."""
 
 from collections.abc import Callable
 
 from .dh import DHLink, LinkInertial, dh_transform, from_dh
+from .inertia import check_physical_inertials, make_inertials_physical
 from .manipulator import JointFriction, Manipulator
+from .mjcf import friction_to_mujoco, to_mjcf
 from .robots import puma560, puma560_3dof, puma560_friction, two_link_arm
 from .urdf import from_urdf, shipped_urdf, to_urdf
 
@@ -13,14 +16,18 @@ __all__ = [
     "JointFriction",
     "LinkInertial",
     "Manipulator",
+    "check_physical_inertials",
     "dh_transform",
+    "friction_to_mujoco",
     "from_dh",
     "from_urdf",
     "load_robot",
+    "make_inertials_physical",
     "puma560",
     "puma560_3dof",
     "puma560_friction",
     "shipped_urdf",
+    "to_mjcf",
     "to_urdf",
     "two_link_arm",
 ]
