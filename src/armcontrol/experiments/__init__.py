@@ -25,7 +25,8 @@ from .definition import (
     validate_experiment,
 )
 from .report import PAPER, evaluate_claims, evaluate_findings
-from .runner import Reproduction, run_experiment, start_workers
+from .runner import Reproduction, run_experiment
+from .tasks import start_workers
 from .tuning import equivalent_pid, match_sliding_gains
 
 __all__ = [

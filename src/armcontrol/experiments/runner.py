@@ -5,22 +5,17 @@ process resolves the definition into :class:`RunTask` objects — plain data: th
 the plant's numbers, the trajectory, the controller's type and parameters, the noise std and
 the seed — and a worker process builds the models from them and simulates
 (:func:`execute`). Runs that need the result of others (a controller's test runs need its
-tuning; the figures need their runs) wait in a small dependency graph; ready runs go to a
-:class:`~concurrent.futures.ProcessPoolExecutor` ('spawn' context) longest critical path first.
+tuning; the figures need their runs) wait in the task graph of :mod:`.tasks`, which runs them
+on worker processes, longest critical path first.
 The same seed gives the same numbers whatever the number of workers or the order of
 completion.
 """
 
 from __future__ import annotations
 
-import heapq
 import inspect
-import multiprocessing
-import os
 import time
-from collections import defaultdict
 from collections.abc import Callable, Iterable, Mapping
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field, fields, replace
 from functools import lru_cache, partial
 from pathlib import Path
@@ -38,6 +33,7 @@ from .definition import (
     ReferenceSpec,
     ScenarioSpec,
 )
+from .tasks import Task, Workers, run_tasks, start_workers, worker_count
 from .tuning import (
     EquivalentPID,
     Evaluation,
@@ -330,15 +326,6 @@ def _fidlc_key(defn: ExperimentDefinition) -> str | None:
 # ------------------------------------------------------------------------------------------
 
 
-@dataclass
-class _Node:
-    key: str
-    deps: tuple[str, ...]
-    build: Callable[[Mapping[str, Any]], Any]
-    cost: float = 0.0
-    local: bool = False
-
-
 class _Planner:
     """Turns the definition into nodes; resolves each run's parameters from finished nodes."""
 
@@ -355,11 +342,11 @@ class _Planner:
         self.nominal = nominal
         self.scale = duration_scale
         self.out = out
-        self.nodes: dict[str, _Node] = {}
+        self.nodes: dict[str, Task] = {}
         self._noise: dict[tuple[Any, ...], tuple[float, ...]] = {}
 
     # -- helpers ---------------------------------------------------------------------------
-    def add(self, node: _Node) -> None:
+    def add(self, node: Task) -> None:
         if node.key in self.nodes:
             raise RuntimeError(f"duplicate task {node.key}")
         self.nodes[node.key] = node
@@ -529,7 +516,7 @@ class _Planner:
                 data={} if data is None else data(values),
             )
 
-        self.add(_Node(f"figure/{key}", tuple(runs.values()) + tuple(deps), build, _FIGURE_COST))
+        self.add(Task(f"figure/{key}", tuple(runs.values()) + tuple(deps), build, _FIGURE_COST))
 
     # -- the plan ----------------------------------------------------------------------------
     def add_run(
@@ -561,7 +548,7 @@ class _Planner:
         deps = self.controller_deps(ctrl, overrides)
         if tuned is not None:  # a tuning evaluation: its own parameters are given
             deps = tuple(d for d in deps if d != f"tuned/{ctrl}")
-        self.add(_Node(key, deps, build, self.cost(ctrl, horizon, overrides)))
+        self.add(Task(key, deps, build, self.cost(ctrl, horizon, overrides)))
 
     def select(
         self, key: str, eval_keys: list[str], points: list[Any], values: Mapping[str, Any]
@@ -609,7 +596,7 @@ class _Planner:
             for ek, (params, _units) in zip(eval_keys, points, strict=True):
                 self.add_run(ek, key, tscen, tuned=params)
             self.add(
-                _Node(
+                Task(
                     f"tuned/{key}",
                     tuple(eval_keys) + ref_deps,
                     partial(self.select, key, eval_keys, points),
@@ -621,7 +608,7 @@ class _Planner:
         for key, spec in defn.controllers.items():
             if spec.type == "aidlc":
                 self.add(
-                    _Node(
+                    Task(
                         f"equivalent/{key}",
                         self.controller_deps(key),
                         partial(self.equivalent, key),
@@ -844,134 +831,6 @@ def _total(o: RunOutput, name: str) -> float:
 # ------------------------------------------------------------------------------------------
 
 
-class _Inline:
-    """jobs = 1: run in this process."""
-
-    def submit(self, fn: Callable[..., Any], *args: Any) -> Future[Any]:
-        f: Future[Any] = Future()
-        f.set_result(fn(*args))
-        return f
-
-    def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
-        pass
-
-
-def warm_up() -> None:
-    """Load what the tasks need into a new worker: the compiled loop (from Numba's cache) and
-    Matplotlib's figure machinery. Run while the main process validates the experiment."""
-    import matplotlib.figure  # noqa: F401
-
-    from ..controllers import InverseDynamicControl
-    from ..models import two_link_arm
-    from ..references import Ramp
-    from ..simulation import Plant, simulate
-
-    model = two_link_arm()
-    reference = Ramp(np.zeros(2), np.full(2, 0.1), duration=0.01)
-    simulate(Plant(model), InverseDynamicControl(model), reference, duration=0.005)
-
-
-def worker_count(jobs: int) -> int:
-    """The number of workers for ``jobs`` (0 = every core), checked."""
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 0:
-        raise InvalidParameterError(f"jobs must be an integer >= 0 (0 = all cores), got {jobs!r}")
-    return jobs or os.cpu_count() or 1
-
-
-Workers = ProcessPoolExecutor | _Inline
-
-
-def start_workers(jobs: int) -> Workers:
-    """The worker pool of a run (``jobs`` = 1: this process, 0: every core), each worker
-    warming up at once (:func:`warm_up`) while the caller goes on."""
-    count = worker_count(jobs)
-    if count == 1:
-        return _Inline()
-    pool = ProcessPoolExecutor(max_workers=count, mp_context=multiprocessing.get_context("spawn"))
-    for _ in range(count):
-        pool.submit(warm_up)
-    return pool
-
-
-def _critical_path(nodes: Mapping[str, _Node]) -> dict[str, float]:
-    children: dict[str, list[str]] = defaultdict(list)
-    for k, n in nodes.items():
-        for d in n.deps:
-            children[d].append(k)
-    memo: dict[str, float] = {}
-
-    def cp(k: str) -> float:
-        if k not in memo:
-            memo[k] = nodes[k].cost + max((cp(c) for c in children[k]), default=0.0)
-        return memo[k]
-
-    return {k: cp(k) for k in nodes}
-
-
-def _execute(
-    nodes: Mapping[str, _Node], jobs: int, progress: bool, pool: Workers
-) -> dict[str, Any]:
-    """Run the task graph on ``pool`` (``jobs`` tasks in flight), longest critical path first."""
-    from tqdm import tqdm
-
-    for k, n in nodes.items():
-        for d in n.deps:
-            if d not in nodes:
-                raise RuntimeError(f"task {k} depends on unknown task {d}")
-    cp = _critical_path(nodes)
-    order = {k: i for i, k in enumerate(nodes)}
-    waiting = {k: set(n.deps) for k, n in nodes.items()}
-    children: dict[str, list[str]] = defaultdict(list)
-    for k, n in nodes.items():
-        for d in n.deps:
-            children[d].append(k)
-    values: dict[str, Any] = {}
-    ready: list[tuple[float, int, str]] = []
-    bar = tqdm(
-        total=sum(not n.local for n in nodes.values()),
-        desc="reproduce",
-        unit="run",
-        disable=not progress,
-        dynamic_ncols=True,
-    )
-
-    def finish(k: str, value: Any) -> None:
-        values[k] = value
-        for c in children[k]:
-            waiting[c].discard(k)
-            if not waiting[c]:
-                release(c)
-
-    def release(k: str) -> None:
-        node = nodes[k]
-        if node.local:
-            finish(k, node.build(values))
-        else:
-            heapq.heappush(ready, (-cp[k], order[k], k))
-
-    for k, n in nodes.items():
-        if not n.deps:
-            release(k)
-    try:
-        in_flight: dict[Future[Any], str] = {}
-        while ready or in_flight:
-            while ready and len(in_flight) < jobs:
-                _, _, k = heapq.heappop(ready)
-                in_flight[pool.submit(execute, nodes[k].build(values))] = k
-            done, _ = wait(list(in_flight), return_when=FIRST_COMPLETED)
-            for f in sorted(done, key=lambda f: order[in_flight[f]]):
-                k = in_flight.pop(f)
-                bar.set_postfix_str(k, refresh=False)
-                bar.update(1)
-                finish(k, f.result())
-    finally:
-        bar.close()
-    missing = [k for k in nodes if k not in values]
-    if missing:
-        raise RuntimeError(f"tasks never became ready (dependency cycle?): {missing[:5]}")
-    return values
-
-
 # ------------------------------------------------------------------------------------------
 # the whole reproduction
 # ------------------------------------------------------------------------------------------
@@ -1056,7 +915,9 @@ def run_experiment(
         design = make_design(definition, nominal)
         planner = _Planner(definition, design, nominal, float(duration_scale), out_path)
         planner.plan()
-        values = _execute(planner.nodes, workers, progress, workers_pool)
+        values = run_tasks(
+            planner.nodes, execute, workers_pool, workers, progress=progress, label="reproduce"
+        )
     finally:
         if own:
             workers_pool.shutdown(wait=True, cancel_futures=True)
