@@ -7,14 +7,13 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from armcontrol.models import Manipulator, puma560, puma560_3dof, two_link_arm
+from armcontrol.models import ROBOTS, Manipulator, puma560, two_link_arm
 
-#: Every shipped robot, by a short id used in test names.
+#: Every registered robot (so that a newly registered one is tested too), by its registry
+#: name, and the PUMA 560 with its rotor inertias.
 ROBOT_FACTORIES: dict[str, Callable[[], Manipulator]] = {
-    "two_link": two_link_arm,
-    "puma560": puma560,
-    "puma560_3dof": puma560_3dof,
-    "puma560_rotor": lambda: puma560(rotor_inertia=True),
+    **ROBOTS,
+    "puma560+rotor": lambda: puma560(rotor_inertia=True),
 }
 
 

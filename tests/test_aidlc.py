@@ -21,7 +21,7 @@ from armcontrol.controllers import (
 )
 from armcontrol.disturbances import BandLimitedNoise, ConstantDisturbance
 from armcontrol.fuzzy import normalized_gaussian_basis
-from armcontrol.models import Manipulator, puma560_3dof, puma560_friction, two_link_arm
+from armcontrol.models import ROBOTS, Manipulator, puma560_friction
 from armcontrol.references import Quintic, Step
 from armcontrol.simulation import Plant, SimulationResult, simulate
 
@@ -30,7 +30,7 @@ TS = 1e-3
 
 @functools.cache
 def robot(name: str) -> Manipulator:
-    return {"two_link": two_link_arm, "puma560_3dof": puma560_3dof}[name]()
+    return ROBOTS[name]()
 
 
 def home(model: Manipulator) -> np.ndarray:
@@ -71,7 +71,7 @@ def law_rate(ctrl: AdaptiveFuzzySlidingControl, S: np.ndarray, theta: np.ndarray
 # -------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("robot_name", ["two_link", "puma560_3dof"])
+@pytest.mark.parametrize("robot_name", ["two-link", "puma560-3dof"])
 def test_adaptation_rate_and_sign_direct(robot_name: str) -> None:
     model = robot(robot_name)
     n = model.n_joints
@@ -96,7 +96,7 @@ def test_adaptation_rate_and_sign_direct(robot_name: str) -> None:
         assert np.all(np.sign(dK) == np.sign(S))
 
 
-@pytest.mark.parametrize("robot_name", ["two_link", "puma560_3dof"])
+@pytest.mark.parametrize("robot_name", ["two-link", "puma560-3dof"])
 def test_adaptation_one_compute_step(robot_name: str) -> None:
     """Through compute(): with S held at a given vector, θ_1 − θ_0 = T_s γ_j S_j ζ_j(S_j), the
     compensation at that S moves by T_s γ_j S_j Σζ², and τ at the same state moves by exactly
@@ -136,8 +136,8 @@ def test_adaptation_one_compute_step(robot_name: str) -> None:
 
 #: (robot, constant disturbance d (N·m), initial offset from the set point (rad)).
 LYAPUNOV_CASES = {
-    "two_link": (np.array([2.0, -1.0]), np.array([0.1, -0.1])),
-    "puma560_3dof": (np.array([5.0, -8.0, 3.0]), np.array([0.1, -0.1, 0.1])),
+    "two-link": (np.array([2.0, -1.0]), np.array([0.1, -0.1])),
+    "puma560-3dof": (np.array([5.0, -8.0, 3.0]), np.array([0.1, -0.1, 0.1])),
 }
 
 
@@ -223,7 +223,7 @@ def test_sliding_surface_vanishes_and_compensation_learns_the_disturbance(
 
 def uncertain_puma() -> tuple[Manipulator, Manipulator, Plant, Quintic]:
     """Plant 20 % heavier, 1 kg payload at the flange, 10 % of the PUMA's joint friction."""
-    nominal = robot("puma560_3dof")
+    nominal = robot("puma560-3dof")
     true = nominal.perturbed(mass_scale=1.2, payload_mass=1.0)
     friction = puma560_friction(3).scaled(0.1)
     q_home = home(nominal)
@@ -378,7 +378,7 @@ def test_plain_law_parameter_drift_under_noise() -> None:
 
 
 def test_theta0_shapes_and_reset() -> None:
-    model = robot("puma560_3dof")
+    model = robot("puma560-3dof")
     m = 5
     per_joint = np.array([1.0, -2.0, 3.0])
     full = np.arange(15.0).reshape(3, 5)
@@ -411,7 +411,7 @@ def test_theta0_shapes_and_reset() -> None:
 def test_sigma_modification_decays_theta_when_s_is_zero() -> None:
     """With S ≡ 0, θ̇ = −γσθ: each sample multiplies θ by (1 − T_s γ σ), so
     θ(t) = θ0 (1 − T_s γσ)^(t/T_s) ≈ θ0 e^{−γσ t}; the plain law leaves θ unchanged."""
-    model = robot("two_link")
+    model = robot("two-link")
     gamma = np.array([50.0, 20.0])
     sigma = 0.2
     theta0 = np.array([[1.0, -2.0, 3.0, 0.5, -0.5], [4.0, 0.0, -1.0, 2.0, 1.0]])
@@ -447,7 +447,7 @@ def test_sigma_modification_decays_theta_when_s_is_zero() -> None:
 
 
 def test_dead_zone_stops_adaptation_inside() -> None:
-    model = robot("puma560_3dof")
+    model = robot("puma560-3dof")
     dz = np.array([0.1, 0.05, 0.2])
     theta0 = np.random.default_rng(9).normal(size=(3, 7))
     ctrl = AdaptiveFuzzySlidingControl(model, dead_zone=dz, theta0=theta0)
@@ -477,7 +477,7 @@ def test_dead_zone_stops_adaptation_inside() -> None:
 
 
 def test_projection_clips_each_step() -> None:
-    model = robot("two_link")
+    model = robot("two-link")
     ctrl = AdaptiveFuzzySlidingControl(
         model, adaptation_rate=1e4, theta_bound=[0.5, 2.0], theta0=[0.4, -1.9]
     )
@@ -496,7 +496,7 @@ def fuzzy_base(robot_name: str) -> FuzzyNonlinearEstimator:
     return FuzzyNonlinearEstimator(robot(robot_name), 3)
 
 
-@pytest.mark.parametrize("robot_name", ["two_link", "puma560_3dof"])
+@pytest.mark.parametrize("robot_name", ["two-link", "puma560-3dof"])
 @pytest.mark.parametrize("base", ["fuzzy", "model", "gravity", "none"])
 def test_every_base_runs_and_is_what_it_says(base: str, robot_name: str) -> None:
     model = robot(robot_name)
@@ -533,7 +533,7 @@ def test_every_base_runs_and_is_what_it_says(base: str, robot_name: str) -> None
 
 
 @pytest.mark.parametrize("switching", ["sat", "sgn"])
-@pytest.mark.parametrize("robot_name", ["two_link", "puma560_3dof"])
+@pytest.mark.parametrize("robot_name", ["two-link", "puma560-3dof"])
 def test_model_base_is_smc_with_adaptive_switching(robot_name: str, switching: str) -> None:
     """base="model": τ_AIDLC − K(S) = τ_SMC − K sat(S/Φ) (or K sgn S) at the same state and
     equal Λ, A: AIDLC is SMC with the switching term replaced by the fuzzy compensator."""
@@ -561,7 +561,7 @@ def test_model_base_is_smc_with_adaptive_switching(robot_name: str, switching: s
 
 def test_dead_zone_stops_the_sigma_leak_too() -> None:
     """Inside the dead zone a joint does not adapt at all; outside it, σ still leaks."""
-    model = robot("two_link")
+    model = robot("two-link")
     theta0 = np.full((2, 5), 2.0)
     ctrl = AdaptiveFuzzySlidingControl(
         model, n_sets=5, sigma=0.5, dead_zone=[0.1, 0.1], theta0=theta0

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import importlib
 import inspect
 import json
+import pkgutil
 import runpy
 import subprocess
 import sys
@@ -30,6 +32,54 @@ PUBLIC_CALLABLES = [
     ac.disturbances.BandLimitedNoise.relative_to_nominal,
     ac.references.Ramp,
 ]
+
+
+def _public_callables() -> dict[str, object]:
+    """Every class and function in the ``__all__`` of every public module of the package, and
+    the public methods of those classes (found by walking the package, not listed by hand)."""
+    found: dict[str, object] = {}
+    names = ["armcontrol"] + [
+        m.name
+        for m in pkgutil.walk_packages(ac.__path__, "armcontrol.")
+        if not any(part.startswith("_") for part in m.name.split("."))
+    ]
+    for name in names:
+        module = importlib.import_module(name)
+        for attr in getattr(module, "__all__", []):
+            obj = getattr(module, attr)
+            if not (inspect.isclass(obj) or inspect.isfunction(obj)):
+                continue
+            found.setdefault(f"{obj.__module__}.{obj.__qualname__}", obj)
+            if inspect.isclass(obj):
+                for mname, member in vars(obj).items():
+                    f = getattr(member, "__func__", member)
+                    if not mname.startswith("_") and inspect.isfunction(f):
+                        found.setdefault(f"{obj.__module__}.{obj.__qualname__}.{mname}", f)
+    return found
+
+
+PUBLIC = _public_callables()
+
+
+def test_the_walk_finds_the_registered_controllers_and_the_main_entry_points() -> None:
+    names = set(PUBLIC)
+    for cls in CONTROLLERS.values():
+        assert f"{cls.__module__}.{cls.__qualname__}" in names
+    assert "armcontrol.simulation.simulator.simulate" in names
+    assert "armcontrol.simulation.batch.simulate_batch" in names
+
+
+@pytest.mark.parametrize("name", sorted(PUBLIC))
+def test_every_public_callable_has_a_docstring(name: str) -> None:
+    obj = PUBLIC[name]
+    doc = inspect.getdoc(obj) or ""
+    if not doc.strip() and inspect.isfunction(obj):
+        # an override documented by the method it overrides
+        owner = name.rsplit(".", 2)
+        cls = getattr(importlib.import_module(obj.__module__), owner[-2], None)
+        for base in getattr(cls, "__mro__", ())[1:]:
+            doc = inspect.getdoc(getattr(base, owner[-1], None)) or doc
+    assert doc.strip(), f"{name} has no docstring"
 
 
 def _documented(obj: object) -> str:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import copy
 import functools
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -25,17 +25,14 @@ from armcontrol.controllers import (
 )
 from armcontrol.disturbances import BandLimitedNoise, ConstantDisturbance
 from armcontrol.errors import InvalidParameterError
-from armcontrol.models import Manipulator, puma560, puma560_3dof, two_link_arm
+from armcontrol.models import ROBOTS, Manipulator
 from armcontrol.references import Quintic
 from armcontrol.simulation import Plant, SimulationResult, simulate
 
 TS = 1e-3  # control period T_s used throughout (the library's default)
 
-ROBOT_FACTORIES: dict[str, Callable[[], Manipulator]] = {
-    "two_link": two_link_arm,
-    "puma560_3dof": puma560_3dof,
-    "puma560": puma560,
-}
+#: The registry itself, so that a newly registered robot is tested too.
+ROBOT_FACTORIES: Mapping[str, Callable[[], Manipulator]] = ROBOTS
 
 
 @functools.cache
@@ -198,7 +195,7 @@ def test_default_gains_too_stiff_for_the_six_joint_puma_are_rejected(name: str) 
 def test_parameters_rebuild_the_same_controller(name: str, kwargs: dict[str, Any]) -> None:
     """parameters() is 'the constructor parameters' for a run's settings file: rebuilding from
     them gives the same law (same torque, bit for bit, over a few adapted samples)."""
-    model = robot("two_link")
+    model = robot("two-link")
     a = make_controller(name, model, **kwargs)
     b = make_controller(name, model, **json.loads(json.dumps(a.parameters())))
     assert b.parameters() == a.parameters()
@@ -288,7 +285,7 @@ BAD_PARAMETERS: list[Any] = [
 
 @pytest.mark.parametrize("name, param, value", BAD_PARAMETERS)
 def test_bad_parameter_is_rejected_by_name(name: str, param: str, value: Any) -> None:
-    model = robot("two_link")
+    model = robot("two-link")
     with pytest.raises(InvalidParameterError, match=param) as info:
         make_controller(name, model, **{param: value})
     assert isinstance(info.value, ValueError)
@@ -306,18 +303,18 @@ def test_bad_parameter_is_rejected_by_name(name: str, param: str, value: Any) ->
 )
 def test_bad_refinement_parameter_is_rejected_by_name(kwargs: dict[str, Any], param: str) -> None:
     with pytest.raises(InvalidParameterError, match=param):
-        FuzzyInverseDynamicControl(robot("two_link"), **kwargs)
+        FuzzyInverseDynamicControl(robot("two-link"), **kwargs)
 
 
 def test_aidlc_theta0_outside_the_projection_bound_is_rejected() -> None:
     with pytest.raises(InvalidParameterError, match="theta0"):
-        make_controller("aidlc", robot("two_link"), theta0=2.0, theta_bound=1.0)
+        make_controller("aidlc", robot("two-link"), theta0=2.0, theta_bound=1.0)
 
 
 @pytest.mark.parametrize("name", sorted(CONTROLLERS))
 def test_call_and_reset_validate_their_arguments(name: str) -> None:
-    model = robot("two_link")
-    ctrl = make_controller(name, model, **conformance_kwargs(name, "two_link", model))
+    model = robot("two-link")
+    ctrl = make_controller(name, model, **conformance_kwargs(name, "two-link", model))
     z = np.zeros(2)
     with pytest.raises(InvalidParameterError, match="sample_time"):
         ctrl(0.0, z, z, z, z, z)  # not reset yet
@@ -353,7 +350,7 @@ SMC_PHI = 0.2
 
 @functools.cache
 def smc_runs() -> dict[str, tuple[SlidingModeControl, SimulationResult, Manipulator]]:
-    nominal = robot("two_link")
+    nominal = robot("two-link")
     true = nominal.perturbed(mass_scale=1.1)
     ref = Quintic(np.zeros(2), np.array([1.0, -0.5]), duration=1.5)
     out = {}
@@ -439,7 +436,7 @@ def test_smc_sgn_chatters_more_than_sat() -> None:
 def test_smc_switching_term_and_torque_formula() -> None:
     """τ = M̂ q̈_r + Ĉ q̇_r + Ĝ + A S + K sat(S/Φ) (or K sgn S), from the model's own matrices
     (Pinocchio), for sat inside and outside the boundary layer and for sgn."""
-    model = robot("two_link")
+    model = robot("two-link")
     rng = np.random.default_rng(2)
     for switching, phi in (("sat", [0.1, 0.2]), ("sgn", [0.2, 0.2])):
         ctrl = SlidingModeControl(model, k=[4.0, 6.0], switching=switching, boundary_layer=phi)
@@ -472,11 +469,11 @@ RANGE = [[-1.0, 1.0], [-1.0, 1.0]]  # q_range (rad) and dq_range (rad/s) of the 
 @functools.cache
 def estimator(m: int, refine: bool) -> FuzzyNonlinearEstimator:
     return FuzzyNonlinearEstimator(
-        robot("two_link"), m, q_range=RANGE, dq_range=RANGE, refine=refine
+        robot("two-link"), m, q_range=RANGE, dq_range=RANGE, refine=refine
     )
 
 
-@pytest.mark.parametrize("robot_name, m", [("two_link", 2), ("two_link", 5), ("puma560_3dof", 2)])
+@pytest.mark.parametrize("robot_name, m", [("two-link", 2), ("two-link", 5), ("puma560-3dof", 2)])
 def test_fidlc_rule_count_is_m_to_the_2n(robot_name: str, m: int) -> None:
     model = robot(robot_name)
     ctrl = FuzzyInverseDynamicControl(model, sets_per_input=m)
@@ -486,7 +483,7 @@ def test_fidlc_rule_count_is_m_to_the_2n(robot_name: str, m: int) -> None:
 def test_fidlc_default_consequents_and_torque_formula() -> None:
     """Default rule base: θ^l = N̂(centre of rule l) (method.md C3); the law is
     τ = M̂(q)[q̈_d + K_v ė + K_p e] + N̂_F(q, q̇) with N̂_F = Σ_l ε_l θ^l (eq 44)."""
-    model = robot("two_link")
+    model = robot("two-link")
     est = estimator(3, False)
     centres = est.rule_base.rule_centers()
     theta = est.rule_base.theta.reshape(est.n_rules, -1)
@@ -533,7 +530,7 @@ def test_fidlc_tracks_like_idc_up_to_its_estimation_error() -> None:
     damped) the impulse response t·e^{−10t} is non-negative with integral 1/K_p, so from zero
     initial error |e_j(t)| <= sup|w_j| / K_p,j: FIDLC is IDC plus an error bounded by what its
     estimator gets wrong, and that bound falls as the rule base gets finer."""
-    model = robot("two_link")
+    model = robot("two-link")
     ref = Quintic(np.array([-0.5, 0.5]), np.array([0.5, -0.3]), duration=1.5)
     idc = simulate(Plant(model), InverseDynamicControl(model), ref, duration=2.0)
     e_idc = np.max(np.abs(idc.error), axis=0)
@@ -557,3 +554,28 @@ def test_fidlc_tracks_like_idc_up_to_its_estimation_error() -> None:
     # IDC (3.3e-5, 6.2e-5).
     assert np.all(rms[3] > rms[5]) and np.all(rms[5] > rms[7])
     assert np.all(rms[7] < 0.01 * np.abs(ref.goal - ref.start))  # < 1 % of the move
+
+
+@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+def test_facts_declare_every_logged_signal_and_the_fuzzy_parts(name: str) -> None:
+    model = robot("two-link")
+    ctrl = make_controller(name, model, **conformance_kwargs(name, "two-link", model))
+    facts = ctrl.facts()
+    assert set(facts.signal_units) == set(ctrl.signal_layout.names)
+    assert all(isinstance(u, str) and u for u in facts.signal_units.values())
+    if facts.n_rules is not None:
+        assert facts.n_rules == ctrl.n_rules > 0
+    if facts.estimator is not None:
+        # the declared estimator is the one the law evaluates, and its error can be reported
+        assert facts.estimator.n_rules <= ctrl.n_rules
+        err = facts.estimator.approximation_error(n_samples=50)
+        assert err["rms"] >= 0.0 and np.isfinite(err["relative_rms"])
+
+
+def test_aidlc_declares_its_fuzzy_base_only_when_it_uses_one() -> None:
+    model = robot("two-link")
+    assert make_controller("aidlc", model).facts().estimator is None
+    fuzzy = make_controller("aidlc", model, base="fuzzy", estimator_options={"sets_per_input": 3})
+    assert fuzzy.facts().estimator is fuzzy.base_estimator
+    cost = CONTROLLERS["aidlc"].estimated_step_seconds
+    assert cost({"base": "fuzzy"}) > cost({})

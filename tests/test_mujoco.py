@@ -39,14 +39,9 @@ from armcontrol.models import (
 from armcontrol.references import Quintic
 from armcontrol.simulation import Plant, PlantLike, SimulationResult, simulate
 from armcontrol.simulation.mujoco_plant import MujocoPlant
+from conftest import ROBOT_FACTORIES
 
 States = Callable[..., tuple[np.ndarray, np.ndarray]]
-ROBOTS: dict[str, Callable[[], Manipulator]] = {
-    "two_link": two_link_arm,
-    "puma560": puma560,
-    "puma560_3dof": puma560_3dof,
-    "puma560_rotor": lambda: puma560(rotor_inertia=True),
-}
 
 
 @pytest.fixture(scope="module")
@@ -54,9 +49,9 @@ def mujoco() -> ModuleType:
     return pytest.importorskip("mujoco")
 
 
-@pytest.fixture(scope="module", params=sorted(ROBOTS))
+@pytest.fixture(scope="module", params=sorted(ROBOT_FACTORIES))
 def robot(request: pytest.FixtureRequest) -> Manipulator:
-    return ROBOTS[request.param]()
+    return ROBOT_FACTORIES[request.param]()
 
 
 def _scenario(robot: Manipulator) -> Quintic:

@@ -17,7 +17,7 @@ from typing import Any
 from ..errors import InvalidParameterError
 from ..models import Manipulator
 from .aidlc import AdaptiveFuzzySlidingControl
-from .base import Controller
+from .base import Controller, ControllerFacts
 from .fidlc import FuzzyInverseDynamicControl, FuzzyNonlinearEstimator
 from .idc import InverseDynamicControl
 from .smc import SlidingModeControl
@@ -44,6 +44,7 @@ __all__ = [
     "CONTROLLERS",
     "AdaptiveFuzzySlidingControl",
     "Controller",
+    "ControllerFacts",
     "FuzzyInverseDynamicControl",
     "FuzzyNonlinearEstimator",
     "InverseDynamicControl",

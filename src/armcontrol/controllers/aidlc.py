@@ -10,6 +10,7 @@ Eq 44–64 and Fig. 5 of the paper, in the reading of method.md C4:
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -21,9 +22,9 @@ from ..fuzzy import evenly_spaced_gaussians
 from ..fuzzy.kernels import grid_scratch_size, pack_grid
 from ..models import Manipulator
 from . import laws
-from .base import Layout
+from .base import ControllerFacts, Layout
 from .compiled import CompiledController
-from .fidlc import FuzzyNonlinearEstimator
+from .fidlc import FuzzyInverseDynamicControl, FuzzyNonlinearEstimator
 from .sliding import check_sampled_stability
 
 Array = NDArray[np.float64]
@@ -108,6 +109,7 @@ class AdaptiveFuzzySlidingControl(CompiledController):
 
     name = "aidlc"
     kind = laws.AIDLC
+    step_seconds = 11e-6
 
     def __init__(
         self,
@@ -217,6 +219,21 @@ class AdaptiveFuzzySlidingControl(CompiledController):
         """Adjustable rules n·M (plus the fixed rules of a fuzzy N̂_base, if any)."""
         extra = 0 if self.base_estimator is None else self.base_estimator.n_rules
         return self.n_joints * self.n_sets + extra
+
+    def facts(self) -> ControllerFacts:
+        units = {"sliding_surface": "rad/s", "theta": "N·m", "compensation": "N·m"}
+        # V = ½ Sᵀ M̂ S + Σ θ̃²/(2γ): kg·m²·(rad/s)², i.e. J
+        return ControllerFacts(
+            n_rules=self.n_rules,
+            estimator=self.base_estimator,
+            signal_units={**units, "lyapunov": "J"},
+        )
+
+    @classmethod
+    def estimated_step_seconds(cls, params: Mapping[str, Any]) -> float:
+        # a fuzzy N̂_base adds one rule-base evaluation per sample
+        fuzzy = params.get("base", "model") == "fuzzy"
+        return cls.step_seconds + (FuzzyInverseDynamicControl.step_seconds if fuzzy else 0.0)
 
     def parameters(self) -> dict[str, Any]:
         return {

@@ -22,11 +22,12 @@ The object API around the same law keeps one state for a user's own loop::
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -100,6 +101,34 @@ class Layout:
 EMPTY = Layout(())
 
 
+class NonlinearEstimate(Protocol):
+    """A fitted approximation of the nominal N̂(q, q̇) that a law uses (e.g. a fuzzy one)."""
+
+    @property
+    def n_rules(self) -> int: ...
+
+    def approximation_error(self, n_samples: int = ..., seed: int = ...) -> dict[str, float]: ...
+
+
+@dataclass(frozen=True)
+class ControllerFacts:
+    """What a report may show about a controller, declared by the controller itself.
+
+    Attributes
+    ----------
+    n_rules : int or None
+        Fuzzy rules the law evaluates at each sample (None: not a fuzzy law).
+    estimator : NonlinearEstimate or None
+        The fitted approximation of N̂ the law uses, if any (its error can be reported).
+    signal_units : mapping of str to str
+        Unit of each signal the law logs (name of :attr:`signal_layout` → unit).
+    """
+
+    n_rules: int | None = None
+    estimator: NonlinearEstimate | None = None
+    signal_units: Mapping[str, str] = dataclasses.field(default_factory=dict)
+
+
 class Controller(ABC):
     """Base class of all controllers.
 
@@ -116,6 +145,9 @@ class Controller(ABC):
 
     #: Registry name (e.g. "idc").
     name: ClassVar[str] = "controller"
+    #: Rough cost of one sample of the closed loop with this law (law + RK4 step on a 3-joint
+    #: arm), s; only orders the tasks of an experiment.
+    step_seconds: ClassVar[float] = 10e-6
 
     def __init__(self, model: Manipulator) -> None:
         if not isinstance(model, Manipulator):
@@ -130,6 +162,15 @@ class Controller(ABC):
     def n_joints(self) -> int:
         """Number of joints n."""
         return self.model.n_joints
+
+    def facts(self) -> ControllerFacts:
+        """What a report may show about this controller (none by default)."""
+        return ControllerFacts()
+
+    @classmethod
+    def estimated_step_seconds(cls, params: Mapping[str, Any]) -> float:
+        """Rough cost of one closed-loop sample with these constructor ``params``, s."""
+        return cls.step_seconds
 
     # -- the explicit-state law ------------------------------------------------------------
     @property

@@ -13,7 +13,7 @@ from ..fuzzy import GridRuleBase
 from ..fuzzy.kernels import grid_scratch_size, grid_seconds_per_call, pack_grid
 from ..models import Manipulator
 from ..models.kernels import ChainDynamics
-from .base import Layout
+from .base import ControllerFacts, Layout
 from .compiled import CompiledController
 from .laws import FIDLC
 
@@ -205,6 +205,7 @@ class FuzzyInverseDynamicControl(CompiledController):
 
     name = "fidlc"
     kind = FIDLC
+    step_seconds = 12e-6
 
     def __init__(
         self,
@@ -252,6 +253,13 @@ class FuzzyInverseDynamicControl(CompiledController):
     def n_rules(self) -> int:
         """Rule count of the fuzzy estimator."""
         return self.estimator.n_rules
+
+    def facts(self) -> ControllerFacts:
+        return ControllerFacts(
+            n_rules=self.n_rules,
+            estimator=self.estimator,
+            signal_units={"nonlinear_estimate": "N·m"},
+        )
 
     def parameters(self) -> dict[str, Any]:
         return {

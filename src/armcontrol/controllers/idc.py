@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_gain
 from ..models import Manipulator
-from .base import Layout
+from .base import ControllerFacts, Layout
 from .compiled import CompiledController
 from .laws import IDC
 
@@ -40,6 +40,7 @@ class InverseDynamicControl(CompiledController):
 
     name = "idc"
     kind = IDC
+    step_seconds = 8e-6
 
     def __init__(
         self,
@@ -56,6 +57,9 @@ class InverseDynamicControl(CompiledController):
         self._p = np.concatenate([self.kp, self.kv, self.ki, [float(np.any(self.ki > 0))]])
         self._state_layout = Layout((("error_integral", (n,)),))
         self._signal_layout = Layout((("error", (n,)),))
+
+    def facts(self) -> ControllerFacts:
+        return ControllerFacts(signal_units={"error": "rad"})
 
     def parameters(self) -> dict[str, Any]:
         return {"kp": self.kp.tolist(), "kv": self.kv.tolist(), "ki": self.ki.tolist()}

@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_gain, one_of
 from ..models import Manipulator
-from .base import Layout
+from .base import ControllerFacts, Layout
 from .compiled import CompiledController
 from .laws import SMC
 from .sliding import check_sampled_stability
@@ -51,6 +51,7 @@ class SlidingModeControl(CompiledController):
 
     name = "smc"
     kind = SMC
+    step_seconds = 9e-6
 
     def __init__(
         self,
@@ -72,6 +73,9 @@ class SlidingModeControl(CompiledController):
             [self.lam, self.a, self.k, self.boundary_layer, [float(self.switching == "sgn")]]
         )
         self._signal_layout = Layout((("sliding_surface", (n,)),))
+
+    def facts(self) -> ControllerFacts:
+        return ControllerFacts(signal_units={"sliding_surface": "rad/s"})
 
     def parameters(self) -> dict[str, Any]:
         return {

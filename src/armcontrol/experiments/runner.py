@@ -60,8 +60,7 @@ __all__ = [
     "run_experiment",
 ]
 
-#: Rough cost of one control sample (controller + RK4 step), s; only orders the queue.
-_STEP_COST = {"idc": 45e-6, "smc": 60e-6, "aidlc": 115e-6, "fidlc": 140e-6}
+#: Rough cost of drawing one figure, s; only orders the queue.
 _FIGURE_COST = 0.7
 
 
@@ -187,13 +186,11 @@ def _run(task: RunTask) -> RunOutput:
     if task.noise_std is not None:
         disturbance = BandLimitedNoise(np.array(task.noise_std), task.correlation_time)
     info: dict[str, Any] = {}
-    if hasattr(controller, "n_rules"):
-        info["n_rules"] = int(controller.n_rules)
-    estimator = getattr(controller, "estimator", None) or getattr(
-        controller, "base_estimator", None
-    )
-    if estimator is not None and task.keep != "none":
-        approx = estimator.approximation_error(n_samples=500)
+    facts = controller.facts()
+    if facts.n_rules is not None:
+        info["n_rules"] = facts.n_rules
+    if facts.estimator is not None and task.keep != "none":
+        approx = facts.estimator.approximation_error(n_samples=500)
         info["estimator_error"] = {k: v for k, v in approx.items() if k != "seconds_per_call"}
     log = task.keep != "none"
     try:
@@ -273,6 +270,7 @@ class Design:
     coupling: Array
 
     def as_dict(self) -> dict[str, list[float]]:
+        """Every field as a list of floats (for JSON)."""
         return {f.name: [float(x) for x in getattr(self, f.name)] for f in fields(self)}
 
 
@@ -485,12 +483,7 @@ class _Planner:
 
     def cost(self, ctrl: str, duration: float, overrides: Mapping[str, Any] | None = None) -> float:
         spec = self.defn.controllers[ctrl]
-        c = _STEP_COST[spec.type]
-        if (
-            spec.type == "aidlc"
-            and (overrides or {}).get("base", spec.params.get("base")) == "fuzzy"
-        ):
-            c += _STEP_COST["fidlc"]
+        c = CONTROLLERS[spec.type].estimated_step_seconds({**spec.params, **(overrides or {})})
         return duration * self.scale / self.defn.sample_time * c
 
     def figure(

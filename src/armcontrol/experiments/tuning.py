@@ -173,6 +173,7 @@ class EquivalentPID:
     ki: Array
 
     def as_dict(self) -> dict[str, list[float]]:
+        """Every field as a list of floats (for JSON)."""
         return {f.name: [float(x) for x in getattr(self, f.name)] for f in fields(self)}
 
     def growing_gain(self, integral_s2: Array) -> Array:

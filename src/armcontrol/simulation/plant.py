@@ -33,7 +33,9 @@ class PlantLike(Protocol):
     @property
     def n_joints(self) -> int: ...
 
-    def make_integrator(self) -> StepIntegrator: ...
+    def make_integrator(self) -> StepIntegrator:
+        """A new integrator of this plant (its own scratch data; one per run)."""
+        ...
 
 
 @dataclass(frozen=True)
