@@ -9,14 +9,13 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from ._types import Array
 from .errors import InvalidParameterError
 
 
-def as_vector(
-    name: str, value: ArrayLike, n: int | None = None, *, finite: bool = True
-) -> NDArray[np.float64]:
+def as_vector(name: str, value: ArrayLike, n: int | None = None, *, finite: bool = True) -> Array:
     """Return ``value`` as a float array of shape ``(n,)``; a scalar is broadcast to ``(n,)``."""
     try:
         arr = np.array(value, dtype=float)
@@ -32,9 +31,7 @@ def as_vector(
     return arr
 
 
-def as_gain(
-    name: str, value: ArrayLike, n: int, *, allow_zero: bool = False
-) -> NDArray[np.float64]:
+def as_gain(name: str, value: ArrayLike, n: int, *, allow_zero: bool = False) -> Array:
     """Return a per-joint gain vector of shape ``(n,)``; must be finite and > 0 (or >= 0)."""
     arr = as_vector(name, value, n)
     bad = arr < 0 if allow_zero else arr <= 0

@@ -9,14 +9,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from ._types import Array
 from ._validation import as_positive, as_vector
 from .errors import InvalidParameterError
 from .models import Manipulator
 from .references import Reference
-
-Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

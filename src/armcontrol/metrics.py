@@ -36,11 +36,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._types import Array
 from ._validation import as_scalar, as_vector
 from .errors import InvalidParameterError
 from .simulation.result import SimulationResult
-
-Array = NDArray[np.float64]
 
 __all__ = [
     "JOINT_METRICS",

@@ -11,12 +11,11 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from ._types import Array
 from ._validation import as_positive, as_vector
 from .errors import InvalidParameterError
-
-Array = NDArray[np.float64]
 
 
 class Reference(ABC):

@@ -14,8 +14,9 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from .._types import Array
 from .._validation import as_fraction, as_gain, as_int, as_positive, one_of
 from ..errors import InvalidParameterError
 from ..fuzzy import evenly_spaced_gaussians
@@ -26,8 +27,6 @@ from .base import ControllerFacts, Layout
 from .compiled import CompiledController
 from .fidlc import FuzzyInverseDynamicControl, FuzzyNonlinearEstimator
 from .sliding import check_sampled_stability
-
-Array = NDArray[np.float64]
 
 #: Choices of the inverse-dynamic-like part N̂_base.
 BASES = ("fuzzy", "model", "gravity", "none")

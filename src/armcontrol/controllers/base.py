@@ -30,13 +30,12 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from .._types import Array
 from .._validation import as_positive, as_vector
 from ..errors import InvalidParameterError
 from ..models import Manipulator
-
-Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -20,16 +20,15 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from .._types import Array
 from .._validation import as_vector
 from ..errors import InvalidParameterError
 from ..models import Manipulator
 from ..models.kernels import WORK_COLS, pack_inertials, pack_kinematics
 from .base import Controller, Layout
 from .laws import control_batch, control_one
-
-Array = NDArray[np.float64]
 
 
 class CompiledController(Controller):

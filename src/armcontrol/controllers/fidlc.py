@@ -5,8 +5,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from .._types import Array
 from .._validation import as_fraction, as_gain, as_int, as_positive
 from ..errors import InvalidParameterError
 from ..fuzzy import GridRuleBase
@@ -16,8 +17,6 @@ from ..models.kernels import ChainDynamics
 from .base import ControllerFacts, Layout
 from .compiled import CompiledController
 from .laws import FIDLC
-
-Array = NDArray[np.float64]
 
 
 def _ranges(name: str, value: ArrayLike | None, default: Array, n: int) -> Array:

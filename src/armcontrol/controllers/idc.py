@@ -5,15 +5,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from .._validation import as_gain
 from ..models import Manipulator
 from .base import ControllerFacts, Layout
 from .compiled import CompiledController
 from .laws import IDC
-
-Array = NDArray[np.float64]
 
 
 class InverseDynamicControl(CompiledController):

@@ -7,12 +7,10 @@ inside the compiled laws (:mod:`armcontrol.controllers.laws`).
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from .._types import Array
 from ..errors import InvalidParameterError
 from ..models import Manipulator
-
-Array = NDArray[np.float64]
 
 
 def check_sampled_stability(model: Manipulator, gain: Array, sample_time: float, what: str) -> None:

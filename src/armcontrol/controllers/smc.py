@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from .._validation import as_gain, one_of
 from ..models import Manipulator
@@ -13,8 +13,6 @@ from .base import ControllerFacts, Layout
 from .compiled import CompiledController
 from .laws import SMC
 from .sliding import check_sampled_stability
-
-Array = NDArray[np.float64]
 
 
 class SlidingModeControl(CompiledController):

@@ -22,8 +22,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from .._types import Array
 from ..controllers import CONTROLLERS
 from ..errors import InvalidParameterError, SimulationError
 from ..models import Manipulator, load_robot
@@ -47,8 +47,6 @@ from .tuning import (
     select_best,
     within_budget,
 )
-
-Array = NDArray[np.float64]
 
 __all__ = [
     "Design",

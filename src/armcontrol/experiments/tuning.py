@@ -37,13 +37,11 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from .._types import Array
 from ..fuzzy import evenly_spaced_gaussians, normalized_gaussian_basis
 from ..models import Manipulator
 from .definition import ControllerSpec, ReferenceSpec, SearchDimension
-
-Array = NDArray[np.float64]
 
 __all__ = [
     "EquivalentPID",

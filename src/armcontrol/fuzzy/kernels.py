@@ -15,12 +15,10 @@ import time
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
 
+from .._types import Array
 from .membership import _D_MAX
 from .rulebase import GridRuleBase
-
-Array = NDArray[np.float64]
 
 
 def pack_grid(rule_base: GridRuleBase) -> Array:

@@ -26,8 +26,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from .._types import Array
 from .._validation import as_int, as_positive, as_scalar
 from ..errors import InvalidParameterError
 
@@ -43,15 +44,13 @@ __all__ = [
     "triangular",
 ]
 
-FloatArray = NDArray[np.float64]
-
 
 # --------------------------------------------------------------------------------------------
 # validation helpers (arrays of any shape)
 # --------------------------------------------------------------------------------------------
 
 
-def _as_float_array(name: str, value: ArrayLike) -> FloatArray:
+def _as_float_array(name: str, value: ArrayLike) -> Array:
     """Return ``value`` as a finite float array of any shape."""
     try:
         arr = np.asarray(value, dtype=float)
@@ -62,7 +61,7 @@ def _as_float_array(name: str, value: ArrayLike) -> FloatArray:
     return arr
 
 
-def _as_widths(name: str, value: ArrayLike) -> FloatArray:
+def _as_widths(name: str, value: ArrayLike) -> Array:
     """Return ``value`` as a finite, strictly positive float array."""
     arr = _as_float_array(name, value)
     if np.any(arr <= 0):
@@ -70,7 +69,7 @@ def _as_widths(name: str, value: ArrayLike) -> FloatArray:
     return arr
 
 
-def _check_ordered(names: tuple[str, ...], arrays: tuple[FloatArray, ...]) -> None:
+def _check_ordered(names: tuple[str, ...], arrays: tuple[Array, ...]) -> None:
     """Check ``arrays[0] <= arrays[1] <= ...`` elementwise (after broadcasting)."""
     try:
         np.broadcast_shapes(*(a.shape for a in arrays))
@@ -87,7 +86,7 @@ def _check_ordered(names: tuple[str, ...], arrays: tuple[FloatArray, ...]) -> No
             )
 
 
-def _as_input(x: ArrayLike) -> FloatArray:
+def _as_input(x: ArrayLike) -> Array:
     """Return the evaluation point(s) ``x`` as a float array; NaN is rejected."""
     try:
         arr = np.asarray(x, dtype=float)
@@ -141,7 +140,7 @@ def _log_of_membership(mu: Any) -> Any:
 # --------------------------------------------------------------------------------------------
 
 
-def gaussian(x: ArrayLike, centers: ArrayLike, widths: ArrayLike) -> FloatArray:
+def gaussian(x: ArrayLike, centers: ArrayLike, widths: ArrayLike) -> Array:
     """Gaussian membership of eq 40, broadcast over ``x``, ``centers`` and ``widths``.
 
     ``mu(x) = exp(-((x - alpha) / delta)^2)`` with ``alpha = centers`` and ``delta = widths``
@@ -171,7 +170,7 @@ def gaussian(x: ArrayLike, centers: ArrayLike, widths: ArrayLike) -> FloatArray:
     return np.exp(log_gaussian(x, centers, widths))
 
 
-def log_gaussian(x: ArrayLike, centers: ArrayLike, widths: ArrayLike) -> FloatArray:
+def log_gaussian(x: ArrayLike, centers: ArrayLike, widths: ArrayLike) -> Array:
     """Natural logarithm of :func:`gaussian`, ``-((x - centers) / widths)^2`` (eq 40).
 
     Finite for every finite ``x`` even where :func:`gaussian` underflows to 0, which is what the
@@ -193,7 +192,7 @@ def log_gaussian(x: ArrayLike, centers: ArrayLike, widths: ArrayLike) -> FloatAr
     return np.asarray(_log_gaussian_unchecked(xa, c, w), dtype=float)
 
 
-def triangular(x: ArrayLike, a: ArrayLike, b: ArrayLike, c: ArrayLike) -> FloatArray:
+def triangular(x: ArrayLike, a: ArrayLike, b: ArrayLike, c: ArrayLike) -> Array:
     """Triangular membership, broadcast over ``x`` and the parameters.
 
     ``mu = max(0, min((x - a) / (b - a), (c - x) / (c - b)))``: 0 outside ``(a, c)``, 1 at
@@ -224,7 +223,7 @@ def triangular(x: ArrayLike, a: ArrayLike, b: ArrayLike, c: ArrayLike) -> FloatA
     return np.asarray(_trapezoidal_unchecked(xa, pa, pb, pb, pc), dtype=float)
 
 
-def trapezoidal(x: ArrayLike, a: ArrayLike, b: ArrayLike, c: ArrayLike, d: ArrayLike) -> FloatArray:
+def trapezoidal(x: ArrayLike, a: ArrayLike, b: ArrayLike, c: ArrayLike, d: ArrayLike) -> Array:
     """Trapezoidal membership, broadcast over ``x`` and the parameters.
 
     ``mu = max(0, min((x - a) / (b - a), 1, (d - x) / (d - c)))``: 0 outside ``(a, d)``, 1 on
@@ -255,7 +254,7 @@ def trapezoidal(x: ArrayLike, a: ArrayLike, b: ArrayLike, c: ArrayLike, d: Array
     return np.asarray(_trapezoidal_unchecked(xa, *params), dtype=float)
 
 
-def _check_broadcast(x: FloatArray, *params: FloatArray) -> None:
+def _check_broadcast(x: Array, *params: Array) -> None:
     try:
         np.broadcast_shapes(x.shape, *(p.shape for p in params))
     except ValueError as exc:
@@ -289,11 +288,11 @@ class GaussianMF:
         object.__setattr__(self, "center", as_scalar("center", self.center))
         object.__setattr__(self, "width", as_positive("width", self.width))
 
-    def __call__(self, x: ArrayLike) -> FloatArray:
+    def __call__(self, x: ArrayLike) -> Array:
         """Membership of ``x`` (any shape; returns the same shape)."""
         return np.exp(self.log_membership(x))
 
-    def log_membership(self, x: ArrayLike) -> FloatArray:
+    def log_membership(self, x: ArrayLike) -> Array:
         """``log mu(x) = -((x - center) / width)^2``, finite for every finite ``x``."""
         return np.asarray(
             _log_gaussian_unchecked(_as_input(x), self.center, self.width), dtype=float
@@ -317,11 +316,11 @@ class TriangularMF:
         """Corners ``(a, b, b, c)`` of the equivalent trapezoid."""
         return (self.a, self.b, self.b, self.c)
 
-    def __call__(self, x: ArrayLike) -> FloatArray:
+    def __call__(self, x: ArrayLike) -> Array:
         """Membership of ``x`` (any shape; returns the same shape)."""
         return np.asarray(_trapezoidal_unchecked(_as_input(x), *self.as_trapezoid()), dtype=float)
 
-    def log_membership(self, x: ArrayLike) -> FloatArray:
+    def log_membership(self, x: ArrayLike) -> Array:
         """``log mu(x)``; ``-inf`` outside ``(a, c)``."""
         return np.asarray(_log_of_membership(self(x)), dtype=float)
 
@@ -344,11 +343,11 @@ class TrapezoidalMF:
         """Corners ``(a, b, c, d)``."""
         return (self.a, self.b, self.c, self.d)
 
-    def __call__(self, x: ArrayLike) -> FloatArray:
+    def __call__(self, x: ArrayLike) -> Array:
         """Membership of ``x`` (any shape; returns the same shape)."""
         return np.asarray(_trapezoidal_unchecked(_as_input(x), *self.as_trapezoid()), dtype=float)
 
-    def log_membership(self, x: ArrayLike) -> FloatArray:
+    def log_membership(self, x: ArrayLike) -> Array:
         """``log mu(x)``; ``-inf`` outside ``(a, d)``."""
         return np.asarray(_log_of_membership(self(x)), dtype=float)
 
@@ -364,7 +363,7 @@ MembershipFunction = GaussianMF | TriangularMF | TrapezoidalMF
 
 def evenly_spaced_gaussians(
     low: float, high: float, m: int, overlap: float = 0.5
-) -> tuple[FloatArray, FloatArray]:
+) -> tuple[Array, Array]:
     """Centres and widths of ``m`` Gaussian sets (eq 40) spread evenly over ``[low, high]``.
 
     Width rule: with spacing ``h = (high - low) / (m - 1)`` between neighbouring centres, all

@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._types import Array
 from .._validation import as_vector, one_of
 from ..errors import InvalidParameterError
 from .membership import (
@@ -70,8 +71,6 @@ from .membership import (
 
 __all__ = ["GridRuleBase", "RuleBase", "normalized_gaussian_basis"]
 
-FloatArray = NDArray[np.float64]
-
 
 # --------------------------------------------------------------------------------------------
 # eq 54: per-joint normalised Gaussian basis
@@ -80,7 +79,7 @@ FloatArray = NDArray[np.float64]
 
 def normalized_gaussian_basis(
     x: ArrayLike, centers: ArrayLike, widths: ArrayLike, *, validate: bool = True
-) -> FloatArray:
+) -> Array:
     """Normalised Gaussian fuzzy basis of eq 54, one small SISO fuzzy system per row.
 
     ``zeta_j^i(S_j) = mu_i(S_j) / sum_k mu_k(S_j)`` with ``mu`` the Gaussian of eq 40,
@@ -139,7 +138,7 @@ def normalized_gaussian_basis(
     return _basis_unchecked(x, centers, widths)
 
 
-def _basis_unchecked(x: ArrayLike, centers: ArrayLike, widths: ArrayLike) -> FloatArray:
+def _basis_unchecked(x: ArrayLike, centers: ArrayLike, widths: ArrayLike) -> Array:
     xa = np.asarray(x, dtype=float)
     z = (xa[..., None] - np.asarray(centers, dtype=float)) / np.asarray(widths, dtype=float)
     d = z * z
@@ -155,7 +154,7 @@ def _basis_unchecked(x: ArrayLike, centers: ArrayLike, widths: ArrayLike) -> Flo
 # --------------------------------------------------------------------------------------------
 
 
-def _as_points(x: ArrayLike, p: int) -> tuple[FloatArray, tuple[int, ...]]:
+def _as_points(x: ArrayLike, p: int) -> tuple[Array, tuple[int, ...]]:
     """Return ``x`` as ``(B, p)`` plus its leading (batch) shape."""
     try:
         arr = np.asarray(x, dtype=float)
@@ -174,8 +173,8 @@ def _as_points(x: ArrayLike, p: int) -> tuple[FloatArray, tuple[int, ...]]:
 
 
 def _split_output_shape(
-    arr: FloatArray, grid_shape: tuple[int, ...], n_rules: int, name: str = "consequents"
-) -> tuple[FloatArray, tuple[int, ...]]:
+    arr: Array, grid_shape: tuple[int, ...], n_rules: int, name: str = "consequents"
+) -> tuple[Array, tuple[int, ...]]:
     """Interpret consequents given grid-shaped or flattened; return ``(flat, output_shape)``.
 
     Accepted shapes: ``grid_shape``, ``grid_shape + (n_out,)``, ``(R,)``, ``(R, n_out)``.
@@ -200,13 +199,13 @@ def _split_output_shape(
     return arr.reshape((n_rules, *out)), out
 
 
-def _readonly(arr: FloatArray) -> FloatArray:
+def _readonly(arr: Array) -> Array:
     arr = np.array(arr, dtype=float, copy=True)
     arr.flags.writeable = False
     return arr
 
 
-def _finish(values: FloatArray, lead: tuple[int, ...], tail: tuple[int, ...]) -> Any:
+def _finish(values: Array, lead: tuple[int, ...], tail: tuple[int, ...]) -> Any:
     """Reshape a ``(B, *tail)`` result to ``lead + tail``; a 0-d result becomes a scalar."""
     res = values.reshape(lead + tail)
     return res[()] if res.ndim == 0 else res
@@ -281,8 +280,8 @@ class GridRuleBase:
             raise InvalidParameterError(
                 f"widths must have one entry per input ({p}, as centers), got {n_w}"
             )
-        cs: list[FloatArray] = []
-        ws: list[FloatArray] = []
+        cs: list[Array] = []
+        ws: list[Array] = []
         for i in range(p):
             c = _as_float_array(f"centers[{i}]", centers[i])
             if c.ndim != 1 or c.size == 0:
@@ -400,33 +399,33 @@ class GridRuleBase:
         return self._output_shape
 
     @property
-    def centers(self) -> tuple[FloatArray, ...]:
+    def centers(self) -> tuple[Array, ...]:
         """Per-input centres (read-only arrays)."""
         return self._centers
 
     @property
-    def widths(self) -> tuple[FloatArray, ...]:
+    def widths(self) -> tuple[Array, ...]:
         """Per-input widths (read-only arrays)."""
         return self._widths
 
     @property
-    def consequents(self) -> FloatArray:
+    def consequents(self) -> Array:
         """Consequents, shape ``grid_shape + output_shape`` (read-only)."""
         return self._consequents
 
     @property
-    def theta(self) -> FloatArray:
+    def theta(self) -> Array:
         """Consequents flattened in C order, shape ``(R,) + output_shape``; ``f = theta^T zeta``."""
         return self._consequents.reshape((self._n_rules, *self._output_shape))
 
-    def rule_centers(self) -> FloatArray:
+    def rule_centers(self) -> Array:
         """Centres of all rules, shape ``(R, p)``, in the rule order of :meth:`firing_strengths`."""
         mesh = np.meshgrid(*self._centers, indexing="ij")
         return np.stack(mesh, axis=-1).reshape(self._n_rules, self.n_inputs)
 
     # ---- evaluation -----------------------------------------------------------------------
 
-    def _phis(self, x2: FloatArray) -> list[FloatArray]:
+    def _phis(self, x2: Array) -> list[Array]:
         """Per-input normalised memberships ``phi_i`` (eq 54 per input), each ``(B, m_i)``.
 
         All inputs at once on the concatenated sets (``reduceat`` per input segment), i.e. a
@@ -468,7 +467,7 @@ class GridRuleBase:
             t = np.matmul(phi[:, None, :], t.reshape(b, phi.shape[1], -1))[:, 0]
         return _finish(t, lead, self._output_shape)
 
-    def firing_strengths(self, x: ArrayLike) -> FloatArray:
+    def firing_strengths(self, x: ArrayLike) -> Array:
         """Normalised firing strengths ``zeta(x)`` (eq 45), flattened in C order of the grid.
 
         Parameters
@@ -518,9 +517,9 @@ class _InputTable:
         self.n_trap = len(traps)
         self.all_dont_care = len(order) == 0
 
-    def log_table(self, xi: FloatArray) -> FloatArray:
+    def log_table(self, xi: Array) -> Array:
         """``(B, n_columns)`` log-memberships at ``xi`` of shape ``(B,)``."""
-        cols: list[FloatArray] = []
+        cols: list[Array] = []
         xc = xi[:, None]
         if self.n_gauss:
             cols.append(_log_gaussian_unchecked(xc, self.gc, self.gw))
@@ -646,7 +645,7 @@ class RuleBase:
         return self._antecedents
 
     @property
-    def consequents(self) -> FloatArray:
+    def consequents(self) -> Array:
         """Consequents, shape ``(R,) + output_shape`` (read-only)."""
         return self._theta
 
@@ -674,7 +673,7 @@ class RuleBase:
 
     # ---- evaluation -----------------------------------------------------------------------
 
-    def _zeta(self, x2: FloatArray) -> FloatArray:
+    def _zeta(self, x2: Array) -> Array:
         log_w = np.zeros((x2.shape[0], self._n_rules))
         for i, table in enumerate(self._tables):
             if table.all_dont_care:
@@ -696,7 +695,7 @@ class RuleBase:
         s[dead] = 1.0
         return np.asarray(w / s)
 
-    def firing_strengths(self, x: ArrayLike) -> FloatArray:
+    def firing_strengths(self, x: ArrayLike) -> Array:
         """Normalised firing strengths ``zeta(x)`` (eq 45) in rule order.
 
         Parameters

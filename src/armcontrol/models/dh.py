@@ -7,13 +7,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from .._types import Array
 from .._validation import as_vector
 from ..errors import ModelError
 from .manipulator import Manipulator
-
-Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

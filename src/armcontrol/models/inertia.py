@@ -16,14 +16,12 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
 
+from .._types import Array
 from .._validation import as_positive
 from ..errors import ModelError
 from .manipulator import Manipulator
 from .urdf import check_serial, joint_axis
-
-Array = NDArray[np.float64]
 
 __all__ = ["MJ_MINVAL", "check_physical_inertials", "make_inertials_physical"]
 

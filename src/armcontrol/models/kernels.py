@@ -64,13 +64,12 @@ from typing import Any
 import numba
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from .._borrowed import borrow
+from .._types import Array
 from ..errors import InvalidParameterError, ModelError
 from .urdf import check_serial, joint_axis
-
-Array = NDArray[np.float64]
 
 __all__ = [
     "INERT_COLS",

@@ -11,12 +11,11 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from .._types import Array
 from .._validation import as_positive, as_vector
 from ..errors import InvalidParameterError, ModelError
-
-Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -17,15 +17,13 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
 
+from .._types import Array
 from .._validation import as_positive, one_of
 from ..errors import InvalidParameterError, ModelError
 from .inertia import check_physical_inertials, make_inertials_physical
 from .manipulator import JointFriction, Manipulator
 from .urdf import check_serial, joint_axis
-
-Array = NDArray[np.float64]
 
 __all__ = ["MUJOCO_INTEGRATORS", "friction_to_mujoco", "to_mjcf"]
 

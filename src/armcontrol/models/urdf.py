@@ -28,13 +28,12 @@ from importlib import resources
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from .._types import Array
 from .._validation import as_vector
 from ..errors import InvalidParameterError, ModelError
 from .manipulator import Manipulator
-
-Array = NDArray[np.float64]
 
 __all__ = ["SHIPPED_URDF", "from_urdf", "joint_axis", "shipped_urdf", "to_urdf"]
 

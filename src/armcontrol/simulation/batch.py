@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._types import Array
 from .._validation import as_int, as_positive, as_vector
 from ..controllers.compiled import CompiledController, batch_parameters
 from ..disturbances import BandLimitedNoise, ConstantDisturbance, Disturbance, SensorNoise
@@ -24,8 +25,6 @@ from ..models.kernels import ChainDynamics
 from ..references import Reference
 from . import engine
 from .plant import Plant
-
-Array = NDArray[np.float64]
 
 #: Logging modes of :func:`simulate_batch`.
 LOG_MODES = ("full", "decimated", "metrics")

@@ -14,13 +14,11 @@ from collections.abc import Callable
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
 
 from .._borrowed import borrow
+from .._types import Array
 from ..models import JointFriction, Manipulator
 from ..models.kernels import WORK_COLS, aba, pack_inertials, pack_kinematics
-
-Array = NDArray[np.float64]
 
 
 def rk4_step(f: Callable[[Array], Array], x: Array, h: float) -> Array:

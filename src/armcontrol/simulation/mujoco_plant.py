@@ -19,15 +19,11 @@ import copy
 import pathlib
 from typing import Any
 
-import numpy as np
-from numpy.typing import NDArray
-
+from .._types import Array
 from .._validation import one_of
 from ..errors import DependencyNotInstalled, InvalidParameterError, ModelError
 from ..models import JointFriction, Manipulator
 from ..models.mjcf import MUJOCO_INTEGRATORS, friction_to_mujoco, to_mjcf
-
-Array = NDArray[np.float64]
 
 __all__ = ["MujocoIntegrator", "MujocoPlant"]
 

@@ -5,13 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
-import numpy as np
-from numpy.typing import NDArray
-
+from .._types import Array
 from ..errors import InvalidParameterError
 from ..models import JointFriction, Manipulator
-
-Array = NDArray[np.float64]
 
 
 @runtime_checkable

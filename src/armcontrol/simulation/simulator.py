@@ -23,8 +23,9 @@ import time
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from .._types import Array
 from ..controllers.base import Controller
 from ..controllers.compiled import CompiledController
 from ..disturbances import Disturbance, SensorNoise
@@ -34,8 +35,6 @@ from . import engine
 from .batch import assemble, check_run, prepare, run_prepared
 from .plant import Plant, PlantLike
 from .result import SimulationResult
-
-Array = NDArray[np.float64]
 
 
 def simulate(
