@@ -24,8 +24,9 @@ from .definition import (
     parse_experiment,
     validate_experiment,
 )
+from .records import Reproduction
 from .report import PAPER, evaluate_claims, evaluate_findings
-from .runner import Reproduction, run_experiment
+from .runner import run_experiment
 from .tasks import start_workers
 from .tuning import equivalent_pid, match_sliding_gains
 

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from .runner import FigureTask, Reproduction
+    from .records import FigureTask, Reproduction
 
 __all__ = ["PAPER", "evaluate_claims", "evaluate_findings", "render_figure", "write_report"]
 
