@@ -1,8 +1,12 @@
-"""Experiments: the paper's Section 4 as data, run in parallel, reported.
+"""Experiments: studies as data, run in parallel on worker processes, reported.
 
-An experiment is one readable file (TOML; YAML if PyYAML is installed) holding every number of a
-reproduction; the shipped one, ``paper.toml``, is Section 4 of Piltan et al. (2011) on the
-3-joint PUMA 560. ``armcontrol reproduce [file]`` runs it::
+The generic layer is the experiment file and its schema (:mod:`.definition`), the task graph
+and its workers (:mod:`.tasks`), one run in a worker (:mod:`.runs`), figures
+(:mod:`.figures`), the plain records they pass around (:mod:`.records`) and the tuning
+procedure (:mod:`.tuning`). A study is a folder on top of it: :mod:`.piltan2011` is Section 4
+of Piltan et al. (2011) on the 3-joint PUMA 560 — its plan, claims, report and its file,
+``piltan2011/paper.toml``, every number of the reproduction. ``armcontrol reproduce [file]``
+runs it::
 
     from armcontrol.experiments import load_experiment, run_experiment
 
@@ -24,9 +28,8 @@ from .definition import (
     parse_experiment,
     validate_experiment,
 )
+from .piltan2011 import PAPER, evaluate_claims, evaluate_findings, run_experiment
 from .records import Reproduction
-from .report import PAPER, evaluate_claims, evaluate_findings
-from .runner import run_experiment
 from .tasks import start_workers
 from .tuning import equivalent_pid, match_sliding_gains
 

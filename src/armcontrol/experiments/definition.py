@@ -9,7 +9,7 @@ file), checks every controller parameter name against the constructor's signatur
 :mod:`inspect`) and builds each controller once with the nominal model, so that a bad value
 fails here, before anything runs.
 
-The shipped definition is ``paper.toml`` next to this module (:func:`paper_experiment_path`).
+The shipped definition is the paper's study, ``piltan2011/paper.toml`` (:func:`paper_experiment_path`).
 """
 
 from __future__ import annotations
@@ -74,8 +74,8 @@ _MISSING: Any = object()
 
 
 def paper_experiment_path() -> Path:
-    """Path of the shipped experiment definition (``paper.toml``)."""
-    return Path(__file__).with_name("paper.toml")
+    """Path of the shipped experiment definition (the paper's study, ``piltan2011/paper.toml``)."""
+    return Path(__file__).with_name("piltan2011") / "paper.toml"
 
 
 # ------------------------------------------------------------------------------------------

@@ -17,9 +17,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from .records import FigureTask, Reproduction
+    from ..records import Reproduction
 
-__all__ = ["PAPER", "evaluate_claims", "evaluate_findings", "render_figure", "write_report"]
+__all__ = ["PAPER", "evaluate_claims", "evaluate_findings", "write_report"]
 
 #: The paper's reported numbers (Section 4: text, Table 1, Table 2). No units are given.
 PAPER: dict[str, Any] = {
@@ -43,60 +43,6 @@ _TABLE_METRICS = (
     ("peak_torque", "τ peak [N·m]"),
     ("torque_variation", "τ TV [N·m]"),
 )
-
-
-# ------------------------------------------------------------------------------------------
-# figures (drawn in a worker process)
-# ------------------------------------------------------------------------------------------
-
-
-def render_figure(task: FigureTask) -> None:
-    """Draw one figure of the report with Matplotlib's Agg canvas and save it as PNG."""
-    from matplotlib.figure import Figure
-
-    from .. import plotting
-
-    fig: Figure
-    if task.kind == "tracking":
-        fig = plotting.plot_tracking(dict(task.runs), title=task.title)
-    elif task.kind == "error":
-        fig = plotting.plot_error(dict(task.runs), title=task.title)
-    elif task.kind == "torque":
-        fig = plotting.plot_torque(dict(task.runs), title=task.title)
-    elif task.kind == "signals":
-        (result,) = task.runs.values()
-        fig = plotting.plot_signals(result, ["theta", "lyapunov"], title=task.title)
-        axes = fig.get_axes()
-        axes[0].set_ylabel("θ [N·m]")
-        axes[1].set_ylabel("V (θ* = 0)")
-    elif task.kind == "sweeps":
-        sweeps = task.data["sweeps"]
-        fig = Figure(figsize=(4.2 * len(sweeps), 3.6), constrained_layout=True)
-        grid = np.atleast_1d(fig.subplots(1, len(sweeps)))
-        for ax, sw in zip(grid, sweeps, strict=True):
-            for label, ys in sw["iae"].items():
-                ax.plot(sw["values"], ys, "o-", lw=1.2, label=label)
-            ax.set_yscale("log")
-            ax.set_xlabel(sw["parameter"])
-            ax.set_title(sw["name"])
-            ax.grid(alpha=0.3, which="both")
-        grid[0].set_ylabel("total IAE [rad·s]")
-        grid[0].legend(fontsize=8)
-        fig.suptitle(task.title)
-    elif task.kind == "drift":
-        fig = Figure(figsize=(8, 3.6), constrained_layout=True)
-        ax = fig.subplots()
-        for name, tr in task.data["traces"].items():
-            if tr:
-                ax.plot(tr["t"], tr["theta_max_abs"], lw=1.0, label=name)
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("max |θ| [N·m]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        fig.suptitle(task.title)
-    else:
-        raise ValueError(f"unknown figure kind {task.kind!r}")
-    fig.savefig(task.path, dpi=task.dpi)
 
 
 # ------------------------------------------------------------------------------------------
@@ -544,7 +490,7 @@ def _base_study(repro: Reproduction) -> dict[str, Any] | None:
     """AIDLC with every N̂_base on the base-study scenarios, and the criterion's choice."""
     import inspect
 
-    from ..controllers import AdaptiveFuzzySlidingControl
+    from ...controllers import AdaptiveFuzzySlidingControl
 
     defn = repro.definition
     if defn.base_study is None:
@@ -681,7 +627,7 @@ def assumptions(repro: Reproduction) -> list[dict[str, str]]:
     )
     fr = ""
     if any(p.friction_scale > 0 for p in defn.plants.values()) and defn.robot.startswith("puma"):
-        from ..models import puma560_friction
+        from ...models import puma560_friction
 
         f = puma560_friction(3 if "3dof" in defn.robot else 6)
         fr = (

@@ -1,12 +1,13 @@
-"""Running an experiment: the definition becomes a graph of independent runs, run in parallel.
+"""The paper's plan: its experiment definition becomes a graph of independent runs.
 
 Every run is a pure function of (plant, controller, reference, disturbance, seed): the main
-process resolves the definition into :class:`RunTask` objects — plain data: the robot's name,
-the plant's numbers, the trajectory, the controller's type and parameters, the noise std and
-the seed — and a worker process builds the models from them and simulates
-(:func:`execute`). Runs that need the result of others (a controller's test runs need its
-tuning; the figures need their runs) wait in the task graph of :mod:`.tasks`, which runs them
-on worker processes, longest critical path first.
+process resolves the definition into :class:`~..records.RunTask` objects — plain data: the
+robot's name, the plant's numbers, the trajectory, the controller's type and parameters, the
+noise std and the seed — and a worker process builds the models from them and simulates
+(:func:`armcontrol.experiments.runs.execute`). Runs that need the result of others (a
+controller's test runs need its tuning; the figures need their runs) wait in the task graph
+of :mod:`armcontrol.experiments.tasks`, which runs them on worker processes, longest critical
+path first.
 The same seed gives the same numbers whatever the number of workers or the order of
 completion.
 """
@@ -17,25 +18,26 @@ import inspect
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import replace
-from functools import lru_cache, partial
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._types import Array
-from ..controllers import CONTROLLERS
-from ..errors import InvalidParameterError, SimulationError
-from ..models import Manipulator, load_robot
-from .definition import (
+from ..._types import Array
+from ...controllers import CONTROLLERS
+from ...errors import InvalidParameterError
+from ...models import Manipulator
+from ..definition import (
     ExperimentDefinition,
     PlantSpec,
     ReferenceSpec,
     ScenarioSpec,
 )
-from .records import Design, FigureTask, Reproduction, RunOutput, RunTask
-from .tasks import Task, Workers, run_tasks, start_workers, worker_count
-from .tuning import (
+from ..records import Design, FigureTask, Reproduction, RunOutput, RunTask
+from ..runs import execute
+from ..tasks import Task, Workers, run_tasks, start_workers, worker_count
+from ..tuning import (
     EquivalentPID,
     Evaluation,
     TuningResult,
@@ -49,134 +51,10 @@ from .tuning import (
     within_budget,
 )
 
-__all__ = ["build_plant", "execute", "make_design", "run_experiment"]
+__all__ = ["make_design", "run_experiment"]
 
 #: Rough cost of drawing one figure, s; only orders the queue.
 _FIGURE_COST = 0.7
-
-
-@lru_cache(maxsize=4)
-def _robot(name: str) -> Manipulator:
-    return load_robot(name)
-
-
-def build_plant(robot: str, spec: PlantSpec) -> Any:
-    """The true plant of a spec: perturbed inertials, payload, scaled PUMA friction."""
-    from ..models import puma560_friction
-    from ..simulation import Plant
-
-    nominal = _robot(robot)
-    model = nominal.perturbed(
-        mass_scale=spec.mass_scale,
-        inertia_scale=spec.inertia_scale,
-        payload_mass=spec.payload_mass,
-        name=f"{nominal.name} ({spec.name})",
-    )
-    friction = None
-    if spec.friction_scale > 0:
-        friction = puma560_friction(nominal.n_joints).scaled(spec.friction_scale)
-    return Plant(model, friction)
-
-
-def _arrays(params: Mapping[str, Any]) -> dict[str, Any]:
-    """Lists of lists (ranges) as arrays; everything else as given."""
-    out: dict[str, Any] = {}
-    for k, v in params.items():
-        if isinstance(v, dict):
-            out[k] = _arrays(v)
-        elif isinstance(v, list) and v and isinstance(v[0], list):
-            out[k] = np.array(v, dtype=float)
-        else:
-            out[k] = v
-    return out
-
-
-def _run(task: RunTask) -> RunOutput:
-    from ..disturbances import BandLimitedNoise
-    from ..metrics import compute_metrics
-    from ..simulation import simulate
-
-    t0 = time.perf_counter()
-    nominal = _robot(task.robot)
-    plant = build_plant(task.robot, task.plant)
-    try:
-        controller = CONTROLLERS[task.controller_type](nominal, **_arrays(task.params))
-        # reset() runs the controller's own checks against the sample time
-        controller.reset(task.sample_time)
-    except InvalidParameterError as exc:
-        # a point of a search space that the controller rejects: a failed run, not a crash
-        return RunOutput(
-            task.key,
-            task.label,
-            False,
-            f"rejected by the controller: {exc}",
-            {},
-            {},
-            time.perf_counter() - t0,
-        )
-    disturbance = None
-    if task.noise_std is not None:
-        disturbance = BandLimitedNoise(np.array(task.noise_std), task.correlation_time)
-    info: dict[str, Any] = {}
-    facts = controller.facts()
-    if facts.n_rules is not None:
-        info["n_rules"] = facts.n_rules
-    if facts.estimator is not None and task.keep != "none":
-        approx = facts.estimator.approximation_error(n_samples=500)
-        info["estimator_error"] = {k: v for k, v in approx.items() if k != "seconds_per_call"}
-    log = task.keep != "none"
-    try:
-        result = simulate(
-            plant,
-            controller,
-            task.reference.build(),
-            duration=task.duration,
-            sample_time=task.sample_time,
-            substeps=task.substeps,
-            disturbance=disturbance,
-            seed=task.seed,
-            log_signals=log,
-        )
-        completed, message = True, None
-    except SimulationError as exc:
-        result, completed, message = exc.result, False, str(exc)
-    metrics = compute_metrics(result).as_dict() if result is not None and len(result.t) > 2 else {}
-    theta = result.controller_state.get("theta") if result is not None else None
-    if theta is not None:
-        info["theta_final_max_abs"] = float(np.max(np.abs(theta)))
-    trace = None
-    if task.keep == "theta" and result is not None and "theta" in result.signals:
-        th = np.abs(result.signals["theta"]).reshape(len(result.t_control), -1).max(axis=1)
-        every = max(1, int(round(task.trace_step / task.sample_time)))
-        info["theta_max_abs"] = float(np.max(th))
-        trace = {"t": result.t_control[::every].tolist(), "theta_max_abs": th[::every].tolist()}
-        tail = result.t >= 0.8 * result.t[-1]
-        info["rms_error_last_fifth"] = float(np.sqrt(np.mean(result.error[tail] ** 2)))
-    if result is not None and "sliding_surface" in result.signals:
-        S = result.signals["sliding_surface"]
-        info["integral_S2"] = (np.sum(S**2, axis=0) * task.sample_time).tolist()
-    keep_result = result if task.keep == "full" else None
-    return RunOutput(
-        task.key,
-        task.label,
-        completed,
-        message,
-        metrics,
-        info,
-        time.perf_counter() - t0,
-        keep_result,
-        trace,
-    )
-
-
-def execute(task: RunTask | FigureTask) -> RunOutput | str:
-    """Worker entry point: run a simulation, or draw and save a figure (returns its path)."""
-    if isinstance(task, FigureTask):
-        from .report import render_figure
-
-        render_figure(task)
-        return task.path
-    return _run(task)
 
 
 # ------------------------------------------------------------------------------------------
@@ -193,7 +71,7 @@ def make_design(defn: ExperimentDefinition, nominal: Manipulator) -> Design:
     try:
         lam, a = match_sliding_gains(kp, kv, inertia)
     except ValueError as exc:
-        from ..errors import ExperimentFileError
+        from ...errors import ExperimentFileError
 
         raise ExperimentFileError(f"{defn.source}: key 'gains': {exc}") from None
     coupling = inertia_coupling(nominal, defn.reference, defn.duration)
@@ -263,7 +141,7 @@ class _Planner:
         self, reference: ReferenceSpec, duration: float, level: float
     ) -> tuple[float, ...]:
         """Per-joint std: level × RMS of the nominal torque along ``reference`` (10 ms grid)."""
-        from ..disturbances import BandLimitedNoise
+        from ...disturbances import BandLimitedNoise
 
         key = (reference, duration, level)
         if key not in self._noise:
@@ -331,8 +209,8 @@ class _Planner:
 
     def fidlc_estimator_options(self, values: Mapping[str, Any]) -> dict[str, Any]:
         """The FIDLC estimator's settings (fixed and tuned), for AIDLC with base = "fuzzy"."""
-        from ..controllers import FuzzyNonlinearEstimator
-        from .definition import constructor_parameters
+        from ...controllers import FuzzyNonlinearEstimator
+        from ..definition import constructor_parameters
 
         fk = _fidlc_key(self.defn)
         if fk is None:
@@ -773,7 +651,7 @@ def run_experiment(
     -------
     Reproduction
     """
-    from .definition import validate_experiment
+    from ..definition import validate_experiment
     from .report import write_report
 
     t0 = time.perf_counter()

@@ -1,0 +1,20 @@
+"""The study of Piltan et al. (2011), Section 4: its plan of runs (:mod:`.plan`), its claims,
+numbers and report (:mod:`.report`), and its experiment file (``paper.toml``)."""
+
+from pathlib import Path
+
+from .plan import make_design, run_experiment
+from .report import PAPER, evaluate_claims, evaluate_findings, write_report
+
+#: The study's experiment file.
+EXPERIMENT = Path(__file__).with_name("paper.toml")
+
+__all__ = [
+    "EXPERIMENT",
+    "PAPER",
+    "evaluate_claims",
+    "evaluate_findings",
+    "make_design",
+    "run_experiment",
+    "write_report",
+]

@@ -1,0 +1,145 @@
+"""One run of an experiment in a worker process: a :class:`~.records.RunTask` (plain data)
+becomes a plant, a controller, a reference and a noise, is simulated, and returns its metrics
+and the facts its controller declares (:func:`execute` is the workers' entry point; it also
+draws figures)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from ..controllers import CONTROLLERS
+from ..errors import InvalidParameterError, SimulationError
+from ..models import Manipulator, load_robot
+from .definition import PlantSpec
+from .records import FigureTask, RunOutput, RunTask
+
+__all__ = ["build_plant", "execute"]
+
+
+@lru_cache(maxsize=4)
+def _robot(name: str) -> Manipulator:
+    return load_robot(name)
+
+
+def build_plant(robot: str, spec: PlantSpec) -> Any:
+    """The true plant of a spec: perturbed inertials, payload, scaled PUMA friction."""
+    from ..models import puma560_friction
+    from ..simulation import Plant
+
+    nominal = _robot(robot)
+    model = nominal.perturbed(
+        mass_scale=spec.mass_scale,
+        inertia_scale=spec.inertia_scale,
+        payload_mass=spec.payload_mass,
+        name=f"{nominal.name} ({spec.name})",
+    )
+    friction = None
+    if spec.friction_scale > 0:
+        friction = puma560_friction(nominal.n_joints).scaled(spec.friction_scale)
+    return Plant(model, friction)
+
+
+def _arrays(params: Mapping[str, Any]) -> dict[str, Any]:
+    """Lists of lists (ranges) as arrays; everything else as given."""
+    out: dict[str, Any] = {}
+    for k, v in params.items():
+        if isinstance(v, dict):
+            out[k] = _arrays(v)
+        elif isinstance(v, list) and v and isinstance(v[0], list):
+            out[k] = np.array(v, dtype=float)
+        else:
+            out[k] = v
+    return out
+
+
+def _run(task: RunTask) -> RunOutput:
+    from ..disturbances import BandLimitedNoise
+    from ..metrics import compute_metrics
+    from ..simulation import simulate
+
+    t0 = time.perf_counter()
+    nominal = _robot(task.robot)
+    plant = build_plant(task.robot, task.plant)
+    try:
+        controller = CONTROLLERS[task.controller_type](nominal, **_arrays(task.params))
+        # reset() runs the controller's own checks against the sample time
+        controller.reset(task.sample_time)
+    except InvalidParameterError as exc:
+        # a point of a search space that the controller rejects: a failed run, not a crash
+        return RunOutput(
+            task.key,
+            task.label,
+            False,
+            f"rejected by the controller: {exc}",
+            {},
+            {},
+            time.perf_counter() - t0,
+        )
+    disturbance = None
+    if task.noise_std is not None:
+        disturbance = BandLimitedNoise(np.array(task.noise_std), task.correlation_time)
+    info: dict[str, Any] = {}
+    facts = controller.facts()
+    if facts.n_rules is not None:
+        info["n_rules"] = facts.n_rules
+    if facts.estimator is not None and task.keep != "none":
+        approx = facts.estimator.approximation_error(n_samples=500)
+        info["estimator_error"] = {k: v for k, v in approx.items() if k != "seconds_per_call"}
+    log = task.keep != "none"
+    try:
+        result = simulate(
+            plant,
+            controller,
+            task.reference.build(),
+            duration=task.duration,
+            sample_time=task.sample_time,
+            substeps=task.substeps,
+            disturbance=disturbance,
+            seed=task.seed,
+            log_signals=log,
+        )
+        completed, message = True, None
+    except SimulationError as exc:
+        result, completed, message = exc.result, False, str(exc)
+    metrics = compute_metrics(result).as_dict() if result is not None and len(result.t) > 2 else {}
+    theta = result.controller_state.get("theta") if result is not None else None
+    if theta is not None:
+        info["theta_final_max_abs"] = float(np.max(np.abs(theta)))
+    trace = None
+    if task.keep == "theta" and result is not None and "theta" in result.signals:
+        th = np.abs(result.signals["theta"]).reshape(len(result.t_control), -1).max(axis=1)
+        every = max(1, int(round(task.trace_step / task.sample_time)))
+        info["theta_max_abs"] = float(np.max(th))
+        trace = {"t": result.t_control[::every].tolist(), "theta_max_abs": th[::every].tolist()}
+        tail = result.t >= 0.8 * result.t[-1]
+        info["rms_error_last_fifth"] = float(np.sqrt(np.mean(result.error[tail] ** 2)))
+    if result is not None and "sliding_surface" in result.signals:
+        S = result.signals["sliding_surface"]
+        info["integral_S2"] = (np.sum(S**2, axis=0) * task.sample_time).tolist()
+    keep_result = result if task.keep == "full" else None
+    return RunOutput(
+        task.key,
+        task.label,
+        completed,
+        message,
+        metrics,
+        info,
+        time.perf_counter() - t0,
+        keep_result,
+        trace,
+    )
+
+
+def execute(task: RunTask | FigureTask) -> RunOutput | str:
+    """Worker entry point: run a simulation, or draw and save a figure (returns its path)."""
+    if isinstance(task, FigureTask):
+        from .figures import render_figure
+
+        render_figure(task)
+        return task.path
+    return _run(task)
