@@ -26,7 +26,7 @@ from .._types import Array
 from .._validation import as_vector
 from ..errors import InvalidParameterError
 from ..models import Manipulator
-from ..models.kernels import WORK_COLS, pack_inertials, pack_kinematics
+from ..models.kernels import WORK_COLS, ChainDynamics
 from .base import Controller, Layout
 from .laws import control_batch, control_one
 
@@ -42,10 +42,11 @@ class CompiledController(Controller):
 
     def __init__(self, model: Manipulator) -> None:
         super().__init__(model)
-        pm = model.pinocchio_model
-        self._kin = pack_kinematics(pm)
-        self._inert = pack_inertials(pm)
-        self._gravity = np.array(pm.gravity.linear, dtype=float)
+        # the nominal model in the packed form of the compiled dynamics
+        dynamics = ChainDynamics.from_model(model)
+        self._kin = dynamics.kin
+        self._inert = dynamics.inert[0]
+        self._gravity = dynamics.gravity
         self._p: Array = np.zeros(0)
         self._aux: Array = np.zeros(0)
         self._state_layout: Layout = Layout(())

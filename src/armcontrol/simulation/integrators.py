@@ -18,7 +18,7 @@ import numpy as np
 from .._borrowed import borrow
 from .._types import Array
 from ..models import JointFriction, Manipulator
-from ..models.kernels import WORK_COLS, aba, pack_inertials, pack_kinematics
+from ..models.kernels import WORK_COLS, ChainDynamics, aba
 
 
 def rk4_step(f: Callable[[Array], Array], x: Array, h: float) -> Array:
@@ -100,11 +100,11 @@ class RK4Plant:
     """
 
     def __init__(self, model: Manipulator, friction: JointFriction | None) -> None:
-        pm = model.pinocchio_model
-        n = pm.nv
-        self._kin = pack_kinematics(pm)
-        self._inert = pack_inertials(pm)
-        self._gravity = np.array(pm.gravity.linear, dtype=float)
+        n = model.n_joints
+        dynamics = ChainDynamics.from_model(model)  # the true model, packed
+        self._kin = dynamics.kin
+        self._inert = dynamics.inert[0]
+        self._gravity = dynamics.gravity
         if friction is None:
             self._visc = np.zeros(n)
             self._odd = np.zeros(n)
