@@ -29,7 +29,7 @@ from armcontrol.experiments.tuning import (
     match_sliding_gains,
 )
 from armcontrol.models import puma560_3dof
-from armcontrol.references import Ramp
+from armcontrol.references import REFERENCES, Quintic, Ramp, Sinusoid, Step
 from armcontrol.simulation import Plant, simulate
 
 PAPER_TEXT = paper_experiment_path().read_text(encoding="utf-8")
@@ -518,3 +518,30 @@ def test_a_urdf_robot_in_an_experiment_file(tmp_path: Path) -> None:
     )
     with pytest.raises(ExperimentFileError, match=r"missing\.toml.*experiment\.robot.*not found"):
         load_experiment(missing)
+
+
+@pytest.mark.parametrize("kind", sorted(REFERENCES))
+def test_experiment_files_accept_every_reference_kind_the_cli_does(
+    tmp_path: Path, kind: str
+) -> None:
+    text = _replace("blend = 0.0 ", f'type = "{kind}"\nfrequency = 0.25\nblend = 0.0 ')
+    spec = load_experiment(_write(tmp_path, text)).reference
+    ref = spec.build()
+    assert isinstance(ref, REFERENCES[kind])
+    # built independently from the classes, with the file's numbers (degrees in the file)
+    start, goal = np.deg2rad([0.0, 0.0, 0.0]), np.deg2rad([45.0, 60.0, -60.0])
+    direct = {
+        "ramp": lambda: Ramp(start, goal, duration=2.0),
+        "step": lambda: Step(start, goal),
+        "quintic": lambda: Quintic(start, goal, duration=2.0),
+        "sinusoid": lambda: Sinusoid(start, goal - start, np.full(3, 0.25)),
+    }[kind]()
+    t = np.linspace(0.0, 5.0, 101)
+    for a, b in zip(ref.evaluate(t), direct.evaluate(t), strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-15)
+
+
+def test_an_unknown_reference_kind_is_named_with_the_choices(tmp_path: Path) -> None:
+    text = _replace("blend = 0.0 ", 'type = "spline"\nblend = 0.0 ')
+    with pytest.raises(ExperimentFileError, match=r"reference\.type.*quintic"):
+        load_experiment(_write(tmp_path, text))

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ArmControlError, SimulationError
+from .references import REFERENCES
 
 _EXIT_USAGE = 2
 
@@ -101,7 +102,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="controller parameter, e.g. -p kp=100 -p kv=20 (lists: kp=100,80,60; arrays as JSON)",
     )
-    s.add_argument("--reference", default="ramp", choices=["ramp", "step", "quintic", "sinusoid"])
+    s.add_argument("--reference", default="ramp", choices=sorted(REFERENCES))
     s.add_argument("--start", default="zero", help="start pose: name, number or comma list (rad)")
     s.add_argument("--goal", default="0.5", help="goal pose: name, number or comma list (rad)")
     s.add_argument("--move-time", type=float, default=2.0, help="ramp/quintic duration (s)")
@@ -169,22 +170,21 @@ def _simulate(args: argparse.Namespace) -> int:
     from .disturbances import BandLimitedNoise
     from .metrics import compute_metrics
     from .models import load_robot, puma560_friction
-    from .references import Quintic, Ramp, Reference, Sinusoid, Step
+    from .references import make_reference
     from .simulation import Plant, simulate
 
     nominal = load_robot(args.robot)
     n = nominal.n_joints
     start = _joint_vector(args.start, nominal, "--start")
     goal = _joint_vector(args.goal, nominal, "--goal")
-    reference: Reference
-    if args.reference == "ramp":
-        reference = Ramp(start, goal, duration=args.move_time, blend=args.blend)
-    elif args.reference == "step":
-        reference = Step(start, goal, t_step=0.0)
-    elif args.reference == "quintic":
-        reference = Quintic(start, goal, duration=args.move_time)
-    else:
-        reference = Sinusoid(start, goal - start, np.full(n, args.frequency))
+    reference = make_reference(
+        args.reference,
+        start,
+        goal,
+        move_time=args.move_time,
+        blend=args.blend,
+        frequency=args.frequency,
+    )
     true_model = nominal.perturbed(
         mass_scale=args.mass_scale, inertia_scale=args.inertia_scale, payload_mass=args.payload
     )

@@ -190,3 +190,49 @@ class Sinusoid(Reference):
 
 
 REFERENCES = {"ramp": Ramp, "step": Step, "quintic": Quintic, "sinusoid": Sinusoid}
+
+
+def make_reference(
+    kind: str,
+    start: ArrayLike,
+    goal: ArrayLike,
+    *,
+    move_time: float = 1.0,
+    t_start: float = 0.0,
+    blend: float = 0.0,
+    frequency: float = 0.5,
+) -> Reference:
+    """A point-to-point reference of any kind in :data:`REFERENCES`, from one set of numbers.
+
+    The one builder used by the CLI, experiment files and scripts, so that each accepts every
+    kind.
+
+    Parameters
+    ----------
+    kind : {"ramp", "step", "quintic", "sinusoid"}
+    start, goal : (n,) array_like
+        Joint configurations, rad. A sinusoid oscillates about ``start`` with amplitude
+        ``goal − start``.
+    move_time : float
+        Duration of the move, s (ramp and quintic).
+    t_start : float
+        When the move starts (ramp, quintic; the step's time; a sinusoid is shifted by it), s.
+    blend : float
+        Parabolic blend at the ramp's corners, s (ramp only; 0 is the paper's ramp).
+    frequency : float
+        Frequency of the sinusoid, Hz.
+    """
+    if kind not in REFERENCES:
+        raise InvalidParameterError(f"reference must be one of {sorted(REFERENCES)}, got {kind!r}")
+    start, goal = _endpoints(start, goal)
+    if kind == "ramp":
+        return Ramp(start, goal, duration=move_time, t_start=t_start, blend=blend)
+    if kind == "step":
+        return Step(start, goal, t_step=t_start)
+    if kind == "quintic":
+        return Quintic(start, goal, duration=move_time, t_start=t_start)
+    s = np.asarray(start, dtype=float)
+    f = as_positive("frequency", frequency)
+    return Sinusoid(
+        s, np.asarray(goal, dtype=float) - s, np.full(s.shape, f), -2 * np.pi * f * t_start
+    )

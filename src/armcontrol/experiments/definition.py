@@ -28,6 +28,7 @@ import numpy as np
 from ..controllers import CONTROLLERS, FuzzyNonlinearEstimator
 from ..errors import ArmControlError, DependencyNotInstalled, ExperimentFileError
 from ..models import ROBOTS, Manipulator, load_robot
+from ..references import REFERENCES
 
 __all__ = [
     "BaseStudySpec",
@@ -85,15 +86,21 @@ def paper_experiment_path() -> Path:
 
 @dataclass(frozen=True)
 class ReferenceSpec:
-    """A ramp from ``start_deg`` to ``goal_deg`` over ``move_time`` (s) from ``t_start``, then
-    hold; ``blend`` (s) > 0 replaces the corners by parabolic blends, 0 takes q̈_d = 0 there
-    (the paper's Simulink ramp). Angles in degrees in the file, radians everywhere else."""
+    """A reference of kind ``type`` (any of :data:`armcontrol.references.REFERENCES`, as on the
+    command line; default the paper's ramp) from ``start_deg`` to ``goal_deg`` over
+    ``move_time`` (s) from ``t_start``, then hold. For the ramp, ``blend`` (s) > 0 replaces the
+    corners by parabolic blends, 0 takes q̈_d = 0 there (the paper's Simulink ramp); a
+    sinusoid oscillates about the start with amplitude goal − start at ``frequency`` Hz. Built
+    by :func:`armcontrol.references.make_reference`. Angles in degrees in the file, radians
+    everywhere else."""
 
     start_deg: tuple[float, ...]
     goal_deg: tuple[float, ...]
     move_time: float
     t_start: float = 0.0
     blend: float = 0.0
+    type: str = "ramp"
+    frequency: float = 0.5
 
     @property
     def start(self) -> np.ndarray:
@@ -112,11 +119,17 @@ class ReferenceSpec:
         return replace(self, goal_deg=tuple(float(x) for x in new_goal))
 
     def build(self) -> Any:
-        """The :class:`~armcontrol.references.Ramp`."""
-        from ..references import Ramp
+        """The :class:`~armcontrol.references.Reference` (see :func:`make_reference`)."""
+        from ..references import make_reference
 
-        return Ramp(
-            self.start, self.goal, duration=self.move_time, t_start=self.t_start, blend=self.blend
+        return make_reference(
+            self.type,
+            self.start,
+            self.goal,
+            move_time=self.move_time,
+            t_start=self.t_start,
+            blend=self.blend,
+            frequency=self.frequency,
         )
 
 
@@ -533,6 +546,8 @@ def _reference(t: _Table) -> ReferenceSpec:
         move_time=t.get("move_time", _positive),
         t_start=t.get("t_start", _nonneg, 0.0),
         blend=t.get("blend", _nonneg, 0.0),
+        type=t.get("type", _one_of(sorted(REFERENCES)), "ramp"),
+        frequency=t.get("frequency", _positive, 0.5),
     )
     t.finish()
     if len(spec.start_deg) != len(spec.goal_deg):
