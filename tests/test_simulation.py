@@ -561,3 +561,20 @@ def test_controller_exception_keeps_only_completed_intervals() -> None:
     assert not res.completed
     assert res.t[-1] == pytest.approx(0.005) and res.tau.shape == (5, 2) and res.q.shape == (6, 2)
     assert np.all(np.isfinite(res.q))
+
+
+def test_make_plant_is_the_perturbed_model_with_scaled_puma_friction() -> None:
+    from armcontrol.models import puma560_3dof, puma560_friction, two_link_arm
+    from armcontrol.simulation import make_plant
+
+    nominal = puma560_3dof()
+    plant = make_plant(nominal, mass_scale=1.2, payload_mass=1.0, friction_scale=0.5)
+    direct = nominal.perturbed(mass_scale=1.2, payload_mass=1.0)
+    q = np.array([0.1, -0.4, 0.3])
+    np.testing.assert_array_equal(plant.model.mass_matrix(q), direct.mass_matrix(q))
+    np.testing.assert_array_equal(plant.friction.viscous, 0.5 * puma560_friction(3).viscous)
+    assert make_plant(nominal).friction is None
+    with pytest.raises(InvalidParameterError, match=r"friction_scale.*PUMA 560"):
+        make_plant(two_link_arm(), friction_scale=1.0)
+    with pytest.raises(InvalidParameterError, match="engine"):
+        make_plant(nominal, engine="bullet")

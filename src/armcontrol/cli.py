@@ -169,9 +169,9 @@ def _simulate(args: argparse.Namespace) -> int:
     from .controllers import make_controller
     from .disturbances import BandLimitedNoise
     from .metrics import compute_metrics
-    from .models import load_robot, puma560_friction
+    from .models import load_robot
     from .references import make_reference
-    from .simulation import Plant, simulate
+    from .simulation import make_plant, simulate
 
     nominal = load_robot(args.robot)
     n = nominal.n_joints
@@ -185,29 +185,20 @@ def _simulate(args: argparse.Namespace) -> int:
         blend=args.blend,
         frequency=args.frequency,
     )
-    true_model = nominal.perturbed(
-        mass_scale=args.mass_scale, inertia_scale=args.inertia_scale, payload_mass=args.payload
+    if args.friction == "puma" and not (n in (3, 6) and nominal.name.startswith("puma")):
+        raise _UsageError("--friction puma: only for the PUMA 560 robots")
+    friction_scale = 1.0 if args.friction == "puma" else 0.0
+    if args.plant == "mujoco" and friction_scale > 0:
+        # the inertia repair is exact (docs/mujoco.md); MuJoCo's frictionloss is symmetric
+        print("note: MuJoCo plant: Coulomb friction made symmetric (mean magnitude)")
+    plant = make_plant(
+        nominal,
+        mass_scale=args.mass_scale,
+        inertia_scale=args.inertia_scale,
+        payload_mass=args.payload,
+        friction_scale=friction_scale,
+        engine="mujoco" if args.plant == "mujoco" else "builtin",
     )
-    friction = None
-    if args.friction == "puma":
-        if n not in (3, 6) or not nominal.name.startswith("puma"):
-            raise _UsageError("--friction puma: only for the PUMA 560 robots")
-        friction = puma560_friction(n)
-    plant: Any
-    if args.plant == "mujoco":
-        from .simulation.mujoco_plant import MujocoPlant
-
-        # The inertia repair is exact (docs/mujoco.md); MuJoCo's frictionloss is symmetric.
-        make_symmetric = friction is not None and not np.allclose(
-            friction.coulomb_positive, -friction.coulomb_negative
-        )
-        if make_symmetric:
-            print("note: MuJoCo plant: Coulomb friction made symmetric (mean magnitude)")
-        plant = MujocoPlant(
-            true_model, friction, repair_inertials=True, symmetric_coulomb=make_symmetric
-        )
-    else:
-        plant = Plant(true_model, friction)
     params = _params(args.param, "--param")
     try:
         controller = make_controller(args.controller, nominal, **params)

@@ -27,21 +27,18 @@ def _robot(name: str) -> Manipulator:
 
 
 def build_plant(robot: str, spec: PlantSpec) -> Any:
-    """The true plant of a spec: perturbed inertials, payload, scaled PUMA friction."""
-    from ..models import puma560_friction
-    from ..simulation import Plant
+    """The true plant of a spec (see :func:`armcontrol.simulation.make_plant`)."""
+    from ..simulation import make_plant
 
     nominal = _robot(robot)
-    model = nominal.perturbed(
+    return make_plant(
+        nominal,
         mass_scale=spec.mass_scale,
         inertia_scale=spec.inertia_scale,
         payload_mass=spec.payload_mass,
+        friction_scale=spec.friction_scale,
         name=f"{nominal.name} ({spec.name})",
     )
-    friction = None
-    if spec.friction_scale > 0:
-        friction = puma560_friction(nominal.n_joints).scaled(spec.friction_scale)
-    return Plant(model, friction)
 
 
 def _arrays(params: Mapping[str, Any]) -> dict[str, Any]:

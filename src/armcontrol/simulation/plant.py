@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
+import numpy as np
+
 from .._types import Array
 from ..errors import InvalidParameterError
 from ..models import JointFriction, Manipulator
@@ -76,3 +78,64 @@ class Plant:
     def energy(self, q: Array, dq: Array) -> float:
         """Kinetic plus potential energy, J."""
         return self.model.kinetic_energy(q, dq) + self.model.potential_energy(q)
+
+
+def make_plant(
+    nominal: Manipulator,
+    *,
+    mass_scale: float | Array = 1.0,
+    inertia_scale: float | Array = 1.0,
+    payload_mass: float = 0.0,
+    friction_scale: float = 0.0,
+    engine: str = "builtin",
+    name: str | None = None,
+) -> PlantLike:
+    """The uncertain plant of a study or a command, from one set of numbers.
+
+    The one builder used by the CLI, experiment files and scripts: the nominal model with its
+    link masses and inertias scaled, a point payload at the tool frame
+    (:meth:`Manipulator.perturbed`), and the published PUMA 560 joint friction
+    (:func:`~armcontrol.models.puma560_friction`) times ``friction_scale`` (0: none).
+
+    Parameters
+    ----------
+    nominal : Manipulator
+        The model the controller knows.
+    mass_scale, inertia_scale : float or (n,) array
+        Factors on each link's mass and rotational inertia.
+    payload_mass : float
+        Point mass at the tool frame, kg.
+    friction_scale : float
+        Factor on the PUMA 560's published friction (only for the PUMA 560 models).
+    engine : {"builtin", "mujoco"}
+        RK4 on Pinocchio's dynamics (:class:`Plant`) or MuJoCo (:class:`MujocoPlant`, with the
+        exact inertia repair and, if needed, the Coulomb friction made symmetric).
+    name : str, optional
+        Name of the perturbed model (default: the nominal's).
+    """
+    from ..models import puma560_friction
+
+    if engine not in ("builtin", "mujoco"):
+        raise InvalidParameterError(f"engine must be 'builtin' or 'mujoco', got {engine!r}")
+    if not friction_scale >= 0:
+        raise InvalidParameterError(f"friction_scale must be >= 0, got {friction_scale!r}")
+    n = nominal.n_joints
+    friction = None
+    if friction_scale > 0:
+        if n not in (3, 6) or not nominal.name.startswith("puma"):
+            raise InvalidParameterError(
+                f"friction_scale: the published joint friction is the PUMA 560's, and "
+                f"{nominal.name!r} ({n} joints) is not a PUMA 560 model"
+            )
+        friction = puma560_friction(n).scaled(friction_scale)
+    model = nominal.perturbed(
+        mass_scale=mass_scale, inertia_scale=inertia_scale, payload_mass=payload_mass, name=name
+    )
+    if engine == "builtin":
+        return Plant(model, friction)
+    from .mujoco_plant import MujocoPlant
+
+    symmetric = friction is not None and not np.allclose(
+        friction.coulomb_positive, -friction.coulomb_negative
+    )
+    return MujocoPlant(model, friction, repair_inertials=True, symmetric_coulomb=symmetric)
