@@ -58,7 +58,7 @@ class RunOutput:
 
 @dataclass(frozen=True)
 class FigureTask:
-    """One figure, drawn and saved by a worker (see :func:`.report.render_figure`)."""
+    """One figure, drawn and saved by a worker (see :func:`.figures.render_figure`)."""
 
     key: str
     path: str
