@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import inspect
 import json
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -579,3 +580,19 @@ def test_aidlc_declares_its_fuzzy_base_only_when_it_uses_one() -> None:
     assert fuzzy.facts().estimator is fuzzy.base_estimator
     cost = CONTROLLERS["aidlc"].estimated_step_seconds
     assert cost({"base": "fuzzy"}) > cost({})
+
+
+@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+def test_parameters_are_read_from_the_constructor_and_rebuild_the_same_law(name: str) -> None:
+    model = robot("two-link")
+    ctrl = make_controller(name, model, **conformance_kwargs(name, "two-link", model))
+    params = ctrl.parameters()
+    signature = set(inspect.signature(type(ctrl).__init__).parameters) - {"self", "model"}
+    # every constructor parameter but a fitted object is reported, and nothing else
+    assert set(params) <= signature
+    assert signature - set(params) <= {"estimator", "base_estimator"}
+    json.dumps(params)
+    again = CONTROLLERS[name](model, **params)
+    assert again.parameters() == params
+    np.testing.assert_array_equal(again.parameter_vector(), ctrl.parameter_vector())
+    np.testing.assert_array_equal(again.aux_data(), ctrl.aux_data())

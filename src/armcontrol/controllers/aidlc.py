@@ -234,19 +234,7 @@ class AdaptiveFuzzySlidingControl(CompiledController):
         fuzzy = params.get("base", "model") == "fuzzy"
         return cls.step_seconds + (FuzzyInverseDynamicControl.step_seconds if fuzzy else 0.0)
 
-    def parameters(self) -> dict[str, Any]:
-        return {
-            "lam": self.lam.tolist(),
-            "a": self.a.tolist(),
-            "adaptation_rate": self.adaptation_rate.tolist(),
-            "n_sets": self.n_sets,
-            "s_range": self.s_range.tolist(),
-            "overlap": self.overlap,
-            "base": self.base,
-            "theta_bound": None if self.theta_bound is None else self.theta_bound.tolist(),
-            "sigma": self.sigma,
-            "dead_zone": self.dead_zone.tolist(),
-            "theta0": self.theta0.tolist(),
-            "theta_star": None if self.theta_star is None else self.theta_star.tolist(),
-            "estimator_options": self.estimator_options or None,
-        }
+    def _parameter(self, name: str) -> Any:
+        if name == "estimator_options":
+            return self.estimator_options or None
+        return super()._parameter(name)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import inspect
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -98,6 +99,25 @@ class Layout:
 
 
 EMPTY = Layout(())
+
+_NOT_PLAIN: Any = object()
+
+
+def _plain(value: Any) -> Any:
+    """``value`` as JSON-friendly data, or ``_NOT_PLAIN``."""
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Mapping):
+        items = {str(k): _plain(v) for k, v in value.items()}
+        return _NOT_PLAIN if any(v is _NOT_PLAIN for v in items.values()) else items
+    if isinstance(value, (list, tuple)):
+        seq = [_plain(v) for v in value]
+        return _NOT_PLAIN if any(v is _NOT_PLAIN for v in seq) else seq
+    return _NOT_PLAIN
 
 
 class NonlinearEstimate(Protocol):
@@ -215,8 +235,24 @@ class Controller(ABC):
         """
 
     def parameters(self) -> dict[str, Any]:
-        """The constructor parameters, JSON-friendly (for the run's settings file)."""
-        return {}
+        """The constructor's parameters and their values, JSON-friendly (for a run's settings).
+
+        Read from the constructor's signature (every parameter but ``model``) and the
+        attribute of the same name, or :meth:`_parameter` for a value kept elsewhere; a
+        parameter whose value is not plain data (a fitted estimator object) is left out.
+        """
+        out: dict[str, Any] = {}
+        for name in inspect.signature(type(self).__init__).parameters:
+            if name in ("self", "model"):
+                continue
+            value = _plain(self._parameter(name))
+            if value is not _NOT_PLAIN:
+                out[name] = value
+        return out
+
+    def _parameter(self, name: str) -> Any:
+        """The value of constructor parameter ``name`` (default: the attribute of that name)."""
+        return getattr(self, name, _NOT_PLAIN)
 
     # -- the object API: one state held for a user's own loop ----------------------------------
     def reset(self, sample_time: float, *, log: bool = False) -> None:

@@ -182,6 +182,18 @@ class FuzzyNonlinearEstimator:
         }
 
 
+#: Constructor options of :class:`FuzzyInverseDynamicControl` that configure its estimator.
+_ESTIMATOR_OPTIONS = (
+    "sets_per_input",
+    "q_range",
+    "dq_range",
+    "overlap",
+    "n_samples",
+    "seed",
+    "damping",
+)
+
+
 class FuzzyInverseDynamicControl(CompiledController):
     """FIDLC: inverse dynamic control with a fuzzy estimate of N̂ (method.md C3).
 
@@ -260,16 +272,10 @@ class FuzzyInverseDynamicControl(CompiledController):
             signal_units={"nonlinear_estimate": "N·m"},
         )
 
-    def parameters(self) -> dict[str, Any]:
-        return {
-            "kp": self.kp.tolist(),
-            "kv": self.kv.tolist(),
-            "sets_per_input": self.estimator.sets_per_input,
-            "q_range": self.estimator.q_range.tolist(),
-            "dq_range": self.estimator.dq_range.tolist(),
-            "overlap": self.estimator.overlap,
-            "refine": self.estimator.refined,
-            "n_samples": self.estimator.n_samples,
-            "seed": self.estimator.seed,
-            "damping": self.estimator.damping,
-        }
+    def _parameter(self, name: str) -> Any:
+        # the rule-base options live on the fitted estimator
+        if name == "refine":
+            return self.estimator.refined
+        if name in _ESTIMATOR_OPTIONS:
+            return getattr(self.estimator, name)
+        return super()._parameter(name)

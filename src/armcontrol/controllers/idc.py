@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -58,6 +56,3 @@ class InverseDynamicControl(CompiledController):
 
     def facts(self) -> ControllerFacts:
         return ControllerFacts(signal_units={"error": "rad"})
-
-    def parameters(self) -> dict[str, Any]:
-        return {"kp": self.kp.tolist(), "kv": self.kv.tolist(), "ki": self.ki.tolist()}

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -74,15 +72,6 @@ class SlidingModeControl(CompiledController):
 
     def facts(self) -> ControllerFacts:
         return ControllerFacts(signal_units={"sliding_surface": "rad/s"})
-
-    def parameters(self) -> dict[str, Any]:
-        return {
-            "lam": self.lam.tolist(),
-            "a": self.a.tolist(),
-            "k": self.k.tolist(),
-            "switching": self.switching,
-            "boundary_layer": self.boundary_layer.tolist(),
-        }
 
     def check_sample_time(self, sample_time: float) -> float:
         ts = super().check_sample_time(sample_time)
