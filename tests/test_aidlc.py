@@ -493,7 +493,7 @@ def test_projection_clips_each_step() -> None:
 
 @functools.cache
 def fuzzy_base(robot_name: str) -> FuzzyNonlinearEstimator:
-    return FuzzyNonlinearEstimator(robot(robot_name), 3)
+    return FuzzyNonlinearEstimator(robot(robot_name), 3).fit()
 
 
 @pytest.mark.parametrize("robot_name", ["two-link", "puma560-3dof"])

@@ -471,7 +471,18 @@ RANGE = [[-1.0, 1.0], [-1.0, 1.0]]  # q_range (rad) and dq_range (rad/s) of the 
 def estimator(m: int, refine: bool) -> FuzzyNonlinearEstimator:
     return FuzzyNonlinearEstimator(
         robot("two-link"), m, q_range=RANGE, dq_range=RANGE, refine=refine
-    )
+    ).fit()
+
+
+def test_the_estimator_is_fitted_by_fit_and_controllers_fit_what_they_are_given() -> None:
+    est = FuzzyNonlinearEstimator(robot("two-link"), 3, q_range=RANGE, dq_range=RANGE)
+    assert not est.fitted and est.n_rules == 3**4
+    with pytest.raises(InvalidParameterError, match=r"not fitted: call fit\(\) first"):
+        est(np.zeros(2), np.zeros(2))
+    ctrl = FuzzyInverseDynamicControl(robot("two-link"), estimator=est)
+    assert ctrl.estimator is est and est.fitted and est.rule_base_ is est.rule_base
+    assert est.fit() is est  # fitting again keeps the rule base
+    np.testing.assert_array_equal(est.rule_base.theta, estimator(3, False).rule_base.theta)
 
 
 @pytest.mark.parametrize("robot_name, m", [("two-link", 2), ("two-link", 5), ("puma560-3dof", 2)])

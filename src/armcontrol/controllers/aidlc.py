@@ -160,7 +160,7 @@ class AdaptiveFuzzySlidingControl(CompiledController):
                     f"base_estimator must be a FuzzyNonlinearEstimator, got "
                     f"{type(base_estimator).__name__}"
                 )
-            self.base_estimator = base_estimator
+            self.base_estimator = base_estimator.fit()  # a no-op for a fitted estimator
         elif base_estimator is not None or estimator_options:
             raise InvalidParameterError("base_estimator/estimator_options need base='fuzzy'")
         m = self.n_sets

@@ -31,7 +31,9 @@ def _ranges(name: str, value: ArrayLike | None, default: Array, n: int) -> Array
 class FuzzyNonlinearEstimator:
     """N̂_F(q, q̇): a zero-order TSK estimate of the nonlinear part N̂ = Ĉ q̇ + Ĝ (eq 44–47).
 
-    Default construction (method.md C3, Wang's universal-approximator recipe): inputs
+    The constructor stores and checks the options; :meth:`fit` builds the rule base
+    (``rule_base_``, a fitted attribute). Default fit (method.md C3, Wang's
+    universal-approximator recipe): inputs
     x = (q, q̇) of all joints, ``sets_per_input`` Gaussian sets spread evenly over each input's
     range, the full grid of m^(2n) rules, and consequents θ^l = N̂(centre of rule l) from the
     nominal model. With ``refine=True`` the consequents are then refined by damped least
@@ -62,7 +64,8 @@ class FuzzyNonlinearEstimator:
         4 samples per rule it lowers the held-out RMS error by 45 % (m = 5) to 18 % (m = 9),
         while the maximum error, at the corners of the ranges, can grow.
     rule_base : GridRuleBase, optional
-        A user's rule base over the 2n inputs (q, q̇) with n outputs; replaces the construction.
+        A user's rule base over the 2n inputs (q, q̇) with n outputs; replaces the fit (the
+        estimator is fitted at once).
     """
 
     def __init__(
@@ -99,23 +102,42 @@ class FuzzyNonlinearEstimator:
                     f"rule_base must have {2 * n} inputs (q, q̇) and {n} outputs, got "
                     f"{rule_base.n_inputs} inputs and output shape {rule_base.output_shape}"
                 )
-            self.rule_base = rule_base
+            self.rule_base_: GridRuleBase | None = rule_base
             self.sets_per_input = int(rule_base.grid_shape[0])
             return
         self.sets_per_input = as_int("sets_per_input", sets_per_input, minimum=2)
+        self.rule_base_ = None
+
+    def fit(self) -> FuzzyNonlinearEstimator:
+        """Build the rule base from the nominal model (and refine it if asked); returns self."""
+        if self.rule_base_ is not None:
+            return self
         low = np.concatenate([self.q_range[:, 0], self.dq_range[:, 0]])
         high = np.concatenate([self.q_range[:, 1], self.dq_range[:, 1]])
-        grid = GridRuleBase.evenly_spaced(low, high, self.sets_per_input, overlap=overlap)
-        centres = grid.rule_centers()
-        theta = self._nominal(centres)
-        self.rule_base = grid.with_consequents(theta)
-        if refine:
-            self.rule_base = self._refine(self.n_samples, self.seed)
+        grid = GridRuleBase.evenly_spaced(low, high, self.sets_per_input, overlap=self.overlap)
+        self.rule_base_ = grid.with_consequents(self._nominal(grid.rule_centers()))
+        if self.refined:
+            self.rule_base_ = self._refine(self.n_samples, self.seed)
+        return self
+
+    @property
+    def fitted(self) -> bool:
+        """Whether :meth:`fit` has built the rule base."""
+        return self.rule_base_ is not None
+
+    @property
+    def rule_base(self) -> GridRuleBase:
+        """The fitted rule base (``rule_base_``); raises if the estimator is not fitted."""
+        if self.rule_base_ is None:
+            raise InvalidParameterError("the estimator is not fitted: call fit() first")
+        return self.rule_base_
 
     @property
     def n_rules(self) -> int:
-        """Number of rules m^(2n)."""
-        return self.rule_base.n_rules
+        """Number of rules m^(2n) (known before fitting)."""
+        if self.rule_base_ is None:
+            return int(self.sets_per_input ** (2 * self.model.n_joints))
+        return self.rule_base_.n_rules
 
     def _nominal(self, x: Array) -> Array:
         """N̂(q, q̇) at each row of x = (q, q̇), shape (B, n) (compiled, in parallel)."""
@@ -254,7 +276,7 @@ class FuzzyInverseDynamicControl(CompiledController):
             raise InvalidParameterError(
                 f"estimator must be a FuzzyNonlinearEstimator, got {type(estimator).__name__}"
             )
-        self.estimator = estimator
+        self.estimator = estimator.fit()  # a no-op for a fitted estimator
         self._p = np.concatenate([self.kp, self.kv])
         self._aux = pack_grid(estimator.rule_base)
         self._cwork_size = 5 * n + grid_scratch_size(self._aux)
