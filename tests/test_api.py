@@ -20,19 +20,6 @@ from armcontrol.controllers import CONTROLLERS
 
 ROOT = Path(__file__).resolve().parents[1]
 
-PUBLIC_CALLABLES = [
-    *CONTROLLERS.values(),
-    ac.controllers.FuzzyNonlinearEstimator,
-    ac.simulation.simulate,
-    ac.simulation.Plant,
-    ac.models.from_dh,
-    ac.models.Manipulator,
-    ac.models.Manipulator.perturbed,
-    ac.disturbances.BandLimitedNoise,
-    ac.disturbances.BandLimitedNoise.relative_to_nominal,
-    ac.references.Ramp,
-]
-
 
 def _public_callables() -> dict[str, object]:
     """Every class and function in the ``__all__`` of every public module of the package, and
@@ -89,13 +76,24 @@ def _documented(obj: object) -> str:
     return doc
 
 
-@pytest.mark.parametrize("obj", PUBLIC_CALLABLES, ids=lambda o: o.__qualname__)
-def test_every_parameter_is_documented(obj: object) -> None:
+#: The engine's public callables (everything but the experiment layer, whose file-schema
+#: dataclasses document their keys in docs/reproduction.md rather than one by one).
+ENGINE = sorted(k for k in PUBLIC if not k.startswith("armcontrol.experiments."))
+
+
+@pytest.mark.parametrize("name", ENGINE)
+def test_every_parameter_is_documented(name: str) -> None:
+    obj = PUBLIC[name]
     target = obj.__init__ if inspect.isclass(obj) else obj  # type: ignore[misc]
-    params = [p for p in inspect.signature(target).parameters if p not in ("self", "cls", "kwargs")]
+    try:
+        signature = inspect.signature(target)
+    except (TypeError, ValueError):
+        pytest.skip("no signature")
+    skip = ("self", "cls", "args", "kwargs")
+    params = [p for p in signature.parameters if p not in skip]
     doc = _documented(obj)
     missing = [p for p in params if p not in doc]
-    assert not missing, f"{obj.__qualname__}: parameters not in the docstring: {missing}"
+    assert not missing, f"{name}: parameters not in the docstring: {missing}"
 
 
 @pytest.mark.parametrize("name", sorted(CONTROLLERS))

@@ -32,7 +32,8 @@ CONTROLLERS: dict[str, type[Controller]] = {
 
 
 def make_controller(name: str, model: Manipulator, **params: Any) -> Controller:
-    """Build a registered controller by name with the nominal ``model`` and its parameters."""
+    """Build a registered controller by ``name`` with the nominal ``model`` and its ``params``
+    (keyword arguments of its constructor)."""
     if name not in CONTROLLERS:
         raise InvalidParameterError(
             f"controller must be one of {sorted(CONTROLLERS)}, got {name!r}"

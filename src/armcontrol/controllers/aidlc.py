@@ -204,7 +204,7 @@ class AdaptiveFuzzySlidingControl(CompiledController):
         return ts
 
     def initial_state(self, sample_time: float) -> Array:
-        """θ(0) = ``theta0``, flattened (row j = joint j)."""
+        """θ(0) = ``theta0``, flattened (row j = joint j), after the checks against ``sample_time``."""
         self.check_sample_time(sample_time)
         return self.theta0.reshape(-1).copy()
 
@@ -230,6 +230,7 @@ class AdaptiveFuzzySlidingControl(CompiledController):
 
     @classmethod
     def estimated_step_seconds(cls, params: Mapping[str, Any]) -> float:
+        """Rough cost of one closed-loop sample with these constructor ``params``, s."""
         # a fuzzy N̂_base adds one rule-base evaluation per sample
         fuzzy = params.get("base", "model") == "fuzzy"
         return cls.step_seconds + (FuzzyInverseDynamicControl.step_seconds if fuzzy else 0.0)

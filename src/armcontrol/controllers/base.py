@@ -204,7 +204,7 @@ class Controller(ABC):
     def initial_state(self, sample_time: float) -> Array:
         """The state at the start of a run, shape (state_layout.size,).
 
-        Runs the law's checks against the sample time first (e.g. feedback gains the sampled
+        Runs the law's checks against the ``sample_time`` (s) first (e.g. feedback gains the sampled
         loop cannot sustain), so a bad configuration fails before any work.
         """
         self.check_sample_time(sample_time)
@@ -230,7 +230,9 @@ class Controller(ABC):
     ) -> tuple[Array, Array, dict[str, Array]]:
         """One sample of the law: (τ_k, state_{k+1}, signals_k).
 
-        ``state`` is not modified. Arrays are float (n,) (or (..., n) for laws that batch);
+        At time ``t`` with measured ``q``, ``dq`` and the reference ``q_d``, ``dq_d``,
+        ``ddq_d`` (rad, rad/s, rad/s²), the sample time ``sample_time`` (s) and the flat
+        ``state``, which is not modified. Arrays are float (n,) (or (..., n) for laws that batch);
         ``signals`` is empty unless ``log``. No argument checks: this is the fast path.
         """
 
@@ -256,7 +258,8 @@ class Controller(ABC):
 
     # -- the object API: one state held for a user's own loop ----------------------------------
     def reset(self, sample_time: float, *, log: bool = False) -> None:
-        """Set the sample time T_s (s), restart the state and choose whether to log."""
+        """Set the sample time T_s = ``sample_time`` (s), restart the state, and choose whether to
+        ``log`` the law's signals."""
         self._state = self.initial_state(sample_time)
         self.sample_time = float(sample_time)
         self.logging = bool(log)

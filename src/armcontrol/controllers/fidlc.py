@@ -145,7 +145,8 @@ class FuzzyNonlinearEstimator:
         return ChainDynamics.from_model(self.model).nonlinear_effects(x[:, :n], x[:, n:])
 
     def sample_states(self, n_samples: int, seed: int) -> Array:
-        """Uniform random states x = (q, q̇) in the ranges, shape (n_samples, 2n)."""
+        """``n_samples`` uniform random states x = (q, q̇) in the ranges, shape (n_samples, 2n),
+        drawn with ``seed``."""
         rng = np.random.default_rng(seed)
         low = np.concatenate([self.q_range[:, 0], self.dq_range[:, 0]])
         high = np.concatenate([self.q_range[:, 1], self.dq_range[:, 1]])
@@ -182,7 +183,8 @@ class FuzzyNonlinearEstimator:
         return np.asarray(self.rule_base(np.concatenate((q, dq))))
 
     def approximation_error(self, n_samples: int = 1000, seed: int = 12345) -> dict[str, float]:
-        """Error of N̂_F against the nominal N̂ on held-out random states in the ranges.
+        """Error of N̂_F against the nominal N̂ on ``n_samples`` held-out random states in the
+        ranges (drawn with ``seed``).
 
         Returns max and RMS absolute error (N·m), the RMS of N̂ itself, their ratio, and the
         mean cost (s) of one evaluation by the compiled kernel the control law uses

@@ -77,7 +77,7 @@ def _check_inertial(i: int, link: LinkInertial) -> tuple[float, Array, Array]:
 
 
 def dh_transform(link: DHLink, q: float = 0.0) -> pin.SE3:
-    """The DH transform of one row at joint value ``q``: Rz(θ) Tz(d) Tx(a) Rx(α)."""
+    """The DH transform of one row ``link`` at joint value ``q``: Rz(θ) Tz(d) Tx(a) Rx(α)."""
     rz = pin.SE3(pin.utils.rotate("z", link.offset + q), np.zeros(3))
     tz = pin.SE3(np.eye(3), np.array([0.0, 0.0, link.d]))
     tx = pin.SE3(np.eye(3), np.array([link.a, 0.0, 0.0]))

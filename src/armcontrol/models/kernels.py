@@ -912,7 +912,7 @@ def _check_chain(pm: pin.Model, what: str) -> int:
 
 
 def pack_kinematics(pm: pin.Model) -> Array:
-    """The packed kinematics ``kin`` (n, 16) of a serial revolute/prismatic chain.
+    """The packed kinematics ``kin`` (n, 16) of ``pm``, a serial revolute/prismatic chain.
 
     Raises
     ------
@@ -932,7 +932,8 @@ def pack_kinematics(pm: pin.Model) -> Array:
 
 
 def pack_inertials(pm: pin.Model) -> Array:
-    """The packed inertial parameters ``inert`` (n, 11) of one plant (armature last)."""
+    """The packed inertial parameters ``inert`` (n, 11) of one plant, the Pinocchio model ``pm``
+    (armature last)."""
     n = _check_chain(pm, str(pm.name) if isinstance(pm, pin.Model) else "model")
     inert = np.empty((n, INERT_COLS))
     arm = np.asarray(pm.armature, dtype=float).reshape(-1)
@@ -1131,12 +1132,12 @@ class ChainDynamics:
         return self._run(_OP_CRBA, [self._states("q", q)], matrix=True)
 
     def inverse_dynamics(self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike) -> Array:
-        """τ = M(q) q̈ + C(q, q̇) q̇ + G(q), shape (B, n) (Newton–Euler)."""
+        """τ = M(q) q̈ + C(q, q̇) q̇ + G(q) at ``q``, ``dq``, ``ddq``, shape (B, n) (Newton–Euler)."""
         x = [self._states("q", q), self._states("dq", dq), self._states("ddq", ddq)]
         return self._run(_OP_RNEA, x)
 
     def nonlinear_effects(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        """N(q, q̇) = C(q, q̇) q̇ + G(q), shape (B, n)."""
+        """N(q, q̇) = C(q, q̇) q̇ + G(q) at ``q``, ``dq``, shape (B, n)."""
         qb, vb = self._states("q", q), self._states("dq", dq)
         return self._run(_OP_RNEA, [qb, vb, np.zeros_like(qb)])
 
@@ -1147,17 +1148,20 @@ class ChainDynamics:
         return self._run(_OP_RNEA, [qb, zero, zero])
 
     def forward_dynamics(self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike) -> Array:
-        """q̈ = M(q)⁻¹ (τ − N(q, q̇)), shape (B, n) (articulated-body algorithm)."""
+        """q̈ = M(q)⁻¹ (τ − N(q, q̇)) at ``q``, ``dq`` under ``tau``, shape (B, n) (articulated-body
+        algorithm)."""
         x = [self._states("q", q), self._states("dq", dq), self._states("tau", tau)]
         return self._run(_OP_ABA, x)
 
     def coriolis_matrix(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        """C(q, q̇), shape (B, n, n): Pinocchio's ``computeCoriolisMatrix`` (Ṁ − 2C skew)."""
+        """C(q, q̇) at ``q``, ``dq``, shape (B, n, n): Pinocchio's ``computeCoriolisMatrix``
+        (Ṁ − 2C skew)."""
         x = [self._states("q", q), self._states("dq", dq)]
         return self._run(_OP_CORIOLIS, x, matrix=True)
 
     def slotine_li(self, q: ArrayLike, dq: ArrayLike, dq_r: ArrayLike, ddq_r: ArrayLike) -> Array:
-        """M(q) q̈_r + C(q, q̇) q̇_r + G(q), shape (B, n) (two Newton–Euler passes)."""
+        """M(q) q̈_r + C(q, q̇) q̇_r + G(q) at ``q``, ``dq`` with ``dq_r`` = q̇_r, ``ddq_r`` = q̈_r,
+        shape (B, n) (two Newton–Euler passes)."""
         x = [
             self._states("q", q),
             self._states("dq", dq),

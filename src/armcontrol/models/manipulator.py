@@ -55,7 +55,8 @@ class JointFriction:
         return int(self.viscous.shape[0])
 
     def torque(self, dq: Array) -> Array:
-        """Friction torque F(q̇), shape (n,), N·m (opposes motion when subtracted from τ)."""
+        """Friction torque F(q̇) at joint velocities ``dq``, shape (n,), N·m (opposes motion when
+        subtracted from τ)."""
         s = np.sign(dq)
         half_sum = 0.5 * (self.coulomb_positive + self.coulomb_negative)
         half_diff = 0.5 * (self.coulomb_positive - self.coulomb_negative)
@@ -215,7 +216,7 @@ class Manipulator:
         return crba_symmetric(self._model, self._data, self._q(q))
 
     def coriolis_matrix(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        """Coriolis matrix C(q, q̇), (n, n), with Ṁ − 2C skew-symmetric (eq 25, 58)."""
+        """Coriolis matrix C(q, q̇) at ``q``, ``dq``, (n, n), with Ṁ − 2C skew-symmetric (eq 25, 58)."""
         q = self._q(q)
         dq = as_vector("dq", dq, self.n_joints)
         return np.array(pin.computeCoriolisMatrix(self._model, self._data, q, dq))
@@ -225,20 +226,22 @@ class Manipulator:
         return np.array(pin.computeGeneralizedGravity(self._model, self._data, self._q(q)))
 
     def nonlinear_effects(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        """N(q, q̇) = C(q, q̇) q̇ + G(q), (n,), N·m (eq 2)."""
+        """N(q, q̇) = C(q, q̇) q̇ + G(q) at ``q``, ``dq``, (n,), N·m (eq 2)."""
         q = self._q(q)
         dq = as_vector("dq", dq, self.n_joints)
         return np.array(pin.nonLinearEffects(self._model, self._data, q, dq))
 
     def inverse_dynamics(self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike) -> Array:
-        """τ = M(q) q̈ + N(q, q̇) (eq 1, 4), by the recursive Newton–Euler algorithm."""
+        """τ = M(q) q̈ + N(q, q̇) at ``q``, ``dq``, ``ddq`` (eq 1, 4), by the recursive Newton–Euler
+        algorithm."""
         q = self._q(q)
         dq = as_vector("dq", dq, self.n_joints)
         ddq = as_vector("ddq", ddq, self.n_joints)
         return np.array(pin.rnea(self._model, self._data, q, dq, ddq))
 
     def forward_dynamics(self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike) -> Array:
-        """q̈ = M(q)⁻¹ (τ − N(q, q̇)) (eq 5), by the articulated-body algorithm."""
+        """q̈ = M(q)⁻¹ (τ − N(q, q̇)) at ``q``, ``dq`` under joint torque ``tau`` (eq 5), by the
+        articulated-body algorithm."""
         q = self._q(q)
         dq = as_vector("dq", dq, self.n_joints)
         tau = as_vector("tau", tau, self.n_joints)
@@ -288,12 +291,12 @@ class Manipulator:
         return B, Cf
 
     def kinetic_energy(self, q: ArrayLike, dq: ArrayLike) -> float:
-        """T = ½ q̇ᵀ M(q) q̇, J."""
+        """T = ½ q̇ᵀ M(q) q̇ at ``q``, ``dq``, J."""
         dq = as_vector("dq", dq, self.n_joints)
         return float(0.5 * dq @ self.mass_matrix(q) @ dq)
 
     def potential_energy(self, q: ArrayLike) -> float:
-        """Gravitational potential energy, J (zero at the base origin)."""
+        """Gravitational potential energy at ``q``, J (zero at the base origin)."""
         return float(pin.computePotentialEnergy(self._model, self._data, self._q(q)))
 
     # -- variations --------------------------------------------------------------------------
@@ -359,7 +362,8 @@ class Manipulator:
         return Manipulator(model, name or f"{self.name} (perturbed)", **extras)
 
     def with_rotor_inertia(self, rotor_inertia: Sequence[float] | Array) -> Manipulator:
-        """A copy whose M(q) includes reflected rotor inertia J_m G² on its diagonal."""
+        """A copy whose M(q) includes the reflected rotor inertia ``rotor_inertia`` (J_m G², one per
+        joint, kg·m²) on its diagonal."""
         arm = as_vector("rotor_inertia", rotor_inertia, self.n_joints)
         if np.any(arm < 0):
             raise InvalidParameterError(f"rotor_inertia must be >= 0, got {arm}")

@@ -79,7 +79,8 @@ def puma560(*, rotor_inertia: bool = False) -> Manipulator:
 
 
 def puma560_3dof(*, rotor_inertia: bool = False) -> Manipulator:
-    """The 3-joint PUMA 560 of the paper's Section 4.
+    """The 3-joint PUMA 560 of the paper's Section 4 (``rotor_inertia``: include the reflected
+    rotor inertias, as :func:`puma560`).
 
     Joints 4–6 are locked at 0, so links 4–6 ride on link 3: Pinocchio's
     ``buildReducedModel`` merges their inertials into link 3's body exactly. Its M, N and G are
@@ -107,7 +108,8 @@ def puma560_3dof(*, rotor_inertia: bool = False) -> Manipulator:
 
 
 def puma560_friction(n_joints: int = 6) -> JointFriction:
-    """PUMA 560 joint friction reflected to the link side: viscous B G², Coulomb T_c |G|."""
+    """PUMA 560 joint friction reflected to the link side: viscous B G², Coulomb T_c |G|, for
+    the first ``n_joints`` (3 or 6) joints."""
     g = np.abs(PUMA560_GEAR_RATIO[:n_joints])
     return JointFriction(
         viscous=PUMA560_VISCOUS_MOTOR[:n_joints] * g**2,
@@ -132,7 +134,8 @@ def two_link_arm(
     Joint axes are horizontal (base z); gravity acts along −y of the base frame; q = 0 is the
     arm stretched horizontally along +x. Each link is a uniform slender bar: centre of mass at
     half its length, inertia m l²/12 about the centre of mass for rotation in the plane.
-    Defaults: l = (0.6, 0.5) m, m = (3.0, 2.0) kg.
+    ``lengths`` l = (0.6, 0.5) m and ``masses`` m = (3.0, 2.0) kg by default; ``gravity`` in
+    m/s².
     """
     links = tuple(DHLink(d=0.0, a=float(length), alpha=0.0) for length in lengths)
     inertials = tuple(

@@ -436,7 +436,8 @@ def from_urdf(
 
 # -- writing -------------------------------------------------------------------------------------
 def joint_axis(model: pin.Model, joint_id: int) -> tuple[str, Array]:
-    """Kind (``"revolute"`` or ``"prismatic"``) and unit axis, in the joint's frame.
+    """Kind (``"revolute"`` or ``"prismatic"``) and unit axis of joint ``joint_id`` of
+    ``model`` (a Pinocchio model), in the joint's frame.
 
     Raises
     ------

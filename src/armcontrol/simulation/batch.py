@@ -47,7 +47,7 @@ _F8 = 8
 
 @dataclass(frozen=True)
 class BatchMetrics:
-    """Online metrics of every member: per-joint (B, n) arrays and totals (B,).
+    """Online metrics of every member: ``per_joint`` (B, n) arrays and ``totals`` (B,).
 
     Definitions follow :func:`armcontrol.metrics.compute_metrics` (trapezoidal error
     integrals over the N + 1 samples, RMS over the samples, torque metrics over the N held
@@ -190,7 +190,8 @@ def _members(**members: Any) -> int:
 
 
 def stable_substeps(plant: Plant, sample_time: float, q_samples: Array) -> int:
-    """The fewest RK4 sub-steps per sample that keep the plant's viscous friction stable.
+    """The fewest RK4 sub-steps per sample of ``sample_time`` (s) that keep the ``plant``'s
+    viscous friction stable at the configurations ``q_samples`` (K, n).
 
     Viscous friction B q̇ makes the velocity decay with rates λ = eig(M(q)⁻¹ B); RK4 is
     stable for h λ below about 2.785 on the real axis. This asks h λ_max ≤ 2.5 over the given

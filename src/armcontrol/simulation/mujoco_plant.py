@@ -58,7 +58,7 @@ class MujocoIntegrator:
         self.mj_data = mujoco.MjData(mj_model)
 
     def step(self, q: Array, dq: Array, u: Array, h: float) -> None:
-        """Advance (q, q̇) in place by ``h`` with joint torque ``u`` applied as ``qfrc_applied``."""
+        """Advance ``q``, ``dq`` in place by ``h`` with joint torque ``u`` as ``qfrc_applied``."""
         m, d = self.mj_model, self.mj_data
         if m.opt.timestep != h:
             m.opt.timestep = h

@@ -17,7 +17,7 @@ class StepIntegrator(Protocol):
     """Advances a plant's state in place over one step with the joint torque held."""
 
     def step(self, q: Array, dq: Array, u: Array, h: float) -> None:
-        """Advance (q, q̇) in place by ``h`` seconds with joint input torque ``u`` (N·m)."""
+        """Advance ``q``, ``dq`` in place by ``h`` seconds with joint input torque ``u`` (N·m)."""
 
 
 @runtime_checkable
@@ -70,13 +70,13 @@ class Plant:
         return RK4Plant(self.model, self.friction)
 
     def acceleration(self, q: Array, dq: Array, tau: Array) -> Array:
-        """q̈ = M⁻¹(τ − N − F), where ``tau`` already includes the disturbance."""
+        """q̈ = M⁻¹(τ − N − F) at ``q``, ``dq``, where ``tau`` already includes the disturbance."""
         if self.friction is not None:
             tau = tau - self.friction.torque(dq)
         return self.model.forward_dynamics(q, dq, tau)
 
     def energy(self, q: Array, dq: Array) -> float:
-        """Kinetic plus potential energy, J."""
+        """Kinetic plus potential energy at ``q``, ``dq``, J."""
         return self.model.kinetic_energy(q, dq) + self.model.potential_energy(q)
 
 

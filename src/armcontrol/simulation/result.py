@@ -73,7 +73,7 @@ class SimulationResult:
         return self.t[:-1]
 
     def to_npz(self, path: str) -> None:
-        """Write every array (and the signals, prefixed ``signal_``) to an NPZ file."""
+        """Write every array (and the signals, prefixed ``signal_``) to the NPZ file ``path``."""
         arrays = {
             name: getattr(self, name)
             for name in (
