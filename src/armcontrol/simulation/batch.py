@@ -238,6 +238,7 @@ def check_run(
     n: int,
     reference: Reference,
     *,
+    controller_joints: int,
     duration: float,
     sample_time: float,
     substeps: int | None,
@@ -252,9 +253,17 @@ def check_run(
 ) -> RunGrid:
     """Check the settings of a run of ``n`` joints (both loops use this), before any work.
 
+    ``n`` is the plants' joint count; the controller's (``controller_joints``) and the
+    reference's must match it.
+
     ``substeps=None`` takes the fewest that every built-in :class:`Plant` among ``plants``
     needs (:func:`stable_substeps`; 1 for other plants); fewer than that raise.
     """
+    if controller_joints != n or reference.n_joints != n:
+        raise InvalidParameterError(
+            f"joint counts differ: plant {n}, controller {controller_joints}, "
+            f"reference {reference.n_joints}"
+        )
     ts = as_positive("sample_time", sample_time)
     as_positive("duration", duration)
     for s in seeds:
@@ -341,14 +350,10 @@ def prepare(
     for p in plant_list:
         if p.n_joints != n:
             raise InvalidParameterError(f"plants must all have {n} joints, got {p.n_joints}")
-    if ctrl_list[0].n_joints != n or reference.n_joints != n:
-        raise InvalidParameterError(
-            f"joint counts differ: plant {n}, controller {ctrl_list[0].n_joints}, "
-            f"reference {reference.n_joints}"
-        )
     run = check_run(
         n,
         reference,
+        controller_joints=ctrl_list[0].n_joints,
         duration=duration,
         sample_time=sample_time,
         substeps=substeps,

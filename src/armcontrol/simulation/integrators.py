@@ -30,6 +30,13 @@ def rk4_step(f: Callable[[Array], Array], x: Array, h: float) -> Array:
     return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
+@numba.njit(cache=True, inline="always")
+def _net_torque(u, visc, c_odd, c_even, v):
+    """u − F(v): the input less viscous B v and Coulomb friction, odd and even parts in sign(v)."""
+    s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+    return u - visc * v - s * (c_odd + c_even * s)
+
+
 @numba.njit(cache=True)
 def rk4_plant_step(kin, inert, g, visc, c_odd, c_even, q, dq, u, h, w, dwork):
     """One RK4 step of q̈ = M⁻¹(u − N − F(q̇)) in place; ``w`` is (11, n) scratch.
@@ -57,31 +64,26 @@ def rk4_plant_step(kin, inert, g, visc, c_odd, c_even, q, dq, u, h, w, dwork):
         w[10],
     )
     for j in range(n):
-        v = dq[j]
-        s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        us[j] = u[j] - visc[j] * v - s * (c_odd[j] + c_even[j] * s)
+        us[j] = _net_torque(u[j], visc[j], c_odd[j], c_even[j], dq[j])
     aba(kin, inert, g, q, dq, us, dwork, a1)
     c = 0.5 * h
     for j in range(n):
         q1[j] = q[j] + c * dq[j]
         v = dq[j] + c * a1[j]
         v2[j] = v
-        s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        us[j] = u[j] - visc[j] * v - s * (c_odd[j] + c_even[j] * s)
+        us[j] = _net_torque(u[j], visc[j], c_odd[j], c_even[j], v)
     aba(kin, inert, g, q1, v2, us, dwork, a2)
     for j in range(n):
         q2[j] = q[j] + c * v2[j]
         v = dq[j] + c * a2[j]
         v3[j] = v
-        s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        us[j] = u[j] - visc[j] * v - s * (c_odd[j] + c_even[j] * s)
+        us[j] = _net_torque(u[j], visc[j], c_odd[j], c_even[j], v)
     aba(kin, inert, g, q2, v3, us, dwork, a3)
     for j in range(n):
         q3[j] = q[j] + h * v3[j]
         v = dq[j] + h * a3[j]
         v4[j] = v
-        s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        us[j] = u[j] - visc[j] * v - s * (c_odd[j] + c_even[j] * s)
+        us[j] = _net_torque(u[j], visc[j], c_odd[j], c_even[j], v)
     aba(kin, inert, g, q3, v4, us, dwork, a4)
     h6 = h / 6.0
     for j in range(n):

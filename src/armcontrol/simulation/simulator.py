@@ -128,14 +128,10 @@ def simulate(
             log_signals=log_signals,
         )
     n = plant.n_joints
-    if controller.n_joints != n or reference.n_joints != n:
-        raise InvalidParameterError(
-            f"joint counts differ: plant {n}, controller {controller.n_joints}, "
-            f"reference {reference.n_joints}"
-        )
     run = check_run(
         n,
         reference,
+        controller_joints=controller.n_joints,
         duration=duration,
         sample_time=sample_time,
         substeps=substeps,
