@@ -223,3 +223,19 @@ def test_references_are_frozen():
     ref = Ramp(START, GOAL)
     with pytest.raises(AttributeError):
         ref.duration = 3.0  # type: ignore[misc]
+
+
+def test_make_reference_builds_every_kind_and_names_a_bad_one() -> None:
+    from armcontrol.references import REFERENCES, make_reference
+
+    start, goal = np.zeros(2), np.array([0.5, -0.2])
+    for kind, cls in REFERENCES.items():
+        ref = make_reference(kind, start, goal, move_time=1.5, t_start=0.2, frequency=0.3)
+        assert isinstance(ref, cls)
+        q, _, _ = ref.evaluate(0.0 if kind == "sinusoid" else 5.0)
+        if kind != "sinusoid":
+            np.testing.assert_array_equal(q, goal)  # the move is over by t = 5 s
+    sine = make_reference("sinusoid", start, goal, frequency=0.3, t_start=0.2)
+    np.testing.assert_allclose(sine.evaluate(0.2)[0], start, atol=1e-15)  # shifted by t_start
+    with pytest.raises(InvalidParameterError, match="kind must be one of"):
+        make_reference("spline", start, goal)

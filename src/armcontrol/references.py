@@ -223,7 +223,7 @@ def make_reference(
         Frequency of the sinusoid, Hz.
     """
     if kind not in REFERENCES:
-        raise InvalidParameterError(f"reference must be one of {sorted(REFERENCES)}, got {kind!r}")
+        raise InvalidParameterError(f"kind must be one of {sorted(REFERENCES)}, got {kind!r}")
     start, goal = _endpoints(start, goal)
     if kind == "ramp":
         return Ramp(start, goal, duration=move_time, t_start=t_start, blend=blend)
