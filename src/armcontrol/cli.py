@@ -1,4 +1,4 @@
-"""Command line: ``armcontrol simulate`` and ``armcontrol reproduce``.
+"""Command line: ``armcontrol simulate``, ``reproduce`` and ``montecarlo``.
 
 The CLI parses arguments and delegates; bad input is reported as one line naming the argument,
 never as a traceback.
@@ -162,6 +162,37 @@ def _parser() -> argparse.ArgumentParser:
         help="scale every horizon (e.g. 0.2 for a quick check)",
     )
     r.add_argument("--no-progress", action="store_true")
+
+    m = sub.add_parser(
+        "montecarlo",
+        help="run every controller on N uncertain plants (paired), with statistics and a report",
+    )
+    m.add_argument(
+        "experiment",
+        nargs="?",
+        default=None,
+        help="Monte Carlo file (TOML/YAML); default: the shipped PUMA 560 study",
+    )
+    m.add_argument("--out", default="results/montecarlo", help="output folder")
+    m.add_argument(
+        "--plants", type=int, default=None, help="number of plants (default: the file's)"
+    )
+    m.add_argument(
+        "--chunk-size", type=int, default=None, help="plants per task (default: the file's)"
+    )
+    m.add_argument("--jobs", type=int, default=0, help="local worker processes (0 = all cores)")
+    m.add_argument(
+        "--scheduler", default=None, help="address of a Dask scheduler, e.g. tcp://host:8786"
+    )
+    m.add_argument(
+        "--dask-workers",
+        type=int,
+        default=None,
+        help="run on a local Dask cluster of this many worker processes",
+    )
+    m.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
+    m.add_argument("--no-figures", action="store_true", help="tables and report only")
+    m.add_argument("--no-progress", action="store_true")
     return p
 
 
@@ -285,6 +316,28 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _montecarlo(args: argparse.Namespace) -> int:
+    from .experiments.montecarlo import run_montecarlo_file
+
+    if args.scheduler is not None and args.dask_workers is not None:
+        raise _UsageError("--scheduler and --dask-workers: give one of them")
+    summary = run_montecarlo_file(
+        args.experiment,
+        out=Path(args.out),
+        count=args.plants,
+        chunk_size=args.chunk_size,
+        jobs=args.jobs,
+        scheduler=args.scheduler,
+        dask_workers=args.dask_workers,
+        resume=args.resume,
+        figures=not args.no_figures,
+        progress=not args.no_progress,
+    )
+    print("\n".join(summary["bottom_line"]))
+    print(f"wrote {args.out}/")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``armcontrol`` command."""
     parser = _parser()
@@ -292,6 +345,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "simulate":
             return _simulate(args)
+        if args.command == "montecarlo":
+            return _montecarlo(args)
         return _reproduce(args)
     except OSError as exc:
         print(f"armcontrol {args.command}: error: {exc}", file=sys.stderr)

@@ -2,7 +2,7 @@
 
 from .batch import BatchMetrics, BatchResult, simulate_batch, stable_substeps
 from .integrators import rk4_step
-from .plant import Plant, PlantLike, StepIntegrator, make_plant
+from .plant import Plant, PlantLike, StepIntegrator, friction_model, make_plant
 from .result import SimulationResult
 from .simulator import simulate
 
@@ -13,6 +13,7 @@ __all__ = [
     "PlantLike",
     "SimulationResult",
     "StepIntegrator",
+    "friction_model",
     "make_plant",
     "rk4_step",
     "simulate",

@@ -80,12 +80,38 @@ class Plant:
         return self.model.kinetic_energy(q, dq) + self.model.potential_energy(q)
 
 
+def friction_model(nominal: Manipulator, friction_scale: float) -> JointFriction | None:
+    """The plant's joint friction: the PUMA 560's published friction times ``friction_scale``.
+
+    Parameters
+    ----------
+    nominal : Manipulator
+        The model (a PUMA 560 model with 3 or 6 joints when ``friction_scale`` > 0).
+    friction_scale : float
+        Factor on the published friction; 0 gives no friction (None).
+    """
+    from ..models import puma560_friction
+
+    if isinstance(friction_scale, bool) or not friction_scale >= 0:
+        raise InvalidParameterError(f"friction_scale must be >= 0, got {friction_scale!r}")
+    if friction_scale == 0:
+        return None
+    n = nominal.n_joints
+    if n not in (3, 6) or not nominal.name.startswith("puma"):
+        raise InvalidParameterError(
+            f"friction_scale: the published joint friction is the PUMA 560's, and "
+            f"{nominal.name!r} ({n} joints) is not a PUMA 560 model"
+        )
+    return puma560_friction(n).scaled(friction_scale)
+
+
 def make_plant(
     nominal: Manipulator,
     *,
     mass_scale: float | Array = 1.0,
     inertia_scale: float | Array = 1.0,
     payload_mass: float = 0.0,
+    payload_com: Array | None = None,
     friction_scale: float = 0.0,
     engine: str = "builtin",
     name: str | None = None,
@@ -95,7 +121,7 @@ def make_plant(
     The one builder used by the CLI, experiment files and scripts: the nominal model with its
     link masses and inertias scaled, a point payload at the tool frame
     (:meth:`Manipulator.perturbed`), and the published PUMA 560 joint friction
-    (:func:`~armcontrol.models.puma560_friction`) times ``friction_scale`` (0: none).
+    (:func:`friction_model`) times ``friction_scale`` (0: none).
 
     Parameters
     ----------
@@ -105,6 +131,8 @@ def make_plant(
         Factors on each link's mass and rotational inertia.
     payload_mass : float
         Point mass at the tool frame, kg.
+    payload_com : (3,) array, optional
+        Where the payload sits in the last joint's frame, m (default: the tool frame's origin).
     friction_scale : float
         Factor on the PUMA 560's published friction (only for the PUMA 560 models).
     engine : {"builtin", "mujoco"}
@@ -113,23 +141,15 @@ def make_plant(
     name : str, optional
         Name of the perturbed model (default: the nominal's).
     """
-    from ..models import puma560_friction
-
     if engine not in ("builtin", "mujoco"):
         raise InvalidParameterError(f"engine must be 'builtin' or 'mujoco', got {engine!r}")
-    if not friction_scale >= 0:
-        raise InvalidParameterError(f"friction_scale must be >= 0, got {friction_scale!r}")
-    n = nominal.n_joints
-    friction = None
-    if friction_scale > 0:
-        if n not in (3, 6) or not nominal.name.startswith("puma"):
-            raise InvalidParameterError(
-                f"friction_scale: the published joint friction is the PUMA 560's, and "
-                f"{nominal.name!r} ({n} joints) is not a PUMA 560 model"
-            )
-        friction = puma560_friction(n).scaled(friction_scale)
+    friction = friction_model(nominal, friction_scale)
     model = nominal.perturbed(
-        mass_scale=mass_scale, inertia_scale=inertia_scale, payload_mass=payload_mass, name=name
+        mass_scale=mass_scale,
+        inertia_scale=inertia_scale,
+        payload_mass=payload_mass,
+        payload_com=payload_com,
+        name=name,
     )
     if engine == "builtin":
         return Plant(model, friction)

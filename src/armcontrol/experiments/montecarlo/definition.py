@@ -1,0 +1,336 @@
+"""The Monte Carlo study's file: robot, move, noise, the distributions of the uncertain plants,
+the controllers and their gains, the comparison and how the work is split.
+
+Read with the same key checks as the reproduction's file: an unknown, missing or invalid key
+raises :class:`~armcontrol.errors.ExperimentFileError` naming the file and the dotted key,
+before anything runs. The shipped example is ``montecarlo/puma560.toml``
+(:func:`montecarlo_experiment_path`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ...controllers import CONTROLLERS
+from ...errors import ArmControlError, ExperimentFileError
+from ...models import ROBOTS, load_robot
+from ..definition import (
+    DisturbanceSpec,
+    ReferenceSpec,
+    _integer,
+    _nonneg,
+    _number,
+    _one_of,
+    _plain,
+    _positive,
+    _read,
+    _reference,
+    _string,
+    _Table,
+    constructor_parameters,
+)
+from .sampling import DISTRIBUTIONS, QUANTITIES, Distribution, check_support
+
+__all__ = [
+    "ComparisonSpec",
+    "MonteCarloDefinition",
+    "RunSpec",
+    "load_montecarlo",
+    "montecarlo_experiment_path",
+    "parse_montecarlo",
+]
+
+#: Metrics a comparison may rank by (lower is better), as in :mod:`armcontrol.metrics`.
+RANKED_METRICS = ("iae", "ise", "itae", "rms_error", "peak_torque", "torque_variation")
+
+
+def montecarlo_experiment_path() -> Path:
+    """The shipped Monte Carlo study of the 3-joint PUMA 560."""
+    return Path(__file__).with_name("puma560.toml")
+
+
+@dataclass(frozen=True)
+class McControllerSpec:
+    """A controller of the study: registry ``type``, ``label`` and its fixed ``params``."""
+
+    key: str
+    type: str
+    label: str
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ComparisonSpec:
+    """How controllers are compared: by ``metric`` (lower is better), at ``confidence``, with
+    a practical ``margin`` on the median paired ratio, with ``n_resamples`` bootstrap draws
+    (see :func:`armcontrol.experiments.statistics.paired_comparison`)."""
+
+    metric: str = "iae"
+    confidence: float = 0.95
+    margin: float = 0.05
+    n_resamples: int = 2000
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """How the work is split: ``chunk_size`` plants per task (one batch of the compiled
+    engine); results do not depend on it."""
+
+    chunk_size: int = 100
+
+
+@dataclass(frozen=True)
+class MonteCarloDefinition:
+    """A parsed and checked Monte Carlo study (plain, picklable data)."""
+
+    name: str
+    robot: str
+    duration: float
+    sample_time: float
+    seed: int
+    count: int
+    reference: ReferenceSpec
+    disturbance: DisturbanceSpec | None
+    distributions: Mapping[str, Distribution]
+    controllers: Mapping[str, McControllerSpec]
+    comparison: ComparisonSpec
+    run: RunSpec
+    dpi: int
+    source: str
+    text: str = ""
+
+
+def _distribution(name: str, t: _Table) -> Distribution:
+    kind = t.get("distribution", _one_of(sorted(DISTRIBUTIONS)))
+    params = {p: t.get(p, _number) for p in DISTRIBUTIONS[kind]}
+    shape = QUANTITIES[name][1]
+    independent = False
+    if shape == "link":
+        independent = t.get("per_link", _boolean_flag, False)
+    elif shape == "axis":
+        independent = t.get("per_axis", _boolean_flag, True)
+    t.finish()
+    try:
+        dist = Distribution(kind, params, independent)
+        check_support(name, dist)
+    except ArmControlError as exc:
+        raise t.error("distribution", str(exc)) from None
+    return dist
+
+
+def _boolean_flag(value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise TypeError(f"must be true or false, got {value!r}")
+    return value
+
+
+def _controller(key: str, t: _Table) -> McControllerSpec:
+    ctype = t.get("type", _one_of(sorted(CONTROLLERS)))
+    params_t = t.table("params", required=False)
+    params = {} if params_t is None else {k: _plain(v) for k, v in params_t.data.items()}
+    spec = McControllerSpec(key, ctype, t.get("label", _string, key.upper()), params)
+    t.finish()
+    allowed = constructor_parameters(CONTROLLERS[ctype])
+    for name in params:
+        if name not in allowed:
+            raise t.error_at(
+                f"{t.path}.params.{name}",
+                f"not a parameter of {ctype!r}; allowed: {', '.join(allowed)}",
+            )
+    return spec
+
+
+def parse_montecarlo(
+    data: Mapping[str, Any], source: str = "<memory>", text: str = ""
+) -> MonteCarloDefinition:
+    """Build a :class:`MonteCarloDefinition` from a parsed file, checking every key.
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed TOML (or YAML) document.
+    source : str
+        The file's name, used in error messages.
+    text : str
+        The file's text, kept to fingerprint finished work (``--resume``).
+    """
+    top = _Table(data, "", source)
+    exp = top.table("experiment")
+    assert exp is not None
+    name = exp.get("name", _string)
+    robot = exp.get("robot", _one_of(sorted(ROBOTS)))
+    duration = exp.get("duration", _positive)
+    sample_time = exp.get("sample_time", _positive, 1e-3)
+    seed = exp.get("seed", _integer(0))
+    exp.finish()
+    steps = duration / sample_time
+    if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+        raise exp.error("duration", f"must be whole samples of {sample_time:g} s, got {duration:g}")
+    ref_t = top.table("reference")
+    assert ref_t is not None
+    reference = _reference(ref_t)
+    if reference.t_start + reference.move_time > duration:
+        raise ref_t.error(
+            "move_time",
+            f"the move ends at {reference.t_start + reference.move_time:g} s, after the "
+            f"horizon of {duration:g} s",
+        )
+    dist_t = top.table("disturbance", required=False)
+    disturbance = None
+    if dist_t is not None:
+        disturbance = DisturbanceSpec(
+            level=dist_t.get("level", _nonneg),
+            correlation_time=dist_t.get("correlation_time", _positive),
+        )
+        dist_t.finish()
+        if disturbance.level > 10:
+            raise dist_t.error(
+                "level", f"must be <= 10 (× the nominal torque RMS), got {disturbance.level:g}"
+            )
+    plants = top.table("plants")
+    assert plants is not None
+    count = plants.get("count", _integer(1), 1000)
+    distributions: dict[str, Distribution] = {}
+    for qname in QUANTITIES:
+        sub = plants.table(qname, required=False)
+        if sub is not None:
+            distributions[qname] = _distribution(qname, sub)
+    plants.finish()
+    ctrl_t = top.table("controllers")
+    assert ctrl_t is not None
+    if not ctrl_t.data:
+        raise ctrl_t.error_at("controllers", "must name at least one controller")
+    controllers = {}
+    for key in ctrl_t.data:
+        sub = ctrl_t.table(key)
+        assert sub is not None
+        controllers[key] = _controller(key, sub)
+    ctrl_t.finish()
+    cmp_t = top.table("compare", required=False)
+    comparison = ComparisonSpec()
+    if cmp_t is not None:
+        comparison = ComparisonSpec(
+            metric=cmp_t.get("metric", _one_of(RANKED_METRICS), "iae"),
+            confidence=cmp_t.get("confidence", _open_unit, 0.95),
+            margin=cmp_t.get("margin", _margin, 0.05),
+            n_resamples=cmp_t.get("n_resamples", _bounded_int(100, 100_000), 2000),
+        )
+        cmp_t.finish()
+    run_t = top.table("run", required=False)
+    run = RunSpec()
+    if run_t is not None:
+        run = RunSpec(chunk_size=run_t.get("chunk_size", _bounded_int(1, 100_000), 100))
+        run_t.finish()
+    rep_t = top.table("report", required=False)
+    dpi = 110
+    if rep_t is not None:
+        dpi = rep_t.get("dpi", _bounded_int(20, 600), 110)
+        rep_t.finish()
+    top.finish()
+    return MonteCarloDefinition(
+        name=name,
+        robot=robot,
+        duration=duration,
+        sample_time=sample_time,
+        seed=seed,
+        count=count,
+        reference=reference,
+        disturbance=disturbance,
+        distributions=distributions,
+        controllers=controllers,
+        comparison=comparison,
+        run=run,
+        dpi=dpi,
+        source=source,
+        text=text,
+    )
+
+
+def _open_unit(value: Any) -> float:
+    x = _number(value)
+    if not 0 < x < 1:
+        raise ValueError(f"must lie in (0, 1), got {value!r}")
+    return x
+
+
+def _margin(value: Any) -> float:
+    x = _number(value)
+    if not 0 <= x < 1:
+        raise ValueError(f"must lie in [0, 1), got {value!r}")
+    return x
+
+
+def _bounded_int(low: int, high: int) -> Any:
+    base = _integer(low)
+
+    def conv(value: Any) -> int:
+        x = base(value)
+        if x > high:
+            raise ValueError(f"must be an integer <= {high}, got {value!r}")
+        return x
+
+    return conv
+
+
+def validate_montecarlo(defn: MonteCarloDefinition) -> None:
+    """The checks that need the robot and the controllers: joint counts, friction only on the
+    PUMA 560, and every controller built once with the nominal model."""
+    from ...simulation.plant import friction_model
+
+    robot = load_robot(defn.robot)
+    n = robot.n_joints
+    src = defn.source
+    for key, value in (
+        ("start_deg", defn.reference.start_deg),
+        ("goal_deg", defn.reference.goal_deg),
+    ):
+        if len(value) != n:
+            raise ExperimentFileError(
+                f"{src}: key 'reference.{key}': must have {n} entries ({defn.robot}), got {len(value)}"
+            )
+    if "friction_scale" in defn.distributions:
+        try:
+            friction_model(robot, 1.0)
+        except ArmControlError as exc:
+            raise ExperimentFileError(f"{src}: key 'plants.friction_scale': {exc}") from None
+    from ...controllers.compiled import CompiledController
+
+    for key, c in defn.controllers.items():
+        if not issubclass(CONTROLLERS[c.type], CompiledController):
+            raise ExperimentFileError(
+                f"{src}: key 'controllers.{key}.type': the study runs compiled controllers "
+                f"(the batch engine), and {c.type!r} is not one"
+            )
+        try:
+            CONTROLLERS[c.type](robot, **dict(c.params)).reset(defn.sample_time)
+        except (ArmControlError, TypeError) as exc:
+            raise ExperimentFileError(f"{src}: key 'controllers.{key}.params': {exc}") from None
+    steps = round(defn.duration / defn.sample_time)
+    if not math.isfinite(steps) or steps > 10_000_000:
+        raise ExperimentFileError(
+            f"{src}: key 'experiment.duration': {steps} samples is more than 10⁷ per plant"
+        )
+
+
+def load_montecarlo(path: str | Path | None = None) -> MonteCarloDefinition:
+    """Read, parse and validate a Monte Carlo study (default: the shipped PUMA 560 study).
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        A ``.toml`` (or ``.yaml`` with PyYAML) file.
+
+    Raises
+    ------
+    ExperimentFileError
+        For an unreadable file or an unknown, missing or invalid key (named with the file).
+    """
+    p = montecarlo_experiment_path() if path is None else Path(path)
+    data, text = _read(p)
+    defn = parse_montecarlo(data, source=str(p), text=text)
+    validate_montecarlo(defn)
+    return defn

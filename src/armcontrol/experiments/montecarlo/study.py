@@ -1,0 +1,500 @@
+"""Running a Monte Carlo study: plants in chunks, each chunk one batch of the compiled engine.
+
+The work is the product (controller × chunk of plants). A chunk is plain data
+(:class:`Chunk`) sent to a worker — a process of the local pool or a Dask worker — which
+rebuilds its plants from their drawn parameters, runs them as one
+:func:`~armcontrol.simulation.simulate_batch` call with metrics only, and returns
+:class:`ChunkResult` arrays. Plant i has the same parameters and noise seed for every
+controller, and a batch member's numbers do not depend on the batch it runs in, so the
+results do not depend on the chunk size, the number of workers or the scheduler.
+
+Finished chunks are written at once, atomically (temporary file, then rename), under
+``chunks/`` of the output folder with a fingerprint of the study; ``resume=True`` loads the
+chunks whose fingerprint matches and runs only the others.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, as_completed
+from dataclasses import dataclass, replace
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ... import __version__
+from ..._types import Array
+from ...errors import ArmControlError, InvalidParameterError
+from ...models import Manipulator, load_robot
+from .definition import MonteCarloDefinition, RunSpec
+from .sampling import PlantSamples, draw_plants
+
+__all__ = ["Chunk", "ChunkResult", "StudyResult", "run_chunk", "run_study"]
+
+#: Totals kept for every plant (see :data:`armcontrol.simulation.batch.ONLINE_METRICS`).
+METRICS = ("iae", "ise", "itae", "rms_error", "overshoot", "peak_torque", "torque_variation")
+
+
+class ResumeError(ArmControlError, ValueError):
+    """An output folder that holds chunks of another study (or none to resume)."""
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """One task: plants ``start`` .. ``stop − 1`` under one controller (plain data)."""
+
+    controller: str
+    controller_type: str
+    params: dict[str, Any]
+    robot: str
+    reference: Any  # ReferenceSpec
+    duration: float
+    sample_time: float
+    noise_std: tuple[float, ...] | None
+    correlation_time: float
+    start: int
+    stop: int
+    samples: dict[str, Any]  # PlantSamples.as_dict() of these plants
+
+    @property
+    def key(self) -> str:
+        """``controller/start-stop``."""
+        return f"{self.controller}/{self.start:06d}-{self.stop:06d}"
+
+
+@dataclass
+class ChunkResult:
+    """Per-plant numbers of one chunk: ``metrics`` name -> (b,) totals (+inf where the plant
+    failed before the end), ``iae_joint`` (b, n), and each failure's time (NaN if none),
+    joint (−1) and reason ('')."""
+
+    key: str
+    metrics: dict[str, Array]
+    iae_joint: Array
+    failure_time: Array
+    failure_joint: NDArray[np.int64]
+    failure_reason: list[str]
+
+    def save(self, path: Path, fingerprint: str) -> None:
+        """Write atomically: a temporary file in the same folder, then rename."""
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".npz")
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                arrays: dict[str, Any] = {
+                    "fingerprint": np.array(fingerprint),
+                    "key": np.array(self.key),
+                    "iae_joint": self.iae_joint,
+                    "failure_time": self.failure_time,
+                    "failure_joint": self.failure_joint,
+                    "failure_reason": np.array(self.failure_reason, dtype=str),
+                }
+                arrays.update({f"metric_{k}": v for k, v in self.metrics.items()})
+                np.savez(fh, **arrays)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    @classmethod
+    def load(cls, path: Path, fingerprint: str) -> ChunkResult | None:
+        """The saved chunk; None if there is none or it is unreadable (a chunk cut short is
+        never left: files are renamed into place whole).
+
+        Raises
+        ------
+        ResumeError
+            The chunk belongs to another study (another file, plant count or version).
+        """
+        if not path.is_file():
+            return None
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                if str(z["fingerprint"]) != fingerprint:
+                    other = True
+                else:
+                    other = False
+                    return cls(
+                        key=str(z["key"]),
+                        metrics={k[7:]: z[k].copy() for k in z.files if k.startswith("metric_")},
+                        iae_joint=z["iae_joint"].copy(),
+                        failure_time=z["failure_time"].copy(),
+                        failure_joint=z["failure_joint"].copy(),
+                        failure_reason=[str(x) for x in z["failure_reason"]],
+                    )
+        except (OSError, ValueError, KeyError):
+            return None
+        if other:
+            raise ResumeError(
+                f"{path}: a chunk of another study (other settings, plant count or armcontrol "
+                "version): it cannot be resumed; choose another output folder"
+            )
+        return None
+
+
+@lru_cache(maxsize=4)
+def _robot(name: str) -> Manipulator:
+    return load_robot(name)
+
+
+def build_plants(nominal: Manipulator, samples: PlantSamples) -> list[Any]:
+    """The plants of drawn parameters (through :func:`armcontrol.simulation.make_plant`)."""
+    from ...simulation import make_plant
+
+    tool = np.array(nominal.tool_placement.translation)
+    v = samples.values
+    return [
+        make_plant(
+            nominal,
+            mass_scale=v["mass_scale"][i],
+            inertia_scale=v["inertia_scale"][i],
+            payload_mass=float(v["payload_mass"][i, 0]),
+            payload_com=tool + v["payload_offset"][i],
+            friction_scale=float(v["friction_scale"][i, 0]),
+            name=f"{nominal.name} (plant {i})",
+        )
+        for i in range(samples.count)
+    ]
+
+
+def run_chunk(chunk: Chunk) -> ChunkResult:
+    """Worker entry point: run one chunk's plants as one batch, metrics only."""
+    from ...controllers import CONTROLLERS
+    from ...controllers.compiled import CompiledController
+    from ...disturbances import BandLimitedNoise
+    from ...simulation import simulate_batch
+    from ..runs import _arrays
+
+    nominal = _robot(chunk.robot)
+    raw = chunk.samples
+    samples = PlantSamples(
+        {k: np.array(x, dtype=float) for k, x in raw["values"].items()},
+        np.array(raw["seeds"], dtype=np.int64),
+    )
+    plants = build_plants(nominal, samples)
+    controller = CONTROLLERS[chunk.controller_type](nominal, **_arrays(chunk.params))
+    if not isinstance(controller, CompiledController):
+        raise InvalidParameterError(
+            f"controller {chunk.controller!r}: the Monte Carlo study runs compiled controllers "
+            f"(the batch engine), got {type(controller).__name__}"
+        )
+    disturbance = None
+    if chunk.noise_std is not None:
+        disturbance = BandLimitedNoise(np.array(chunk.noise_std), chunk.correlation_time)
+    res = simulate_batch(
+        plants,
+        controller,
+        chunk.reference.build(),
+        duration=chunk.duration,
+        sample_time=chunk.sample_time,
+        disturbance=disturbance,
+        seeds=[int(s) for s in samples.seeds],
+        log="metrics",
+        chunk_size=max(1, samples.count),
+    )
+    done = res.completed
+    metrics = {}
+    for name in METRICS:
+        x = np.asarray(res.metrics.totals[name], dtype=float).copy()
+        x[~done] = np.inf  # a failed plant ranks last; it is listed, never dropped
+        metrics[name] = x
+    iae_joint = np.asarray(res.metrics.per_joint["iae"], dtype=float).copy()
+    iae_joint[~done] = np.inf
+    return ChunkResult(
+        chunk.key,
+        metrics,
+        iae_joint,
+        res.failure_time.copy(),
+        res.failure_joint.copy(),
+        list(res.failure_reason),
+    )
+
+
+@dataclass
+class StudyResult:
+    """Everything the report needs: the definition, the plants, and per controller the
+    per-plant metrics (N,), joint IAE (N, n) and failures."""
+
+    definition: MonteCarloDefinition
+    samples: PlantSamples
+    noise_std: Array | None
+    metrics: dict[str, dict[str, Array]]
+    iae_joint: dict[str, Array]
+    failures: dict[str, list[dict[str, Any]]]
+    chunks_run: int
+    chunks_loaded: int
+
+
+def fingerprint(defn: MonteCarloDefinition, count: int) -> str:
+    """A hash of what the numbers depend on: the parsed study (not its comments or layout),
+    the plant count and the package version (the chunk size does not matter)."""
+    h = hashlib.sha256()
+    h.update(repr(replace(defn, source="", text="", run=RunSpec())).encode())
+    h.update(json.dumps({"count": count, "version": __version__}).encode())
+    return h.hexdigest()[:16]
+
+
+def plan_chunks(
+    defn: MonteCarloDefinition, samples: PlantSamples, noise_std: Array | None, chunk_size: int
+) -> list[Chunk]:
+    """Every (controller, chunk of plants) task, controllers in file order."""
+    out = []
+    for key, c in defn.controllers.items():
+        for start in range(0, samples.count, chunk_size):
+            stop = min(samples.count, start + chunk_size)
+            out.append(
+                Chunk(
+                    controller=key,
+                    controller_type=c.type,
+                    params=dict(c.params),
+                    robot=defn.robot,
+                    reference=defn.reference,
+                    duration=defn.duration,
+                    sample_time=defn.sample_time,
+                    noise_std=None if noise_std is None else tuple(float(x) for x in noise_std),
+                    correlation_time=0.0
+                    if defn.disturbance is None
+                    else defn.disturbance.correlation_time,
+                    start=start,
+                    stop=stop,
+                    samples=samples.rows(start, stop).as_dict(),
+                )
+            )
+    return out
+
+
+def _chunk_path(out: Path, chunk: Chunk) -> Path:
+    return out / "chunks" / chunk.controller / f"{chunk.start:06d}-{chunk.stop:06d}.npz"
+
+
+class Executor:
+    """Where chunks run: ``submit(fn, item) -> Future`` and an iterator over finished futures.
+
+    ``jobs = 1`` runs in this process; otherwise the local pool of
+    :func:`armcontrol.experiments.tasks.start_workers`, or a Dask client (its futures are
+    awaited with ``distributed.as_completed``).
+    """
+
+    def __init__(
+        self,
+        submit: Callable[[Callable[[Any], Any], Any], Any],
+        completed: Callable[[list[Any]], Iterator[Any]],
+        close: Callable[[], None],
+        workers: int,
+        name: str,
+    ) -> None:
+        self.submit = submit
+        self.completed = completed
+        self.close = close
+        self.workers = workers
+        self.name = name
+
+    @classmethod
+    def local(cls, jobs: int) -> Executor:
+        """The embedded local pool of ``jobs`` workers (0: every core; 1: this process)."""
+        from ..tasks import start_workers, worker_count
+
+        count = worker_count(jobs)
+        pool = start_workers(count)
+
+        def submit(fn: Callable[[Any], Any], item: Any) -> Future[Any]:
+            return pool.submit(fn, item)
+
+        return cls(
+            submit,
+            lambda fs: as_completed(fs),
+            lambda: pool.shutdown(wait=True, cancel_futures=True),
+            count,
+            "local pool",
+        )
+
+    @classmethod
+    def dask(cls, scheduler: str | None = None, workers: int = 2) -> Executor:
+        """A Dask cluster: the scheduler at ``scheduler`` (e.g. ``tcp://10.0.0.5:8786``), or a
+        ``LocalCluster`` of ``workers`` single-threaded worker processes."""
+        try:
+            from distributed import Client, LocalCluster
+            from distributed import as_completed as dask_completed
+        except ImportError:
+            from ...errors import DependencyNotInstalled
+
+            raise DependencyNotInstalled(
+                "running on Dask needs the dask extra: pip install 'armcontrol[dask]'"
+            ) from None
+        cluster = None
+        if scheduler is None:
+            if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+                raise InvalidParameterError(f"workers must be an integer >= 1, got {workers!r}")
+            cluster = LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+            )
+            client = Client(cluster)
+        else:
+            client = Client(scheduler)
+        count = len(client.scheduler_info().get("workers", {})) or workers
+
+        def close() -> None:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+        return cls(
+            lambda fn, item: client.submit(fn, item, pure=False),
+            lambda fs: iter(dask_completed(fs)),
+            close,
+            count,
+            f"Dask ({scheduler or f'local cluster of {workers}'})",
+        )
+
+
+def noise_std_of(defn: MonteCarloDefinition, nominal: Manipulator) -> Array | None:
+    """Per-joint std of the torque noise: level × RMS of the nominal torque along the move."""
+    if defn.disturbance is None or defn.disturbance.level == 0:
+        return None
+    from ...disturbances import nominal_torque_rms
+
+    rms = nominal_torque_rms(
+        nominal, defn.reference.build(), defn.duration, sample_time=defn.sample_time
+    )
+    return defn.disturbance.level * rms
+
+
+def run_study(
+    defn: MonteCarloDefinition,
+    out: str | Path,
+    *,
+    executor: Executor | None = None,
+    jobs: int = 0,
+    count: int | None = None,
+    chunk_size: int | None = None,
+    resume: bool = False,
+    progress: bool = False,
+) -> StudyResult:
+    """Run every (controller, chunk) of a study, writing each finished chunk at once.
+
+    Parameters
+    ----------
+    defn : MonteCarloDefinition
+        The study (from :func:`load_montecarlo`).
+    out : path
+        Output folder; finished chunks go to ``out/chunks``.
+    executor : Executor, optional
+        Where to run (default: the local pool of ``jobs`` workers, closed at the end).
+    jobs : int
+        Workers of the default local pool (0: every core).
+    count : int, optional
+        Number of plants (default the file's ``plants.count``); the first ``count`` plants of
+        the file's population, so a smaller run is a prefix of a larger one.
+    chunk_size : int, optional
+        Plants per task (default the file's ``run.chunk_size``).
+    resume : bool
+        Load the finished chunks of an earlier run of the same study and run only the rest.
+    progress : bool
+        A progress bar over chunks.
+
+    Returns
+    -------
+    StudyResult
+    """
+    n_plants = defn.count if count is None else count
+    if isinstance(n_plants, bool) or not isinstance(n_plants, int) or n_plants < 1:
+        raise InvalidParameterError(f"count must be an integer >= 1, got {n_plants!r}")
+    size = defn.run.chunk_size if chunk_size is None else chunk_size
+    if isinstance(size, bool) or not isinstance(size, int) or size < 1:
+        raise InvalidParameterError(f"chunk_size must be an integer >= 1, got {size!r}")
+    out = Path(out)
+    nominal = _robot(defn.robot)
+    # the population is drawn for the file's count, so that count= takes a prefix of it
+    population = draw_plants(
+        max(defn.count, n_plants), nominal.n_joints, defn.distributions, defn.seed
+    )
+    samples = population.rows(0, n_plants)
+    noise = noise_std_of(defn, nominal)
+    chunks = plan_chunks(defn, samples, noise, size)
+    fp = fingerprint(defn, n_plants)
+    chunk_dir = out / "chunks"
+    if chunk_dir.exists() and any(chunk_dir.rglob("*.npz")) and not resume:
+        raise ResumeError(
+            f"{chunk_dir} holds chunks of an earlier run: pass resume=True (--resume) to "
+            "continue it, or choose another output folder"
+        )
+    results: dict[str, ChunkResult] = {}
+    todo = []
+    for c in chunks:
+        loaded = ChunkResult.load(_chunk_path(out, c), fp) if resume else None
+        if loaded is not None:
+            results[c.key] = loaded
+        else:
+            todo.append(c)
+    n_loaded = len(results)
+    if todo:
+        own = executor is None
+        ex = Executor.local(jobs) if executor is None else executor
+        try:
+            _run_chunks(ex, todo, results, out, fp, progress)
+        finally:
+            if own:
+                ex.close()
+    return _collect(defn, samples, noise, chunks, results, n_loaded)
+
+
+def _run_chunks(
+    ex: Executor,
+    todo: list[Chunk],
+    results: dict[str, ChunkResult],
+    out: Path,
+    fp: str,
+    progress: bool,
+) -> None:
+    from tqdm import tqdm
+
+    by_key = {c.key: c for c in todo}
+    bar = tqdm(total=len(todo), desc="montecarlo", unit="chunk", disable=not progress)
+    try:
+        futures = [ex.submit(run_chunk, c) for c in todo]
+        for f in ex.completed(futures):
+            r: ChunkResult = f.result()
+            r.save(_chunk_path(out, by_key[r.key]), fp)
+            results[r.key] = r
+            bar.update(1)
+    finally:
+        bar.close()
+
+
+def _collect(
+    defn: MonteCarloDefinition,
+    samples: PlantSamples,
+    noise: Array | None,
+    chunks: list[Chunk],
+    results: dict[str, ChunkResult],
+    n_loaded: int,
+) -> StudyResult:
+    metrics: dict[str, dict[str, Array]] = {}
+    iae_joint: dict[str, Array] = {}
+    failures: dict[str, list[dict[str, Any]]] = {}
+    for key in defn.controllers:
+        parts = [results[c.key] for c in chunks if c.controller == key]
+        starts = [c.start for c in chunks if c.controller == key]
+        metrics[key] = {m: np.concatenate([p.metrics[m] for p in parts]) for m in METRICS}
+        iae_joint[key] = np.concatenate([p.iae_joint for p in parts])
+        failures[key] = [
+            {
+                "plant": s + i,
+                "time": float(p.failure_time[i]),
+                "joint": int(p.failure_joint[i]) + 1,
+                "reason": p.failure_reason[i],
+            }
+            for s, p in zip(starts, parts, strict=True)
+            for i in range(len(p.failure_reason))
+            if p.failure_reason[i]
+        ]
+    return StudyResult(
+        defn, samples, noise, metrics, iae_joint, failures, len(chunks) - n_loaded, n_loaded
+    )
