@@ -51,3 +51,19 @@ class SimulationError(ArmControlError, RuntimeError):
 
 class DependencyNotInstalled(ArmControlError, ImportError):
     """An optional dependency is missing; the message says which extra installs it."""
+
+
+class UnknownParameterError(ArmControlError, TypeError):
+    """A keyword argument that the callable does not take; names the valid ones and the closest.
+
+    A TypeError, like the one Python itself raises for an unexpected keyword argument.
+    """
+
+
+class ResultFileError(ArmControlError, ValueError):
+    """A file that is not a saved :class:`~armcontrol.simulation.SimulationResult`; names the
+    file and the missing or malformed key."""
+
+
+class SignalNotLoggedError(ArmControlError, LookupError):
+    """A result was asked for a signal its controller did not log; names the logged ones."""

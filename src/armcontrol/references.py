@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._names import did_you_mean
 from ._types import Array
 from ._validation import as_positive, as_vector
 from .errors import InvalidParameterError
@@ -223,7 +224,9 @@ def make_reference(
         Frequency of the sinusoid, Hz.
     """
     if kind not in REFERENCES:
-        raise InvalidParameterError(f"kind must be one of {sorted(REFERENCES)}, got {kind!r}")
+        raise InvalidParameterError(
+            f"kind must be one of {sorted(REFERENCES)}, got {kind!r}{did_you_mean(kind, REFERENCES)}"
+        )
     start, goal = _endpoints(start, goal)
     if kind == "ramp":
         return Ramp(start, goal, duration=move_time, t_start=t_start, blend=blend)

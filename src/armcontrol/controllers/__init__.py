@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from .._names import did_you_mean
 from ..errors import InvalidParameterError
 from ..models import Manipulator
 from .aidlc import AdaptiveFuzzySlidingControl
@@ -37,6 +38,7 @@ def make_controller(name: str, model: Manipulator, **params: Any) -> Controller:
     if name not in CONTROLLERS:
         raise InvalidParameterError(
             f"controller must be one of {sorted(CONTROLLERS)}, got {name!r}"
+            f"{did_you_mean(name, CONTROLLERS)}"
         )
     return CONTROLLERS[name](model, **params)
 

@@ -33,9 +33,10 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._names import did_you_mean
 from .._types import Array
 from .._validation import as_positive, as_vector
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, UnknownParameterError
 from ..models import Manipulator
 
 
@@ -167,6 +168,11 @@ class Controller(ABC):
     #: Rough cost of one sample of the closed loop with this law (law + RK4 step on a 3-joint
     #: arm), s; only orders the tasks of an experiment.
     step_seconds: ClassVar[float] = 10e-6
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "__init__" in cls.__dict__:
+            cls.__init__ = _checked_keywords(cls.__dict__["__init__"])  # type: ignore[method-assign]
 
     def __init__(self, model: Manipulator) -> None:
         if not isinstance(model, Manipulator):
@@ -344,6 +350,33 @@ class StaticController(Controller):
         log: bool = False,
     ) -> tuple[Array, Array, dict[str, Array]]:
         return self.torque(t, q, dq, q_d, dq_d, ddq_d), state, {}
+
+
+def _checked_keywords(init: Any) -> Any:
+    """``init`` wrapped so that an unknown keyword argument names the valid parameters and the
+    closest one (Python's own TypeError names only the bad one); the signature is kept."""
+    params = inspect.signature(init).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return init
+    owner = init.__qualname__.rsplit(".", 1)[0]
+    valid = [
+        name
+        for name, p in params.items()
+        if name not in ("self", "model") and p.kind is not inspect.Parameter.POSITIONAL_ONLY
+    ]
+
+    @functools.wraps(init)
+    def __init__(self: Any, *args: Any, **kwargs: Any) -> None:
+        unknown = [k for k in kwargs if k not in params]
+        if unknown:
+            k = unknown[0]
+            raise UnknownParameterError(
+                f"{owner}() got an unexpected keyword argument {k!r}; valid parameters: "
+                f"{', '.join(valid) or '(none)'}{did_you_mean(k, valid)}"
+            )
+        init(self, *args, **kwargs)
+
+    return __init__
 
 
 def check_no_extra(name: str, kwargs: dict[str, Any]) -> None:

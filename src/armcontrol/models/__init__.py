@@ -42,6 +42,7 @@ ROBOTS: dict[str, Callable[[], Manipulator]] = {
 
 def load_robot(name: str) -> Manipulator:
     """A shipped robot by name (see :data:`ROBOTS`) or a URDF file by path (``*.urdf``)."""
+    from .._names import did_you_mean
     from ..errors import InvalidParameterError
 
     if name in ROBOTS:
@@ -52,4 +53,5 @@ def load_robot(name: str) -> Manipulator:
         return from_urdf(name)
     raise InvalidParameterError(
         f"robot must be one of {sorted(ROBOTS)} or a path to a .urdf file, got {name!r}"
+        f"{did_you_mean(name, ROBOTS)}"
     )

@@ -2,11 +2,12 @@
 
 from .batch import BatchMetrics, BatchResult, simulate_batch, stable_substeps
 from .integrators import rk4_step
-from .plant import Plant, PlantLike, StepIntegrator, make_plant
+from .plant import PLANT_ENGINES, Plant, PlantLike, StepIntegrator, make_plant
 from .result import SimulationResult
 from .simulator import simulate
 
 __all__ = [
+    "PLANT_ENGINES",
     "BatchMetrics",
     "BatchResult",
     "Plant",

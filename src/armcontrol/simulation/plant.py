@@ -7,6 +7,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from .._names import did_you_mean
 from .._types import Array
 from ..errors import InvalidParameterError
 from ..models import JointFriction, Manipulator
@@ -80,6 +81,13 @@ class Plant:
         return self.model.kinetic_energy(q, dq) + self.model.potential_energy(q)
 
 
+#: The plant engines of :func:`make_plant` by name, with what each one is.
+PLANT_ENGINES: dict[str, str] = {
+    "builtin": "fixed-step RK4 on the model's rigid-body dynamics (Plant)",
+    "mujoco": "MuJoCo does the dynamics and integration (MujocoPlant; needs the 'mujoco' extra)",
+}
+
+
 def make_plant(
     nominal: Manipulator,
     *,
@@ -115,8 +123,11 @@ def make_plant(
     """
     from ..models import puma560_friction
 
-    if engine not in ("builtin", "mujoco"):
-        raise InvalidParameterError(f"engine must be 'builtin' or 'mujoco', got {engine!r}")
+    if engine not in PLANT_ENGINES:
+        raise InvalidParameterError(
+            f"engine must be one of {sorted(PLANT_ENGINES)}, got {engine!r}"
+            f"{did_you_mean(engine, PLANT_ENGINES)}"
+        )
     if not friction_scale >= 0:
         raise InvalidParameterError(f"friction_scale must be >= 0, got {friction_scale!r}")
     n = nominal.n_joints
