@@ -68,17 +68,17 @@ class AdaptiveFuzzySlidingControl(CompiledController):
     ----------
     model : Manipulator
         Nominal model (M̂, and N̂_base).
-    lam : float or (n,) array, > 0
-        Λ of S = ė + Λe (1/s).
-    a : float or (n,) array, > 0
-        A, linear feedback on S (N·m·s/rad).
-    adaptation_rate : float or (n,) array, > 0
-        γ_j of eq 55, N·m/rad (θ̇ = γ S ζ with θ in N·m and S in rad/s).
+    lam : float or (n,) array, > 0 [1/s]
+        Λ of S = ė + Λe.
+    a : float or (n,) array, > 0 [N·m·s/rad]
+        A, linear feedback on S.
+    adaptation_rate : float or (n,) array, > 0 [N·m/rad]
+        γ_j of eq 55 (θ̇ = γ S ζ with θ in N·m and S in rad/s).
     n_sets : int, >= 2
         M, Gaussian sets per joint on S_j.
-    s_range : float or (n,) array, > 0
-        Half-width (rad/s) of the interval of S_j covered by the sets.
-    overlap : float in (0, 1)
+    s_range : float or (n,) array, > 0 [rad/s]
+        Half-width of the interval of S_j covered by the sets.
+    overlap : float in (0, 1) [dimensionless]
         Membership at which neighbouring sets cross.
     base : "fuzzy", "model", "gravity" or "none"
         N̂_base: the FIDLC fuzzy estimator of N̂(q, q̇) (the paper's "fuzzy compensator to
@@ -88,16 +88,15 @@ class AdaptiveFuzzySlidingControl(CompiledController):
         For ``base="fuzzy"``: a ready estimator (else one is built with ``estimator_options``).
     estimator_options : dict, optional
         Keyword arguments of :class:`FuzzyNonlinearEstimator` for ``base="fuzzy"``.
-    theta0 : float, (n,) or (n, M) array
-        Initial θ (N·m).
-    theta_bound : float or (n,) array, optional
-        Parameter projection onto [−bound_j, bound_j] (N·m); None (default) is the paper's
-        plain law.
-    sigma : float, >= 0
+    theta0 : float, (n,) or (n, M) array [N·m]
+        Initial θ.
+    theta_bound : float or (n,) array, optional [N·m]
+        Parameter projection onto [−bound_j, bound_j]; None (default) is the paper's plain law.
+    sigma : float, >= 0 [rad/(N·m·s)]
         σ-modification: θ̇_j = γ_j (S_j ζ_j − σ θ_j); 0 (default) is the plain law.
-    dead_zone : float or (n,) array, >= 0
-        No adaptation while |S_j| <= dead_zone_j (rad/s); 0 (default) is the plain law.
-    theta_star : float, (n,) or (n, M) array, optional
+    dead_zone : float or (n,) array, >= 0 [rad/s]
+        No adaptation while |S_j| <= dead_zone_j; 0 (default) is the plain law.
+    theta_star : float, (n,) or (n, M) array, optional [N·m]
         The ideal θ* used in the logged Lyapunov function V (eq 57–64); without it V is
         logged about θ* = 0, i.e. its θ term then measures parameter growth.
 

@@ -46,10 +46,11 @@ class FuzzyNonlinearEstimator:
         Nominal model providing N̂ (the "expert knowledge").
     sets_per_input : int, >= 2
         m, Gaussian sets per input.
-    q_range, dq_range : (n, 2) arrays, optional
-        Universe of discourse of q (rad) and q̇ (rad/s); default the model's joint limits and
-        ± its velocity limits.
-    overlap : float in (0, 1)
+    q_range : (n, 2) array, optional [rad]
+        Universe of discourse of q; default the model's joint limits.
+    dq_range : (n, 2) array, optional [rad/s]
+        Universe of discourse of q̇; default ± the model's velocity limits.
+    overlap : float in (0, 1) [dimensionless]
         Membership at which neighbouring sets cross.
     refine : bool
         Least-squares refinement of the consequents.
@@ -57,7 +58,7 @@ class FuzzyNonlinearEstimator:
         Number of random states for the refinement.
     seed : int, >= 0
         Seed of the refinement samples.
-    damping : float, > 0
+    damping : float, > 0 [dimensionless]
         Tikhonov damping of the refinement: it minimises ‖A(θ₀ + δ) − N̂‖² + damping²‖δ‖², so
         rules that the samples barely fire stay near the model's values θ₀. Refinement needs
         ``n_samples`` well above the rule count: on the two-link arm (q, q̇ ∈ [−1, 1]) with
@@ -227,8 +228,10 @@ class FuzzyInverseDynamicControl(CompiledController):
     ----------
     model : Manipulator
         Nominal model (M̂, and N̂ for the default rule construction).
-    kp, kv : float or (n,) array, > 0
-        The same error-dynamics gains as IDC.
+    kp : float or (n,) array, > 0 [1/s²]
+        Proportional gain of the error dynamics, as in IDC.
+    kv : float or (n,) array, > 0 [1/s]
+        Derivative gain of the error dynamics, as in IDC.
     estimator : FuzzyNonlinearEstimator, optional
         A ready estimator; otherwise one is built from the remaining arguments.
     sets_per_input, q_range, dq_range, overlap, refine, n_samples, seed, damping

@@ -27,10 +27,12 @@ class InverseDynamicControl(CompiledController):
     ----------
     model : Manipulator
         Nominal model M̂, N̂.
-    kp, kv : float or (n,) array, > 0
-        Proportional (1/s²) and derivative (1/s) gains of the error dynamics.
-    ki : float or (n,) array, >= 0, optional
-        Integral gain (1/s³); 0 (default) is the PD form. The integral is updated once per
+    kp : float or (n,) array, > 0 [1/s²]
+        Proportional gain of the error dynamics.
+    kv : float or (n,) array, > 0 [1/s]
+        Derivative gain of the error dynamics.
+    ki : float or (n,) array, >= 0, optional [1/s³]
+        Integral gain; 0 (default) is the PD form. The integral is updated once per
         sample by the rectangle rule, I_k = I_{k−1} + T_s e_k, and I_k enters τ_k.
     """
 

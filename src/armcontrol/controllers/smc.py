@@ -28,16 +28,16 @@ class SlidingModeControl(CompiledController):
     ----------
     model : Manipulator
         Nominal model.
-    lam : float or (n,) array, > 0
-        Λ, slope of the sliding surface (1/s).
-    a : float or (n,) array, > 0
-        A, linear feedback on S (N·m·s/rad).
-    k : float or (n,) array, >= 0
-        K, switching gain (N·m); should bound the model error |Δf_j|.
+    lam : float or (n,) array, > 0 [1/s]
+        Λ, slope of the sliding surface.
+    a : float or (n,) array, > 0 [N·m·s/rad]
+        A, linear feedback on S.
+    k : float or (n,) array, >= 0 [N·m]
+        K, switching gain; should bound the model error |Δf_j|.
     switching : "sat" or "sgn"
         Boundary-layer saturation (default) or the discontinuous sign function.
-    boundary_layer : float or (n,) array, > 0
-        Φ (rad/s), used with ``switching="sat"``.
+    boundary_layer : float or (n,) array, > 0 [rad/s]
+        Φ, used with ``switching="sat"``.
 
     ``reset(sample_time)`` rejects gains the sampled loop cannot sustain: inside the boundary
     layer the feedback gain is A + K/Φ, and T_s λ_max(M̂⁻¹(A + K/Φ)) must stay below 2 (see
