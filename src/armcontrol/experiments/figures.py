@@ -26,9 +26,8 @@ def render_figure(task: FigureTask) -> None:
     elif task.kind == "signals":
         (result,) = task.runs.values()
         fig = plotting.plot_signals(result, ["theta", "lyapunov"], title=task.title)
-        axes = fig.get_axes()
-        axes[0].set_ylabel("θ [N·m]")
-        axes[1].set_ylabel("V (θ* = 0)")
+        # θ has a panel per joint; V, not per joint, is the last axes
+        fig.get_axes()[-1].set_ylabel(f"V (θ* = 0) [{result.signal_unit('lyapunov')}]")
     elif task.kind == "sweeps":
         sweeps = task.data["sweeps"]
         fig = Figure(figsize=(4.2 * len(sweeps), 3.6), constrained_layout=True)

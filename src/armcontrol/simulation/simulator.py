@@ -34,7 +34,7 @@ from ..references import Reference
 from . import engine
 from .batch import assemble, check_run, prepare, run_prepared
 from .plant import Plant, PlantLike
-from .result import SimulationResult
+from .result import SimulationResult, run_info
 
 
 def simulate(
@@ -194,9 +194,9 @@ def simulate(
             sample_time=ts,
             completed=completed,
             info={
-                "controller": controller.name,
-                "controller_parameters": controller.parameters(),
+                **run_info(controller, reference, plant, disturbance),
                 "substeps": m,
+                "seed": seed,
             },
             controller_state=controller.unpack_state(state),
         )
@@ -314,7 +314,12 @@ def _simulate_compiled(
         signals={k: v[0, :steps] for k, v in batch.signals.items()},
         sample_time=prep.ts,
         completed=batch.failure_reason[0] == "",
-        info={**batch.info, "seeds": None, "seed": seed},
+        info={
+            **batch.info,
+            **run_info(controller, reference, plant, disturbance),
+            "seeds": None,
+            "seed": seed,
+        },
         controller_state={k: v[0] for k, v in batch.controller_state.items()},
     )
     if not result.completed:
