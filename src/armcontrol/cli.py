@@ -1,22 +1,34 @@
-"""Command line: ``armcontrol simulate`` and ``armcontrol reproduce``.
+"""Command line: ``armcontrol simulate``, ``reproduce``, ``list`` and ``describe``.
 
-The CLI parses arguments and delegates; bad input is reported as one line naming the argument,
-never as a traceback.
+The CLI parses arguments and delegates; bad input is reported as one line naming the argument
+(and, for a misspelt name, the closest valid ones), never as a traceback. ``list`` and
+``describe`` read the registries and the constructors' docstrings, so what they print is what
+the code accepts.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
+import importlib.util
+import inspect
 import json
+import re
 import sys
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ._docstrings import constructor_parameters
+from ._names import did_you_mean, unknown_name
+from .controllers import CONTROLLERS
 from .errors import ArmControlError, SimulationError
+from .models import ROBOTS
 from .references import REFERENCES
+from .simulation import PLANT_ENGINES
 
 _EXIT_USAGE = 2
 
@@ -85,24 +97,92 @@ def _joint_vector(text: str, robot: Any, arg: str) -> np.ndarray:
     return np.array(arr, dtype=float)
 
 
+#: What ``armcontrol list`` lists.
+_KINDS = ("robots", "controllers", "references", "plants")
+
+
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows each option's default, unless it has none to show or its help says it already."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        nothing = action.default is None or action.default is False or action.default == []
+        if nothing or action.default is argparse.SUPPRESS or "default" in text:
+            return text
+        return super()._get_help_string(action)
+
+
+def _version() -> str:
+    try:
+        return importlib.metadata.version("armcontrol")
+    except importlib.metadata.PackageNotFoundError:  # run from a source tree
+        from . import __version__
+
+        return __version__
+
+
+def _name(what: str, valid: Sequence[str], urdf: bool = False) -> Any:
+    """An argparse ``type`` that accepts a name of ``valid`` (or a .urdf path if ``urdf``) and
+    otherwise lists the valid names with the closest ones."""
+
+    def check(text: str) -> str:
+        if text in valid or (urdf and text.lower().endswith(".urdf")):
+            return text
+        if urdf:
+            raise argparse.ArgumentTypeError(
+                f"unknown {what} {text!r}; valid: {', '.join(valid)} or a path to a .urdf file"
+                f"{did_you_mean(text, valid)}"
+            )
+        raise argparse.ArgumentTypeError(unknown_name(what, text, valid))
+
+    check.__name__ = what  # argparse names the type in some messages
+    return check
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="armcontrol", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True)
+    p = argparse.ArgumentParser(
+        prog="armcontrol",
+        description="Nonlinear, adaptive and fuzzy control of robot manipulators.",
+        epilog="armcontrol list shows the robots, controllers, references and plants; "
+        "armcontrol describe CONTROLLER shows a controller's parameters.",
+        formatter_class=_HelpFormatter,
+    )
+    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     s = sub.add_parser(
-        "simulate", help="run one closed-loop simulation, print metrics, write figures"
+        "simulate",
+        help="run one closed-loop simulation, print metrics, write figures",
+        formatter_class=_HelpFormatter,
     )
-    s.add_argument("--robot", default="puma560-3dof", help="shipped robot name or path to a .urdf")
-    s.add_argument("--controller", default="idc", help="registered controller name")
+    s.add_argument(
+        "--robot",
+        default="puma560-3dof",
+        type=_name("robot", list(ROBOTS), urdf=True),
+        help=f"shipped robot ({', '.join(ROBOTS)}) or path to a .urdf file",
+    )
+    s.add_argument(
+        "--controller",
+        default="idc",
+        type=_name("controller", list(CONTROLLERS)),
+        help=f"controller ({', '.join(CONTROLLERS)}); "
+        "'armcontrol describe NAME' lists its parameters",
+    )
     s.add_argument(
         "--param",
         "-p",
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="controller parameter, e.g. -p kp=100 -p kv=20 (lists: kp=100,80,60; arrays as JSON)",
+        help="controller parameter, e.g. -p kp=100 -p kv=20 (lists: kp=100,80,60; arrays as "
+        "JSON); unset ones keep the defaults that 'armcontrol describe CONTROLLER' shows",
     )
-    s.add_argument("--reference", default="ramp", choices=sorted(REFERENCES))
+    s.add_argument(
+        "--reference",
+        default="ramp",
+        type=_name("reference", list(REFERENCES)),
+        help=f"desired trajectory ({', '.join(REFERENCES)})",
+    )
     s.add_argument("--start", default="zero", help="start pose: name, number or comma list (rad)")
     s.add_argument("--goal", default="0.5", help="goal pose: name, number or comma list (rad)")
     s.add_argument("--move-time", type=float, default=2.0, help="ramp/quintic duration (s)")
@@ -132,10 +212,10 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--plant",
         default="builtin",
-        choices=["builtin", "mujoco"],
+        type=_name("plant", list(PLANT_ENGINES)),
         help="plant dynamics: built-in RK4 (Pinocchio) or MuJoCo (needs the extra)",
     )
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--seed", type=int, default=0, help="seed of every random number of the run")
     s.add_argument("--out", default="results/simulate", help="output folder")
     s.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     s.add_argument(
@@ -145,7 +225,9 @@ def _parser() -> argparse.ArgumentParser:
     )
 
     r = sub.add_parser(
-        "reproduce", help="reproduce the paper's Section 4 (figures, tables, report)"
+        "reproduce",
+        help="reproduce the paper's Section 4 (figures, tables, report)",
+        formatter_class=_HelpFormatter,
     )
     r.add_argument(
         "experiment",
@@ -161,8 +243,128 @@ def _parser() -> argparse.ArgumentParser:
         default=1.0,
         help="scale every horizon (e.g. 0.2 for a quick check)",
     )
-    r.add_argument("--no-progress", action="store_true")
+    r.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+
+    ls = sub.add_parser(
+        "list",
+        help="list the robots, controllers, references and plant engines",
+        formatter_class=_HelpFormatter,
+    )
+    ls.add_argument("kind", nargs="?", choices=_KINDS, help="list only this kind (default: all)")
+
+    d = sub.add_parser(
+        "describe",
+        help="a controller's parameters: default, unit and meaning",
+        formatter_class=_HelpFormatter,
+    )
+    d.add_argument(
+        "controller", type=_name("controller", list(CONTROLLERS)), help="controller name"
+    )
     return p
+
+
+def _summary(obj: Any, width: int = 80) -> str:
+    """The first sentence of ``obj``'s docstring, without reST markup."""
+    first = (inspect.getdoc(obj) or "").split("\n\n")[0]
+    text = re.sub(r":\w+:`~?([^`]+)`", r"\1", " ".join(first.split())).replace("``", "")
+    if len(text) > width and " (" in text:
+        text = text.split(" (")[0] + "."
+    return text
+
+
+def _list(args: argparse.Namespace) -> int:
+    kinds = [args.kind] if args.kind else list(_KINDS)
+    blocks: list[tuple[str, list[tuple[str, str]]]] = []
+    if "robots" in kinds:
+        rows = []
+        for name, build in ROBOTS.items():
+            rows.append((name, f"{build().n_joints} joints. {_summary(build)}"))
+        blocks.append(("robots (--robot NAME, or a path to a .urdf file)", rows))
+    if "controllers" in kinds:
+        rows = [(name, _summary(cls)) for name, cls in CONTROLLERS.items()]
+        blocks.append(("controllers (--controller NAME; 'armcontrol describe NAME')", rows))
+    if "references" in kinds:
+        rows = [(name, _summary(cls)) for name, cls in REFERENCES.items()]
+        blocks.append(("references (--reference NAME)", rows))
+    if "plants" in kinds:
+        rows = []
+        for name, what in PLANT_ENGINES.items():
+            if name == "mujoco" and importlib.util.find_spec("mujoco") is None:
+                what += " [not installed: pip install 'armcontrol[mujoco]']"
+            rows.append((name, what))
+        blocks.append(("plants (--plant NAME)", rows))
+    for i, (heading, rows) in enumerate(blocks):
+        width = max(len(name) for name, _ in rows) + 2
+        print(("\n" if i else "") + heading + ":")
+        for name, text in rows:
+            lines = textwrap.wrap(text, 98 - width) or [""]
+            print(f"  {name:<{width}}{lines[0]}")
+            for line in lines[1:]:
+                print(" " * (width + 2) + line)
+    return 0
+
+
+def _describe(args: argparse.Namespace) -> int:
+    cls = CONTROLLERS[args.controller]
+    print(f"{args.controller}: {cls.__name__} ({cls.__module__})")
+    print(textwrap.fill(_summary(cls, width=10**6), 98))
+    print()
+    how = (
+        f"Parameters, set with armcontrol simulate --controller {args.controller} "
+        "-p NAME=VALUE (per-joint values as a comma list, e.g. 100,80,60; arrays as JSON) or "
+        f"from Python as CONTROLLERS[{args.controller!r}](model, NAME=VALUE, ...), where model "
+        "is the nominal robot (--robot). Units in [ ]:"
+    )
+    print(textwrap.fill(how, 98))
+    for param in constructor_parameters(cls, skip=("self", "model")):
+        default = "(required)" if param.required else repr(param.default)
+        doc = param.doc
+        unit = f"  [{doc.unit}]" if doc is not None and doc.unit else ""
+        print(f"\n  {param.name} = {default}{unit}")
+        if doc is None:
+            print("      (not documented)")
+            continue
+        if doc.type:
+            print(f"      {doc.type}")
+        for paragraph in doc.description.replace("``", "").split("\n\n"):
+            print(textwrap.fill(paragraph, 98, initial_indent=" " * 6, subsequent_indent=" " * 6))
+    return 0
+
+
+def _check_params(controller: str, params: dict[str, Any]) -> None:
+    """Every ``-p`` name must be a parameter of the controller's constructor."""
+    valid = [p.name for p in constructor_parameters(CONTROLLERS[controller], ("self", "model"))]
+    for key in params:
+        if key not in valid:
+            raise _UsageError(
+                f"-p {key}: {controller} has no parameter {key!r}; valid: {', '.join(valid)}"
+                f"{did_you_mean(key, valid)} ('armcontrol describe {controller}' explains each)"
+            )
+
+
+def _scenario(args: argparse.Namespace) -> str:
+    """The run's reference, plant and noise in words, for figure titles."""
+    reference = {
+        "ramp": f"ramp over {args.move_time:g} s",
+        "quintic": f"quintic move over {args.move_time:g} s",
+        "step": "step",
+        "sinusoid": f"sinusoid at {args.frequency:g} Hz",
+    }.get(args.reference, args.reference)
+    plant = []
+    if args.mass_scale != 1:
+        plant.append(f"masses ×{args.mass_scale:g}")
+    if args.inertia_scale != 1:
+        plant.append(f"inertias ×{args.inertia_scale:g}")
+    if args.payload:
+        plant.append(f"{args.payload:g} kg payload")
+    if args.friction != "none":
+        plant.append(f"{args.friction} friction")
+    parts = [reference, ("plant: " + ", ".join(plant)) if plant else "nominal plant"]
+    if args.plant != "builtin":
+        parts.append(f"{args.plant} engine")
+    if args.disturbance > 0:
+        parts.append(f"{100 * args.disturbance:g} % torque noise")
+    return "; ".join(parts)
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -173,6 +375,8 @@ def _simulate(args: argparse.Namespace) -> int:
     from .references import make_reference
     from .simulation import make_plant, simulate
 
+    params = _params(args.param, "--param")
+    _check_params(args.controller, params)  # before any work
     nominal = load_robot(args.robot)
     n = nominal.n_joints
     start = _joint_vector(args.start, nominal, "--start")
@@ -199,7 +403,6 @@ def _simulate(args: argparse.Namespace) -> int:
         friction_scale=friction_scale,
         engine="mujoco" if args.plant == "mujoco" else "builtin",
     )
-    params = _params(args.param, "--param")
     try:
         controller = make_controller(args.controller, nominal, **params)
     except TypeError as exc:
@@ -239,10 +442,12 @@ def _simulate(args: argparse.Namespace) -> int:
     except SimulationError as exc:
         # Keep what was logged up to the failure, for diagnosis.
         if exc.result is not None and exc.result.tau.shape[0] > 0:
+            exc.result.info["scenario"] = _scenario(args)
             settings["failed"] = str(exc)
             _write_run(out, exc.result, compute_metrics(exc.result), settings, plot=args.plot)
             print(f"wrote the log up to the failure to {out}/", file=sys.stderr)
         raise
+    result.info["scenario"] = _scenario(args)
     metrics = compute_metrics(result)
     print(f"{nominal.name}, {args.controller}, {args.duration:g} s, seed {args.seed}")
     print(metrics.table(nominal.joint_names))
@@ -285,6 +490,10 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Commands that only read the registries.
+_INFO_COMMANDS = {"list": _list, "describe": _describe}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``armcontrol`` command."""
     parser = _parser()
@@ -292,6 +501,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "simulate":
             return _simulate(args)
+        if args.command in _INFO_COMMANDS:
+            return _INFO_COMMANDS[args.command](args)
         return _reproduce(args)
     except OSError as exc:
         print(f"armcontrol {args.command}: error: {exc}", file=sys.stderr)
