@@ -258,15 +258,18 @@ def test_cli_failed_run_keeps_its_log(tmp_path: Path, capsys) -> None:  # type: 
         assert not data["completed"] and data["tau"].shape[0] == 12
 
 
-def test_readme_python_examples_run() -> None:
+def test_readme_python_examples_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The README's Python snippets stay true (each uses the objects of the ones before)."""
     import re
 
     blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
-    assert len(blocks) == 3
+    assert len(blocks) == 4
+    monkeypatch.chdir(tmp_path)  # the files a snippet writes
     namespace: dict[str, object] = {}
     for block in blocks:
         exec(block, namespace)
+    same, result = namespace["same"], namespace["result"]
+    assert np.array_equal(same.q, result.q) and (tmp_path / "aidlc.png").stat().st_size > 0  # type: ignore[attr-defined]
     tau = namespace["tau"]
     assert isinstance(tau, np.ndarray) and tau.shape == (3,) and np.all(np.isfinite(tau))
     batch = namespace["batch"]
