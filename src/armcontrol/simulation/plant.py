@@ -7,6 +7,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from .._names import did_you_mean
 from .._types import Array
 from ..errors import InvalidParameterError
 from ..models import JointFriction, Manipulator
@@ -80,6 +81,13 @@ class Plant:
         return self.model.kinetic_energy(q, dq) + self.model.potential_energy(q)
 
 
+#: The plant engines of :func:`make_plant` by name, with what each one is.
+PLANT_ENGINES: dict[str, str] = {
+    "builtin": "fixed-step RK4 on the model's rigid-body dynamics (Plant)",
+    "mujoco": "MuJoCo does the dynamics and integration (MujocoPlant; needs the 'mujoco' extra)",
+}
+
+
 def friction_model(nominal: Manipulator, friction_scale: float) -> JointFriction | None:
     """The plant's joint friction: the PUMA 560's published friction times ``friction_scale``.
 
@@ -141,8 +149,11 @@ def make_plant(
     name : str, optional
         Name of the perturbed model (default: the nominal's).
     """
-    if engine not in ("builtin", "mujoco"):
-        raise InvalidParameterError(f"engine must be 'builtin' or 'mujoco', got {engine!r}")
+    if engine not in PLANT_ENGINES:
+        raise InvalidParameterError(
+            f"engine must be one of {sorted(PLANT_ENGINES)}, got {engine!r}"
+            f"{did_you_mean(engine, PLANT_ENGINES)}"
+        )
     friction = friction_model(nominal, friction_scale)
     model = nominal.perturbed(
         mass_scale=mass_scale,
