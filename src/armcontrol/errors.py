@@ -51,3 +51,20 @@ class SimulationError(ArmControlError, RuntimeError):
 
 class DependencyNotInstalled(ArmControlError, ImportError):
     """An optional dependency is missing; the message says which extra installs it."""
+
+
+class OutputError(ArmControlError, OSError):
+    """A result file or folder cannot be written; the message names the file or folder and why.
+
+    Attributes
+    ----------
+    path : str or None
+        The file or folder.
+    before_work : bool
+        True when found while checking the output folder, before anything was computed.
+    """
+
+    def __init__(self, message: str, *, path: str | None = None, before_work: bool = False) -> None:
+        super().__init__(message)
+        self.path = path
+        self.before_work = before_work

@@ -5,13 +5,23 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._io import atomic_open
 from .records import FigureTask
 
 __all__ = ["render_figure"]
 
 
 def render_figure(task: FigureTask) -> None:
-    """Draw one figure of the report with Matplotlib's Agg canvas and save it as PNG."""
+    """Draw one figure of the report with Matplotlib's Agg canvas and save it as PNG.
+
+    The file is written atomically (:func:`armcontrol._io.atomic_open`): a worker killed while
+    it saves leaves no truncated PNG.
+
+    Parameters
+    ----------
+    task : FigureTask
+        What to draw and where.
+    """
     from matplotlib.figure import Figure
 
     from .. import plotting
@@ -56,4 +66,5 @@ def render_figure(task: FigureTask) -> None:
         fig.suptitle(task.title)
     else:
         raise ValueError(f"unknown figure kind {task.kind!r}")
-    fig.savefig(task.path, dpi=task.dpi)
+    with atomic_open(task.path, "wb") as fh:
+        fig.savefig(fh, format="png", dpi=task.dpi)

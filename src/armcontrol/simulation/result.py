@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .._io import atomic_open
 from .._types import Array
 
 
@@ -73,7 +74,13 @@ class SimulationResult:
         return self.t[:-1]
 
     def to_npz(self, path: str) -> None:
-        """Write every array (and the signals, prefixed ``signal_``) to the NPZ file ``path``."""
+        """Write every array (and the signals, prefixed ``signal_``) to the NPZ file ``path``
+        (``.npz`` is appended if missing, as :func:`numpy.savez` does).
+
+        The file is written atomically (a temporary file beside it, then renamed): an error,
+        a full disk or a kill leaves the earlier file, never a truncated one. Raises
+        :class:`~armcontrol.errors.OutputError` naming ``path`` if it cannot be written.
+        """
         arrays = {
             name: getattr(self, name)
             for name in (
@@ -90,4 +97,6 @@ class SimulationResult:
         }
         arrays.update({f"signal_{k}": v for k, v in self.signals.items()})
         # uncompressed: zlib took longer than the 10 s run itself; the logs are a few MB
-        np.savez(path, sample_time=self.sample_time, completed=self.completed, **arrays)
+        target = str(path) if str(path).endswith(".npz") else f"{path}.npz"  # as np.savez does
+        with atomic_open(target, "wb") as fh:
+            np.savez(fh, sample_time=self.sample_time, completed=self.completed, **arrays)

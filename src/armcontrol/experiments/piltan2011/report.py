@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..._io import atomic_open, atomic_write
+
 if TYPE_CHECKING:
     from ..records import Reproduction
 
@@ -858,8 +860,24 @@ def tables(res: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     }
 
 
+def estimated_size(figures: int, dpi: int) -> int:
+    """A generous estimate of the bytes a reproduction writes, for the free-space check.
+
+    Measured on the shipped experiment at 100 dpi: 48–106 kB per figure and 210 kB for the
+    report, the tables, ``results.json`` and the copy of the file; this allows about twice that.
+
+    Parameters
+    ----------
+    figures : int
+        Number of figures.
+    dpi : int
+        Their resolution (the size grows with its square).
+    """
+    return int(figures * 220e3 * (dpi / 100) ** 2 + 500e3)
+
+
 def _write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
-    with path.open("w", newline="", encoding="utf-8") as fh:
+    with atomic_open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         for r in rows:
@@ -1344,7 +1362,15 @@ def _fmt_param(x: Any) -> str:
 
 
 def write_report(repro: Reproduction) -> dict[str, Any]:
-    """Write ``report.md``, ``results.json`` and the CSV tables into ``repro.out``."""
+    """Write ``report.md``, ``results.json`` and the CSV tables into ``repro.out``.
+
+    Each file is written atomically (:func:`armcontrol._io.atomic_open`), the report last.
+
+    Parameters
+    ----------
+    repro : Reproduction
+        Everything the reproduction produced; its ``report`` is set to the results written.
+    """
     out = repro.out
     res = collect(repro)
     tabs = tables(res)
@@ -1447,8 +1473,9 @@ def write_report(repro: Reproduction) -> dict[str, Any]:
         )
     if repro.definition.text:
         suffix = Path(repro.definition.source).suffix or ".toml"
-        (out / f"experiment{suffix}").write_text(repro.definition.text, encoding="utf-8")
-    (out / "results.json").write_text(json.dumps(_json_safe(res), indent=1), encoding="utf-8")
-    (out / "report.md").write_text(markdown(res, tabs), encoding="utf-8")
+        atomic_write(out / f"experiment{suffix}", repro.definition.text)
+    atomic_write(out / "results.json", json.dumps(_json_safe(res), indent=1))
+    # the report last: it links everything else
+    atomic_write(out / "report.md", markdown(res, tabs))
     repro.report = res
     return res
