@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import operator
+import os
 from collections.abc import Mapping
 from typing import Any
 
@@ -12,6 +13,8 @@ from armcontrol.errors import ArmControlError
 from armcontrol.experiments.tasks import (
     Task,
     TaskGraphError,
+    WorkerLostError,
+    WorkerPool,
     critical_paths,
     run_tasks,
     start_workers,
@@ -87,3 +90,12 @@ def test_ready_tasks_start_longest_critical_path_first() -> None:
     }
     run_tasks(tasks, operator.pos, start_workers(1), 1)
     assert started == ["long", "mid", "short"]
+
+
+def test_a_worker_that_dies_is_named_in_one_error() -> None:
+    """A worker that ends in the middle of a task (here it exits; killed or out of memory in
+    practice) fails the run with the task named, not a BrokenProcessPool traceback."""
+    tasks = {"doomed": Task("doomed", (), lambda v: 3, cost=1.0)}
+    with WorkerPool(2) as pool, pytest.raises(WorkerLostError, match="'doomed'") as info:
+        run_tasks(tasks, os._exit, pool, 2)
+    assert isinstance(info.value, ArmControlError) and isinstance(info.value, RuntimeError)

@@ -6,7 +6,18 @@ Submodules follow the method: :mod:`~armcontrol.models`, :mod:`~armcontrol.refer
 :mod:`~armcontrol.plotting`.
 """
 
-from . import controllers, disturbances, fuzzy, metrics, models, references, simulation
+# _lifeline first: in a worker process it ties the worker to its parent before the seconds
+# spent importing NumPy, Numba and Pinocchio below
+from . import (
+    _lifeline,  # noqa: F401
+    controllers,
+    disturbances,
+    fuzzy,
+    metrics,
+    models,
+    references,
+    simulation,
+)
 
 __version__ = "0.1.0"
 

@@ -10,10 +10,31 @@ process, longest critical path first (``cost`` is each task's estimated seconds)
 do not depend on the number of workers or on the order of completion, since each task sees
 only the values of its own dependencies.
 
-The workers are a :class:`~concurrent.futures.ProcessPoolExecutor` in the 'spawn' context
-(no state inherited by forking a process that runs compiled, multi-threaded code), started by
-:func:`start_workers` and warmed up at once (:func:`warm_up`) so that their start overlaps
-with whatever the main process does next. ``jobs = 1`` runs everything in this process.
+The workers are a :class:`WorkerPool`, a :class:`~concurrent.futures.ProcessPoolExecutor` in
+the 'spawn' context (no state inherited by forking a process that runs compiled,
+multi-threaded code), started by :func:`start_workers` and warmed up at once
+(:func:`warm_up`) so that their start overlaps with whatever the main process does next.
+``jobs = 1`` runs everything in this process.
+
+Workers never outlive the main process, however it ends:
+
+- it stops them itself when it leaves the pool's ``with`` block with an error, Ctrl-C or a
+  signal turned into an exception (:meth:`WorkerPool.terminate`: killed at once, not after
+  their current run);
+- when it dies without cleaning up (SIGKILL, a crash), each worker notices by itself. On Linux
+  the kernel kills it (``prctl(PR_SET_PDEATHSIG, SIGKILL)``), even in the middle of a
+  compiled call that holds the GIL; the worker asks for that as it starts, before the seconds
+  it spends importing NumPy and Numba (:mod:`armcontrol._lifeline`, through an environment
+  variable set while the pool spawns). Everywhere, a watchdog thread waits on the parent's
+  sentinel (a pipe the parent holds open, or its process handle on Windows) and ends the
+  worker when it fires, between compiled calls. A pool started from another thread than the
+  main one relies on the watchdog alone (the kernel ties the death signal to the spawning
+  thread, which may end first);
+- workers ignore SIGINT, so that Ctrl-C (sent to the whole process group by a terminal) is
+  handled once, by the main process, without a traceback per worker.
+
+multiprocessing's resource tracker, which the 'spawn' context starts beside the workers, exits
+by itself once the main process and every worker have closed their end of its pipe.
 """
 
 from __future__ import annotations
@@ -22,16 +43,24 @@ import graphlib
 import heapq
 import multiprocessing
 import os
-from collections.abc import Callable, Mapping
+import signal
+import threading
+from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from dataclasses import dataclass
+from types import TracebackType
 from typing import Any
 
+from .. import _lifeline
 from ..errors import ArmControlError, InvalidParameterError
 
 __all__ = [
     "Task",
     "TaskGraphError",
+    "WorkerLostError",
+    "WorkerPool",
     "Workers",
     "check_tasks",
     "critical_paths",
@@ -44,6 +73,10 @@ __all__ = [
 
 class TaskGraphError(ArmControlError, ValueError):
     """A task graph that cannot run: an unknown dependency or a cycle."""
+
+
+class WorkerLostError(ArmControlError, RuntimeError):
+    """A worker process ended while it ran a task (it was killed, or ran out of memory)."""
 
 
 @dataclass
@@ -117,8 +150,89 @@ class _Inline:
     def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
         pass
 
+    def terminate(self) -> None:
+        pass
 
-Workers = ProcessPoolExecutor | _Inline
+    def __enter__(self) -> _Inline:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        pass
+
+
+def _worker_init(parent_pid: int, main_thread: bool) -> None:
+    """First call in every worker (most of it already done when ``import armcontrol`` ran)."""
+    _lifeline.tie_to_parent(parent_pid, death_signal=main_thread)
+    _lifeline.watch_parent(parent_pid)
+
+
+@contextmanager
+def _spawning(main_thread: bool) -> Iterator[None]:
+    """While this thread spawns workers: SIGINT ignored and ``ARMCONTROL_WORKER_OF`` set, both
+    inherited by the new processes, so that they ignore Ctrl-C and are tied to this process
+    from their first import of armcontrol on (:mod:`armcontrol._lifeline`), not only once the
+    pool's initializer runs, seconds later."""
+    if not main_thread:  # signals can be set only from the main thread; see WorkerPool
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    os.environ[_lifeline.ENV] = str(os.getpid())
+    try:
+        yield
+    finally:
+        os.environ.pop(_lifeline.ENV, None)
+        signal.signal(signal.SIGINT, previous)
+
+
+class WorkerPool(ProcessPoolExecutor):
+    """'spawn' worker processes that never outlive this process (see the module's text).
+
+    Use it as a context manager: leaving the block normally shuts the pool down after the
+    work submitted; leaving it with an exception (an error, Ctrl-C, a signal) stops the workers
+    at once (:meth:`terminate`).
+
+    Parameters
+    ----------
+    count : int
+        Number of worker processes.
+    """
+
+    def __init__(self, count: int) -> None:
+        # The Linux death signal is tied to the thread that spawns a worker; only the main
+        # thread lives as long as the process, so from another thread only the watchdog acts.
+        self._main_thread = threading.current_thread() is threading.main_thread()
+        super().__init__(
+            max_workers=count,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_worker_init,
+            initargs=(os.getpid(), self._main_thread),
+        )
+
+    def terminate(self) -> None:
+        """Stop every worker now (work in progress is dropped) and release the pool."""
+        processes = list((self._processes or {}).values())
+        manager: threading.Thread | None = getattr(self, "_executor_manager_thread", None)
+        self.shutdown(wait=False, cancel_futures=True)
+        for p in processes:
+            p.kill()
+        for p in processes:
+            p.join(timeout=5)
+        if manager is not None:
+            manager.join(timeout=5)
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if exc_type is None:
+            self.shutdown(wait=True)
+        else:
+            self.terminate()
+
+
+Workers = WorkerPool | _Inline
 
 
 def worker_count(jobs: int) -> int:
@@ -146,13 +260,23 @@ def warm_up() -> None:
 
 def start_workers(jobs: int) -> Workers:
     """The worker pool of a run (``jobs`` = 1: this process, 0: every core), each worker
-    warming up at once (:func:`warm_up`) while the caller goes on."""
+    warming up at once (:func:`warm_up`) while the caller goes on.
+
+    Use the pool as a context manager (``with start_workers(jobs) as pool:``), so that an
+    error or an interruption stops the workers at once.
+
+    Parameters
+    ----------
+    jobs : int
+        Worker processes (0 = every core, 1 = run in this process).
+    """
     count = worker_count(jobs)
     if count == 1:
         return _Inline()
-    pool = ProcessPoolExecutor(max_workers=count, mp_context=multiprocessing.get_context("spawn"))
-    for _ in range(count):
-        pool.submit(warm_up)
+    pool = WorkerPool(count)
+    with _spawning(pool._main_thread):  # each submit spawns one worker now, in this thread
+        for _ in range(count):
+            pool.submit(warm_up)
     return pool
 
 
@@ -210,8 +334,8 @@ def run_tasks(
             if not local:
                 return
 
+    in_flight: dict[Future[Any], str] = {}
     try:
-        in_flight: dict[Future[Any], str] = {}
         take_ready()
         while ready or in_flight:
             while ready and len(in_flight) < jobs:
@@ -222,9 +346,19 @@ def run_tasks(
                 key = in_flight.pop(f)
                 bar.set_postfix_str(key, refresh=False)
                 bar.update(1)
-                values[key] = f.result()
+                try:
+                    values[key] = f.result()
+                except BrokenProcessPool:
+                    raise WorkerLostError(
+                        f"a worker process ended abruptly while it ran task {key!r} (killed, "
+                        "or out of memory?)"
+                    ) from None
                 sorter.done(key)
             take_ready()
+    except BaseException:
+        for f in in_flight:  # what has not started will never be needed
+            f.cancel()
+        raise
     finally:
         bar.close()
     return values
