@@ -357,6 +357,22 @@ def _strip_timing(x: Any) -> Any:
     return x
 
 
+def test_a_finished_reproduction_folder_is_complete(quick_runs: tuple[Path, Path]) -> None:
+    """No INCOMPLETE marker; manifest.json lists every file, with its size and SHA-256."""
+    import hashlib
+
+    for out in quick_runs:
+        assert not (out / "INCOMPLETE").exists()
+        manifest = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
+        listed = {e["name"]: e for e in manifest["files"]}
+        on_disk = {p.name for p in out.iterdir()} - {"manifest.json"}
+        assert set(listed) == on_disk >= {f"{n}.png" for n in FIGURES} | set(TABLES)
+        for name, entry in listed.items():
+            data = (out / name).read_bytes()
+            assert entry["bytes"] == len(data)
+            assert entry["sha256"] == hashlib.sha256(data).hexdigest()
+
+
 def test_same_seed_same_numbers_with_one_or_two_workers(quick_runs: tuple[Path, Path]) -> None:
     a, b = (json.loads((p / "results.json").read_text()) for p in quick_runs)
     ra, rb = _strip_timing(a), _strip_timing(b)

@@ -8,17 +8,23 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .errors import ArmControlError, SimulationError
+from ._io import MARKER, atomic_open, atomic_write, check_folder, finish_folder, prepare_folder
+from .errors import ArmControlError, OutputError, SimulationError
 from .references import REFERENCES
 
 _EXIT_USAGE = 2
+_REPLACE_HELP = "replace the earlier result in --out (else a folder that holds one is refused)"
 
 
 class _UsageError(Exception):
@@ -137,6 +143,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--out", default="results/simulate", help="output folder")
+    s.add_argument("--replace", action="store_true", help=_REPLACE_HELP)
     s.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     s.add_argument(
         "--plot",
@@ -154,6 +161,7 @@ def _parser() -> argparse.ArgumentParser:
         help="experiment file (TOML/YAML); default: the shipped paper experiment",
     )
     r.add_argument("--out", default="results/reproduce", help="output folder")
+    r.add_argument("--replace", action="store_true", help=_REPLACE_HELP)
     r.add_argument("--jobs", type=int, default=0, help="worker processes (0 = all cores)")
     r.add_argument(
         "--duration-scale",
@@ -217,10 +225,8 @@ def _simulate(args: argparse.Namespace) -> int:
             sample_time=args.sample_time,
         )
     out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise _UsageError(f"--out: cannot create {out}: {exc.strerror or exc}") from exc
+    needed = _run_size(args, n, getattr(controller, "signal_layout", None))
+    check_folder(out, replace=args.replace, needed_bytes=needed)  # before the run, not after
     settings = {k: v for k, v in vars(args).items() if k != "command"}
     settings["controller_parameters"] = controller.parameters()
     settings["disturbance_std"] = None if disturbance is None else disturbance.std.tolist()
@@ -240,36 +246,53 @@ def _simulate(args: argparse.Namespace) -> int:
         # Keep what was logged up to the failure, for diagnosis.
         if exc.result is not None and exc.result.tau.shape[0] > 0:
             settings["failed"] = str(exc)
-            _write_run(out, exc.result, compute_metrics(exc.result), settings, plot=args.plot)
+            _write_run(out, exc.result, compute_metrics(exc.result), settings, args, needed)
             print(f"wrote the log up to the failure to {out}/", file=sys.stderr)
         raise
     metrics = compute_metrics(result)
     print(f"{nominal.name}, {args.controller}, {args.duration:g} s, seed {args.seed}")
     print(metrics.table(nominal.joint_names))
-    _write_run(out, result, metrics, settings, plot=args.plot)
+    _write_run(out, result, metrics, settings, args, needed)
     print(f"wrote {out}/")
     return 0
 
 
-def _write_run(
-    out: Path, result: Any, metrics: Any, settings: dict[str, Any], *, plot: bool
-) -> None:
-    result.to_npz(str(out / "run.npz"))
-    (out / "settings.json").write_text(json.dumps(settings, indent=2))
-    (out / "metrics.json").write_text(json.dumps(metrics.as_dict(), indent=2))
-    if not plot:
-        return
-    from . import plotting  # Matplotlib only when figures are asked for
+def _run_size(args: argparse.Namespace, n: int, signal_layout: Any) -> int:
+    """Rough bytes of a run's folder: the float64 logs of run.npz, and the figures."""
+    steps = args.duration / args.sample_time if args.sample_time > 0 else 0.0
+    steps = steps if np.isfinite(steps) and steps > 0 else 0.0  # simulate() refuses it next
+    signals = signal_layout.size if signal_layout is not None else 4 * n
+    per_step = 5 * n + 1 + 2 * n + 1 + signals  # q, q̇, references, t; τ, noise, timing, signals
+    return int(8 * per_step * (steps + 1) + 50e3 + (4 * 250e3 if args.plot else 0))
 
-    figures = {
-        "tracking": plotting.plot_tracking(result),
-        "error": plotting.plot_error(result),
-        "torque": plotting.plot_torque(result),
-    }
-    if any(k != "error" for k in result.signals):
-        figures["signals"] = plotting.plot_signals(result)
-    for name, fig in figures.items():
-        fig.savefig(out / f"{name}.png", dpi=110)
+
+def _write_run(
+    out: Path,
+    result: Any,
+    metrics: Any,
+    settings: dict[str, Any],
+    args: argparse.Namespace,
+    needed: int,
+) -> None:
+    # marked INCOMPLETE until every file is written; each file atomically
+    prepare_folder(out, command="simulate", replace=args.replace, needed_bytes=needed)
+    result.to_npz(str(out / "run.npz"))
+    atomic_write(out / "settings.json", json.dumps(settings, indent=2))
+    atomic_write(out / "metrics.json", json.dumps(metrics.as_dict(), indent=2))
+    if args.plot:
+        from . import plotting  # Matplotlib only when figures are asked for
+
+        figures = {
+            "tracking": plotting.plot_tracking(result),
+            "error": plotting.plot_error(result),
+            "torque": plotting.plot_torque(result),
+        }
+        if any(k != "error" for k in result.signals):
+            figures["signals"] = plotting.plot_signals(result)
+        for name, fig in figures.items():
+            with atomic_open(out / f"{name}.png", "wb") as fh:
+                fig.savefig(fh, format="png", dpi=110)
+    finish_folder(out, command="simulate")
 
 
 def _reproduce(args: argparse.Namespace) -> int:
@@ -281,27 +304,92 @@ def _reproduce(args: argparse.Namespace) -> int:
         jobs=args.jobs,
         duration_scale=args.duration_scale,
         progress=not args.no_progress,
+        replace=args.replace,
     )
     return 0
 
 
+class _Stopped(BaseException):
+    """A signal asked the command to stop (a BaseException, so that no handler swallows it)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+_STOP_SIGNALS = tuple(
+    getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name)
+)
+
+
+@contextmanager
+def _stop_on_signals() -> Iterator[list[int]]:
+    """Turn SIGINT, SIGTERM and SIGHUP into :class:`_Stopped`, so that the ``finally`` and
+    ``with`` blocks run (the workers are stopped, no file is left half-written) and the
+    command ends with one line. A second signal during that cleanup exits at once (the
+    workers then end by themselves). Yields the signals received."""
+    received: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield received  # signal handlers can only be set from the main thread
+        return
+
+    def handler(signum: int, frame: object) -> None:
+        if received:
+            os._exit(128 + signum)
+        received.append(signum)
+        raise _Stopped(signum)
+
+    previous = {s: signal.signal(s, handler) for s in _STOP_SIGNALS}
+    try:
+        yield received
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``armcontrol`` command."""
+    """Entry point of the ``armcontrol`` command.
+
+    Returns the exit status: 0, 1 (the run failed or a file could not be written), 2 (bad
+    arguments or an unusable ``--out``, found before any work) or 128 + the signal's number
+    when SIGINT (130), SIGTERM (143) or SIGHUP stopped it. Every failure is one line on
+    stderr, never a traceback.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (default: ``sys.argv[1:]``).
+    """
     parser = _parser()
     args = parser.parse_args(argv)
-    try:
-        if args.command == "simulate":
-            return _simulate(args)
-        return _reproduce(args)
-    except OSError as exc:
-        print(f"armcontrol {args.command}: error: {exc}", file=sys.stderr)
-        return 1
-    except (_UsageError, ArmControlError, ValueError) as exc:
-        if isinstance(exc, ArmControlError) and hasattr(exc, "result") and exc.result is not None:
-            print(f"armcontrol: {exc}", file=sys.stderr)
-            return 1
-        print(f"armcontrol {args.command}: error: {exc}", file=sys.stderr)
-        return _EXIT_USAGE
+    name = f"armcontrol {args.command}"
+    with _stop_on_signals() as received:
+        try:
+            try:
+                if args.command == "simulate":
+                    return _simulate(args)
+                return _reproduce(args)
+            except BaseException as exc:
+                if received:  # whatever the signal interrupted, report the signal
+                    raise _Stopped(received[0]) from exc
+                raise
+        except _Stopped as stop:
+            out = getattr(args, "out", None)
+            marked = out is not None and (Path(out) / MARKER).exists()
+            left = f"; {out} is incomplete (marked {MARKER})" if marked else ""
+            reason = "interrupted" if stop.signum == signal.SIGINT else "stopped"
+            print(f"{name}: {reason} by {signal.Signals(stop.signum).name}{left}", file=sys.stderr)
+            return 128 + stop.signum
+        except OutputError as exc:
+            where = "--out: " if exc.before_work else ""
+            print(f"{name}: error: {where}{exc}", file=sys.stderr)
+            return _EXIT_USAGE if exc.before_work else 1
+        except (_UsageError, ArmControlError, ValueError, OSError) as exc:
+            failed = isinstance(exc, (OSError, RuntimeError)) or (
+                getattr(exc, "result", None) is not None
+            )
+            print(f"{name}: error: {exc}", file=sys.stderr)
+            return 1 if failed else _EXIT_USAGE
 
 
 if __name__ == "__main__":

@@ -57,12 +57,15 @@ def run_experiment_file(
     jobs: int = 0,
     duration_scale: float = 1.0,
     progress: bool = True,
+    replace: bool = False,
 ) -> Reproduction:
     """Load, validate and run an experiment file (None: the shipped ``paper.toml``).
 
     The whole file is validated before anything runs; an unknown or wrong key raises
     :class:`~armcontrol.errors.ExperimentFileError` naming the key and the file. Writes
-    ``report.md``, ``results.json``, CSV tables and PNG figures into ``out`` and prints where.
+    ``report.md``, ``results.json``, CSV tables and PNG figures into ``out`` (marked
+    ``INCOMPLETE`` until ``manifest.json`` is written last) and prints where. An error or an
+    interruption stops the worker processes at once.
 
     Parameters
     ----------
@@ -76,10 +79,12 @@ def run_experiment_file(
         Multiplies every simulated horizon (a quick check when < 1).
     progress : bool
         Show a progress bar.
+    replace : bool
+        Replace an earlier result in ``out`` (else a folder that holds one is refused).
     """
-    # the workers start while this process reads and checks the file
-    pool = start_workers(jobs)
-    try:
+    # the workers start while this process reads and checks the file; an error or an
+    # interruption stops them at once
+    with start_workers(jobs) as pool:
         definition = load_experiment(path)
         repro = run_experiment(
             definition,
@@ -88,9 +93,8 @@ def run_experiment_file(
             duration_scale=duration_scale,
             progress=progress,
             pool=pool,
+            replace=replace,
         )
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
     held = sum(c["holds"] for c in repro.report["claims"])
     print(
         f"{definition.name}: {held} of {len(repro.report['claims'])} claims of the paper hold; "

@@ -17,6 +17,7 @@ from __future__ import annotations
 import inspect
 import time
 from collections.abc import Callable, Iterable, Mapping
+from contextlib import nullcontext
 from dataclasses import replace
 from functools import partial
 from pathlib import Path
@@ -24,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._io import finish_folder, prepare_folder
 from ..._types import Array
 from ...controllers import CONTROLLERS
 from ...errors import InvalidParameterError
@@ -625,6 +627,7 @@ def run_experiment(
     duration_scale: float = 1.0,
     progress: bool = True,
     pool: Workers | None = None,
+    replace: bool = False,
 ) -> Reproduction:
     """Run a validated experiment and write its report, figures, tables into ``out``.
 
@@ -633,7 +636,8 @@ def run_experiment(
     definition : ExperimentDefinition
         From :func:`~armcontrol.experiments.load_experiment`.
     out : path
-        Output folder (created).
+        Output folder (created; checked before any run, see :func:`armcontrol._io.prepare_folder`:
+        marked ``INCOMPLETE`` until ``manifest.json`` is written at the end).
     jobs : int
         Worker processes; 0 = every core, 1 = run in this process.
     duration_scale : float, > 0
@@ -646,13 +650,15 @@ def run_experiment(
         Workers already started with :func:`start_workers` (their start then overlaps with
         whatever the caller does first); the caller shuts them down. Default: ``jobs``
         workers started and shut down here.
+    replace : bool
+        Replace an earlier result in ``out`` (else a folder that holds one is refused).
 
     Returns
     -------
     Reproduction
     """
     from ..definition import validate_experiment
-    from .report import write_report
+    from .report import estimated_size, write_report
 
     t0 = time.perf_counter()
     workers = worker_count(jobs)
@@ -662,22 +668,25 @@ def run_experiment(
         and duration_scale > 0
     ):
         raise InvalidParameterError(f"duration_scale must be a number > 0, got {duration_scale!r}")
-    # the workers start (and load the compiled code) while this process validates
-    own = pool is None
-    workers_pool = start_workers(workers) if pool is None else pool
-    try:
+    # the workers start (and load the compiled code) while this process validates; they are
+    # stopped at once if anything fails
+    with start_workers(workers) if pool is None else nullcontext(pool) as workers_pool:
         nominal = validate_experiment(definition)
         out_path = Path(out)
-        out_path.mkdir(parents=True, exist_ok=True)
         design = make_design(definition, nominal)
         planner = _Planner(definition, design, nominal, float(duration_scale), out_path)
         planner.plan()
+        prepare_folder(
+            out_path,
+            command="reproduce",
+            replace=replace,
+            needed_bytes=estimated_size(
+                sum(k.startswith("figure/") for k in planner.nodes), definition.report.dpi
+            ),
+        )
         values = run_tasks(
             planner.nodes, execute, workers_pool, workers, progress=progress, label="reproduce"
         )
-    finally:
-        if own:
-            workers_pool.shutdown(wait=True, cancel_futures=True)
     runs = {k: v for k, v in values.items() if isinstance(v, RunOutput)}
     params = {}
     for k in runs:
@@ -720,4 +729,5 @@ def run_experiment(
     )
     repro.runtime = time.perf_counter() - t0
     write_report(repro)
+    finish_folder(out_path, command="reproduce")
     return repro

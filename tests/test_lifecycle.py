@@ -1,0 +1,208 @@
+"""Worker processes never outlive the command, however it ends, and Ctrl-C or SIGTERM end it
+with one line.
+
+Every test starts a real command in a new session with a tag in its environment, which every
+descendant inherits; the processes left are found by that tag in /proc, so that a worker
+re-parented to init after its parent died is found too.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import uuid
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+from armcontrol._io import MARKER
+from armcontrol.experiments.tasks import start_workers
+
+pytestmark = pytest.mark.skipif(
+    not Path("/proc/self/environ").exists(), reason="finds processes through /proc"
+)
+
+TAG = "ARMCONTROL_TEST_PROCESS_TAG"
+#: How long the processes may take to end after their command has ended (s).
+GRACE = 5.0
+#: How long a command may take to start its workers on a busy machine (s).
+START = 180.0
+
+
+def _tagged(tag: str) -> list[int]:
+    """Processes alive (not zombies) whose environment holds ``TAG=tag``."""
+    needle = f"{TAG}={tag}".encode()
+    found = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/environ", "rb") as fh:
+                environ = fh.read().split(b"\0")
+            with open(f"/proc/{entry}/stat") as fh:
+                state = fh.read().rsplit(")", 1)[1].split()[0]
+        except OSError:  # ended meanwhile
+            continue
+        if needle in environ and state not in ("Z", "X"):
+            found.append(int(entry))
+    return found
+
+
+def _wait(condition: Callable[[], bool], timeout: float) -> float:
+    """Seconds until ``condition()`` held; fails after ``timeout``."""
+    t0 = time.monotonic()
+    while not condition():
+        if time.monotonic() - t0 > timeout:
+            pytest.fail(f"not within {timeout:g} s")
+        time.sleep(0.05)
+    return time.monotonic() - t0
+
+
+@pytest.fixture
+def tag() -> Iterator[str]:
+    """A fresh tag; whatever still carries it at the end is killed (it was started here)."""
+    value = uuid.uuid4().hex
+    yield value
+    for pid in _tagged(value):
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+def _start(tag: str, args: list[str], cwd: Path) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [sys.executable, *args],
+        cwd=cwd,
+        env={**os.environ, TAG: tag},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own process group, as a command typed in a terminal
+    )
+
+
+def _end(proc: subprocess.Popen[str], tag: str) -> tuple[int, str, float]:
+    """Wait for the command; returns its exit status, its stderr and how long its
+    descendants took to end after it did."""
+    code = proc.wait(timeout=60)
+    lag = _wait(lambda: not _tagged(tag), GRACE)
+    assert proc.stderr is not None
+    return code, proc.stderr.read(), lag
+
+
+@pytest.mark.parametrize(
+    ("how", "status", "words"),
+    [
+        ("ctrl-c", 130, "interrupted by SIGINT"),
+        ("SIGTERM", 143, "stopped by SIGTERM"),
+        ("SIGKILL", -signal.SIGKILL, None),
+    ],
+)
+def test_reproduce_leaves_no_process_behind(
+    tmp_path: Path, tag: str, how: str, status: int, words: str | None
+) -> None:
+    out = tmp_path / "out"
+    proc = _start(
+        tag,
+        ["-m", "armcontrol.cli", "reproduce", "--out", str(out), "--jobs", "2", "--no-progress"],
+        tmp_path,
+    )
+    # the runs have started: the folder is marked, the 2 workers and the resource tracker live
+    _wait(lambda: (out / MARKER).exists() and len(_tagged(tag)) >= 4, START)
+    time.sleep(1.0)
+    if how == "ctrl-c":
+        os.killpg(proc.pid, signal.SIGINT)  # a terminal sends it to the whole group
+    else:
+        os.kill(proc.pid, getattr(signal, how))  # as `timeout`, a scheduler or `docker stop`
+    code, err, _ = _end(proc, tag)
+    assert code == status, err
+    if words is not None:
+        assert err.strip().splitlines() == [
+            f"armcontrol reproduce: {words}; {out} is incomplete (marked {MARKER})"
+        ]
+    assert (out / MARKER).exists() and not (out / "report.md").exists()
+
+
+SLOW_START = """
+import sys, time
+import armcontrol  # first thing: a worker ties itself to its parent
+from armcontrol.experiments.tasks import start_workers
+
+if __name__ == "__main__":
+    pool = start_workers(2)
+    print("started", flush=True)
+    time.sleep(120)
+else:  # a worker importing this file as its main module: a start-up that takes minutes
+    time.sleep(120)
+"""
+
+
+def test_workers_die_with_their_parent_while_they_start(tmp_path: Path, tag: str) -> None:
+    """Killed while its workers are still importing (before the pool's initializer could run
+    in them), the parent leaves none behind."""
+    script = tmp_path / "slow_start.py"
+    script.write_text(SLOW_START, encoding="utf-8")
+    proc = _start(tag, [str(script)], tmp_path)
+    assert proc.stdout is not None
+    assert proc.stdout.readline().strip() == "started"
+    _wait(lambda: len(_tagged(tag)) >= 4, START)
+    time.sleep(1.0)
+    os.kill(proc.pid, signal.SIGKILL)
+    code, _, _ = _end(proc, tag)
+    assert code == -signal.SIGKILL
+
+
+WATCHDOG_ONLY = """
+import threading, time
+from armcontrol.experiments.tasks import start_workers
+
+def nap(i):
+    print("napping", flush=True)
+    time.sleep(120)
+
+if __name__ == "__main__":
+    # started from a thread that then ends: no Linux death signal, the watchdog alone acts
+    made = {}
+    t = threading.Thread(target=lambda: made.update(pool=start_workers(2)))
+    t.start()
+    t.join()
+    for i in range(2):
+        made["pool"].submit(nap, i)
+    time.sleep(120)
+"""
+
+
+def test_the_watchdog_alone_ends_the_workers(tmp_path: Path, tag: str) -> None:
+    script = tmp_path / "watchdog_only.py"
+    script.write_text(WATCHDOG_ONLY, encoding="utf-8")
+    proc = _start(tag, [str(script)], tmp_path)
+    assert proc.stdout is not None
+    # both workers run a task after the thread that started them has ended
+    assert [proc.stdout.readline().strip() for _ in range(2)] == ["napping"] * 2
+    os.kill(proc.pid, signal.SIGKILL)
+    code, _, _ = _end(proc, tag)
+    assert code == -signal.SIGKILL
+
+
+def _touch_and_nap(path: str) -> None:
+    Path(path).touch()
+    time.sleep(120)
+
+
+def test_an_error_in_the_pool_block_stops_running_workers_at_once(tmp_path: Path) -> None:
+    import multiprocessing
+
+    flags = [tmp_path / f"running-{i}" for i in range(2)]
+    with pytest.raises(RuntimeError, match="stop"), start_workers(2) as pool:
+        futures = [pool.submit(_touch_and_nap, str(f)) for f in flags]
+        _wait(lambda: all(f.exists() for f in flags), START)  # both tasks are running
+        t0 = time.monotonic()
+        raise RuntimeError("stop")
+    assert time.monotonic() - t0 < GRACE  # not after the 120 s tasks
+    assert not multiprocessing.active_children()
+    assert all(f.done() for f in futures)
