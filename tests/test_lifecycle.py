@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 from armcontrol._io import MARKER
-from armcontrol.experiments.tasks import start_workers
+from armcontrol.experiments.tasks import WorkerPool
 
 pytestmark = pytest.mark.skipif(
     not Path("/proc/self/environ").exists(), reason="finds processes through /proc"
@@ -159,20 +159,22 @@ def test_workers_die_with_their_parent_while_they_start(tmp_path: Path, tag: str
 
 WATCHDOG_ONLY = """
 import threading, time
-from armcontrol.experiments.tasks import start_workers
+from armcontrol.experiments.tasks import WorkerPool
 
 def nap(i):
     print("napping", flush=True)
     time.sleep(120)
 
+def start(made):
+    made["pool"] = WorkerPool(2)
+    made["futures"] = [made["pool"].submit(nap, i) for i in range(2)]  # spawned here
+
 if __name__ == "__main__":
-    # started from a thread that then ends: no Linux death signal, the watchdog alone acts
+    # spawned by a thread that then ends: no Linux death signal, the watchdog alone acts
     made = {}
-    t = threading.Thread(target=lambda: made.update(pool=start_workers(2)))
+    t = threading.Thread(target=start, args=(made,))
     t.start()
     t.join()
-    for i in range(2):
-        made["pool"].submit(nap, i)
     time.sleep(120)
 """
 
@@ -198,7 +200,7 @@ def test_an_error_in_the_pool_block_stops_running_workers_at_once(tmp_path: Path
     import multiprocessing
 
     flags = [tmp_path / f"running-{i}" for i in range(2)]
-    with pytest.raises(RuntimeError, match="stop"), start_workers(2) as pool:
+    with pytest.raises(RuntimeError, match="stop"), WorkerPool(2) as pool:
         futures = [pool.submit(_touch_and_nap, str(f)) for f in flags]
         _wait(lambda: all(f.exists() for f in flags), START)  # both tasks are running
         t0 = time.monotonic()
