@@ -67,3 +67,20 @@ class ResultFileError(ArmControlError, ValueError):
 
 class SignalNotLoggedError(ArmControlError, LookupError):
     """A result was asked for a signal its controller did not log; names the logged ones."""
+
+
+class OutputError(ArmControlError, OSError):
+    """A result file or folder cannot be written; the message names the file or folder and why.
+
+    Attributes
+    ----------
+    path : str or None
+        The file or folder.
+    before_work : bool
+        True when found while checking the output folder, before anything was computed.
+    """
+
+    def __init__(self, message: str, *, path: str | None = None, before_work: bool = False) -> None:
+        super().__init__(message)
+        self.path = path
+        self.before_work = before_work
