@@ -17,6 +17,7 @@ import uuid
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from armcontrol._io import MARKER
@@ -126,6 +127,67 @@ def test_reproduce_leaves_no_process_behind(
             f"armcontrol reproduce: {words}; {out} is incomplete (marked {MARKER})"
         ]
     assert (out / MARKER).exists() and not (out / "report.md").exists()
+
+
+MONTECARLO = """
+[experiment]
+name = "long enough to be interrupted"
+robot = "puma560-3dof"
+duration = 2.0
+seed = 3
+[reference]
+start_deg = [0.0, 0.0, 0.0]
+goal_deg = [10.0, 10.0, -10.0]
+move_time = 1.0
+[plants]
+count = 400
+[plants.mass_scale]
+distribution = "uniform"
+low = 0.8
+high = 1.2
+[controllers.idc]
+type = "idc"
+[controllers.smc]
+type = "smc"
+[run]
+chunk_size = 4
+"""
+
+
+@pytest.mark.parametrize(
+    ("how", "status"), [("ctrl-c", 130), ("SIGTERM", 143), ("SIGKILL", -signal.SIGKILL)]
+)
+def test_montecarlo_leaves_no_process_behind_and_resumes(
+    tmp_path: Path, tag: str, how: str, status: int
+) -> None:
+    from armcontrol.experiments.montecarlo import load_montecarlo, run_study
+
+    study = tmp_path / "mc.toml"
+    study.write_text(MONTECARLO, encoding="utf-8")
+    out = tmp_path / "out"
+    args = ["-m", "armcontrol.cli", "montecarlo", str(study), "--out", str(out), "--jobs", "2"]
+    proc = _start(tag, [*args, "--no-progress", "--no-figures"], tmp_path)
+    # chunks are being written: the folder is marked and the workers live
+    _wait(lambda: len(list(out.glob("chunk-*.npz"))) >= 2 and len(_tagged(tag)) >= 3, START)
+    if how == "ctrl-c":
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        os.kill(proc.pid, getattr(signal, how))
+    code, err, _ = _end(proc, tag)
+    assert code == status, err
+    assert (out / MARKER).exists() and not (out / "report.md").exists()
+    assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]  # nothing half-written
+    if how != "SIGKILL":
+        return
+    # resuming gives the numbers of an uninterrupted run, without redoing finished chunks
+    defn = load_montecarlo(study)
+    kept = len(list(out.glob("chunk-*.npz")))
+    resumed = run_study(defn, out, jobs=1, count=40, chunk_size=4, resume=True)
+    fresh = run_study(defn, tmp_path / "fresh", jobs=1, count=40, chunk_size=4)
+    assert resumed.chunks_loaded >= min(kept, 1)
+    for key in defn.controllers:
+        for m, v in fresh.metrics[key].items():
+            assert np.array_equal(v, resumed.metrics[key][m]), (key, m)
 
 
 SLOW_START = """

@@ -11,10 +11,11 @@ from typing import Any
 import numpy as np
 import pytest
 
+from armcontrol._io import MANIFEST, MARKER
 from armcontrol.cli import main
 from armcontrol.controllers import CONTROLLERS
 from armcontrol.disturbances import BandLimitedNoise
-from armcontrol.errors import ExperimentFileError, InvalidParameterError
+from armcontrol.errors import ExperimentFileError, InvalidParameterError, OutputError
 from armcontrol.experiments.montecarlo import (
     Distribution,
     Executor,
@@ -161,6 +162,10 @@ def test_draws_follow_their_distributions_and_streams() -> None:
     )
     assert np.array_equal(more.values["mass_scale"], m) and np.array_equal(more.seeds, s.seeds)
     assert np.array_equal(draw_plants(4000, 3, dists, 1).values["mass_scale"], m)  # same seed
+    few = draw_plants(10, 3, dists, 1)  # plant i does not depend on the count
+    for name, v in few.values.items():
+        assert np.array_equal(v, s.values[name][:10]), name
+    assert np.array_equal(few.seeds, s.seeds[:10])
     with pytest.raises(InvalidParameterError, match="payload_mass"):
         draw_plants(3, 3, {"payload_mass": Distribution("normal", {"mean": 0.1, "std": 1.0})}, 0)
     with pytest.raises(InvalidParameterError, match="unknown uncertain quantity"):
@@ -217,11 +222,12 @@ def test_resume_runs_only_what_is_missing(small: tuple[Any, Any, Path]) -> None:
     defn, res, out = small
     run = out / "resume"
     run_study(defn, run, jobs=1)
-    chunks = sorted((run / "chunks").rglob("*.npz"))
+    chunks = sorted(run.glob("chunk-*.npz"))
     assert len(chunks) == 2 * 3  # 2 controllers x ceil(7 / 3)
+    assert (run / MARKER).exists()  # no report yet: incomplete
     for p in chunks[::2]:
         p.unlink()  # as if the run had been interrupted
-    with pytest.raises(ResumeError, match="resume"):
+    with pytest.raises(OutputError, match="already holds"):
         run_study(defn, run, jobs=1)  # refuses to mix without --resume
     again = run_study(defn, run, jobs=1, resume=True)
     assert again.chunks_loaded == 3 and again.chunks_run == 3
@@ -231,7 +237,12 @@ def test_resume_runs_only_what_is_missing(small: tuple[Any, Any, Path]) -> None:
     other = parse_montecarlo(tomllib.loads(SMALL.replace("seed = 5", "seed = 6")), "x", "x")
     with pytest.raises(ResumeError, match="another study"):
         run_study(other, run, jobs=1, resume=True)
-    assert not list(run.rglob(".tmp-*"))  # no temporary file left behind
+    assert not [p for p in run.iterdir() if p.name.endswith(".tmp")]  # no partial file left
+    # the report completes the folder; --replace starts afresh and removes the old chunks
+    write_report(again, run, figures=False)
+    assert not (run / MARKER).exists() and (run / MANIFEST).exists()
+    small_run = run_study(defn, run, jobs=1, count=2, replace=True)
+    assert len(list(run.glob("chunk-*.npz"))) == 2 and small_run.chunks_loaded == 0
 
 
 def test_a_diverging_plant_is_counted_and_listed(tmp_path: Path) -> None:

@@ -298,6 +298,7 @@ def _parser() -> argparse.ArgumentParser:
         help="run on a local Dask cluster of this many worker processes",
     )
     m.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
+    m.add_argument("--replace", action="store_true", help=_REPLACE_HELP)
     m.add_argument("--no-figures", action="store_true", help="tables and report only")
     m.add_argument("--no-progress", action="store_true", help="hide the progress bars")
     return p
@@ -560,6 +561,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         dask_workers=args.dask_workers,
         resume=args.resume,
+        replace=args.replace,
         figures=not args.no_figures,
         progress=not args.no_progress,
     )

@@ -53,6 +53,7 @@ def run_montecarlo_file(
     scheduler: str | None = None,
     dask_workers: int | None = None,
     resume: bool = False,
+    replace: bool = False,
     figures: bool = True,
     progress: bool = False,
 ) -> dict[str, Any]:
@@ -60,11 +61,9 @@ def run_montecarlo_file(
     write its report; returns the summary. The arguments are those of :func:`run_study` and
     :meth:`Executor.dask`; the file is checked before any worker starts."""
     defn = load_montecarlo(path)
-    executor = None
-    if scheduler is not None or dask_workers is not None:
-        executor = Executor.dask(scheduler, workers=dask_workers or 2)
-    try:
-        res = run_study(
+
+    def run(executor: Executor | None) -> StudyResult:
+        return run_study(
             defn,
             out,
             executor=executor,
@@ -72,9 +71,13 @@ def run_montecarlo_file(
             count=count,
             chunk_size=chunk_size,
             resume=resume,
+            replace=replace,
             progress=progress,
         )
-    finally:
-        if executor is not None:
-            executor.close()
+
+    if scheduler is not None or dask_workers is not None:
+        with Executor.dask(scheduler, workers=dask_workers or 2) as ex:
+            res = run(ex)
+    else:
+        res = run(None)
     return write_report(res, out, figures=figures)

@@ -19,15 +19,14 @@ import csv
 import io
 import json
 import math
-import os
-import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from itertools import combinations
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..._io import atomic_open, atomic_write, finish_folder
 from ..statistics import PairedComparison, paired_comparison, proportion_interval, summarize
 from .study import METRICS, StudyResult, build_plants
 
@@ -42,25 +41,6 @@ _UNITS = {
     "peak_torque": "N·m",
     "torque_variation": "N·m",
 }
-
-
-def _write(path: Path, write: Callable[[Path], None]) -> None:
-    """Write through ``write(tmp)`` into a temporary sibling, then rename (atomic)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _write_text(path: Path, text: str) -> None:
-    def write(p: Path) -> None:
-        p.write_text(text, encoding="utf-8")
-
-    _write(path, write)
 
 
 def _json(x: Any) -> Any:
@@ -172,7 +152,7 @@ def _tables(res: StudyResult, out: Path) -> None:
         [i, int(res.samples.seeds[i])] + [float(cols[c][i]) for c in names]
         for i in range(res.samples.count)
     ]
-    _write_text(out / "plants.csv", _csv_text(["plant", "noise_seed", *names], rows))
+    atomic_write(out / "plants.csv", _csv_text(["plant", "noise_seed", *names], rows))
     fails = {k: {f["plant"]: f for f in v} for k, v in res.failures.items()}
     header = ["plant", "controller", *METRICS, "failure_time", "failure_joint", "failure_reason"]
     mrows = []
@@ -184,7 +164,7 @@ def _tables(res: StudyResult, out: Path) -> None:
                 + [float(res.metrics[key][m][i]) for m in METRICS]
                 + ([f["time"], f["joint"], f["reason"]] if f else ["", "", ""])
             )
-    _write_text(out / "metrics.csv", _csv_text(header, mrows))
+    atomic_write(out / "metrics.csv", _csv_text(header, mrows))
     per_plant = {
         key: {
             "metrics": {m: res.metrics[key][m].tolist() for m in METRICS},
@@ -193,7 +173,7 @@ def _tables(res: StudyResult, out: Path) -> None:
         }
         for key in res.definition.controllers
     }
-    _write_text(out / "metrics.json", json.dumps(_json(per_plant)) + "\n")
+    atomic_write(out / "metrics.json", json.dumps(_json(per_plant)) + "\n")
 
 
 def _figures(res: StudyResult, out: Path) -> list[str]:
@@ -207,7 +187,8 @@ def _figures(res: StudyResult, out: Path) -> list[str]:
     written = []
 
     def save(fig: Any, name: str) -> None:
-        _write(out / name, lambda p: fig.savefig(p, dpi=d.dpi, format="png"))
+        with atomic_open(out / name, "wb") as fh:
+            fig.savefig(fh, dpi=d.dpi, format="png")
         written.append(name)
 
     finite = {k: res.metrics[k][m][np.isfinite(res.metrics[k][m])] for k in keys}
@@ -436,12 +417,12 @@ def write_report(res: StudyResult, out: str | Path, *, figures: bool = True) -> 
     res : StudyResult
         From :func:`~armcontrol.experiments.montecarlo.run_study`.
     out : path
-        The output folder (created if needed).
+        The output folder of :func:`~armcontrol.experiments.montecarlo.run_study` (marked
+        complete at the end: its manifest is written and ``INCOMPLETE`` removed).
     figures : bool
         Draw the figures (this reruns each controller's worst plant with full logs).
     """
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     _tables(res, out)
     summ = summaries(res)
     cmps = comparisons(res)
@@ -457,6 +438,7 @@ def write_report(res: StudyResult, out: str | Path, *, figures: bool = True) -> 
         "bottom_line": bottom_line(res, cmps),
         "noise_std": None if res.noise_std is None else res.noise_std.tolist(),
     }
-    _write_text(out / "summary.json", json.dumps(_json(summary), indent=1) + "\n")
-    _write_text(out / "report.md", markdown(res, summ, cmps, written))
+    atomic_write(out / "summary.json", json.dumps(_json(summary), indent=1) + "\n")
+    atomic_write(out / "report.md", markdown(res, summ, cmps, written))
+    finish_folder(out, command="montecarlo")  # the manifest last: the folder is complete
     return summary

@@ -181,7 +181,8 @@ def draw_plants(
         Quantities of :data:`QUANTITIES`; the others keep :data:`DEFAULTS`.
     seed : int
         The study's seed: stream i of ``SeedSequence(seed)`` draws quantity i of
-        :data:`QUANTITIES`, the last stream the noise seeds.
+        :data:`QUANTITIES`, the last stream the noise seeds. Each stream draws plant after
+        plant, so plant i does not depend on ``count``.
 
     Returns
     -------

@@ -8,9 +8,11 @@ rebuilds its plants from their drawn parameters, runs them as one
 controller, and a batch member's numbers do not depend on the batch it runs in, so the
 results do not depend on the chunk size, the number of workers or the scheduler.
 
-Finished chunks are written at once, atomically (temporary file, then rename), under
-``chunks/`` of the output folder with a fingerprint of the study; ``resume=True`` loads the
-chunks whose fingerprint matches and runs only the others.
+Finished chunks are written at once, atomically (temporary file, then rename), as
+``chunk-CONTROLLER-START-STOP.npz`` in the output folder with a fingerprint of the study;
+``resume=True`` loads the chunks whose fingerprint matches and runs only the others. The
+folder is an armcontrol result folder (:mod:`armcontrol._io`): marked ``INCOMPLETE`` until the
+report's manifest is written, refused if it holds another result unless ``replace=True``.
 """
 
 from __future__ import annotations
@@ -18,7 +20,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, as_completed
 from dataclasses import dataclass, replace
@@ -30,13 +31,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ... import __version__
+from ..._io import MARKER, atomic_open, atomic_write, prepare_folder
 from ..._types import Array
 from ...errors import ArmControlError, InvalidParameterError
 from ...models import Manipulator, load_robot
 from .definition import MonteCarloDefinition, RunSpec
 from .sampling import PlantSamples, draw_plants
 
-__all__ = ["Chunk", "ChunkResult", "StudyResult", "run_chunk", "run_study"]
+__all__ = [
+    "Chunk",
+    "ChunkResult",
+    "Executor",
+    "ResumeError",
+    "StudyResult",
+    "run_chunk",
+    "run_study",
+]
 
 #: Totals kept for every plant (see :data:`armcontrol.simulation.batch.ONLINE_METRICS`).
 METRICS = ("iae", "ise", "itae", "rms_error", "overshoot", "peak_torque", "torque_variation")
@@ -83,25 +93,18 @@ class ChunkResult:
     failure_reason: list[str]
 
     def save(self, path: Path, fingerprint: str) -> None:
-        """Write atomically: a temporary file in the same folder, then rename."""
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".npz")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                arrays: dict[str, Any] = {
-                    "fingerprint": np.array(fingerprint),
-                    "key": np.array(self.key),
-                    "iae_joint": self.iae_joint,
-                    "failure_time": self.failure_time,
-                    "failure_joint": self.failure_joint,
-                    "failure_reason": np.array(self.failure_reason, dtype=str),
-                }
-                arrays.update({f"metric_{k}": v for k, v in self.metrics.items()})
-                np.savez(fh, **arrays)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        """Write atomically (:func:`armcontrol._io.atomic_open`)."""
+        with atomic_open(path, "wb") as fh:
+            arrays: dict[str, Any] = {
+                "fingerprint": np.array(fingerprint),
+                "key": np.array(self.key),
+                "iae_joint": self.iae_joint,
+                "failure_time": self.failure_time,
+                "failure_joint": self.failure_joint,
+                "failure_reason": np.array(self.failure_reason, dtype=str),
+            }
+            arrays.update({f"metric_{k}": v for k, v in self.metrics.items()})
+            np.savez(fh, **arrays)
 
     @classmethod
     def load(cls, path: Path, fingerprint: str) -> ChunkResult | None:
@@ -111,7 +114,7 @@ class ChunkResult:
         Raises
         ------
         ResumeError
-            The chunk belongs to another study (another file, plant count or version).
+            The chunk belongs to another study (other settings or armcontrol version).
         """
         if not path.is_file():
             return None
@@ -133,8 +136,8 @@ class ChunkResult:
             return None
         if other:
             raise ResumeError(
-                f"{path}: a chunk of another study (other settings, plant count or armcontrol "
-                "version): it cannot be resumed; choose another output folder"
+                f"{path}: a chunk of another study (other settings or armcontrol version)"
+                ": it cannot be resumed; choose another output folder"
             )
         return None
 
@@ -232,12 +235,13 @@ class StudyResult:
     chunks_loaded: int
 
 
-def fingerprint(defn: MonteCarloDefinition, count: int) -> str:
-    """A hash of what the numbers depend on: the parsed study (not its comments or layout),
-    the plant count and the package version (the chunk size does not matter)."""
+def fingerprint(defn: MonteCarloDefinition) -> str:
+    """A hash of what a plant's numbers depend on: the parsed study (not its comments or
+    layout) and the package version. Neither the plant count (plant i is the same plant
+    whatever the count) nor the chunk size matters."""
     h = hashlib.sha256()
-    h.update(repr(replace(defn, source="", text="", run=RunSpec())).encode())
-    h.update(json.dumps({"count": count, "version": __version__}).encode())
+    h.update(repr(replace(defn, source="", text="", count=0, run=RunSpec())).encode())
+    h.update(json.dumps({"version": __version__}).encode())
     return h.hexdigest()[:16]
 
 
@@ -270,8 +274,12 @@ def plan_chunks(
     return out
 
 
+#: File name prefix of a finished chunk.
+CHUNK_PREFIX = "chunk-"
+
+
 def _chunk_path(out: Path, chunk: Chunk) -> Path:
-    return out / "chunks" / chunk.controller / f"{chunk.start:06d}-{chunk.stop:06d}.npz"
+    return out / f"{CHUNK_PREFIX}{chunk.controller}-{chunk.start:06d}-{chunk.stop:06d}.npz"
 
 
 class Executor:
@@ -286,20 +294,30 @@ class Executor:
         self,
         submit: Callable[[Callable[[Any], Any], Any], Any],
         completed: Callable[[list[Any]], Iterator[Any]],
-        close: Callable[[], None],
+        close: Callable[[bool], None],
         workers: int,
         name: str,
     ) -> None:
         self.submit = submit
         self.completed = completed
-        self.close = close
+        self._close = close
         self.workers = workers
         self.name = name
+
+    def close(self, *, failed: bool = False) -> None:
+        """Release the workers: after the work submitted, or at once when ``failed``."""
+        self._close(failed)
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, *exc: object) -> None:
+        self.close(failed=exc_type is not None)
 
     @classmethod
     def local(cls, jobs: int) -> Executor:
         """The embedded local pool of ``jobs`` workers (0: every core; 1: this process)."""
-        from ..tasks import start_workers, worker_count
+        from ..tasks import WorkerPool, start_workers, worker_count
 
         count = worker_count(jobs)
         pool = start_workers(count)
@@ -307,13 +325,13 @@ class Executor:
         def submit(fn: Callable[[Any], Any], item: Any) -> Future[Any]:
             return pool.submit(fn, item)
 
-        return cls(
-            submit,
-            lambda fs: as_completed(fs),
-            lambda: pool.shutdown(wait=True, cancel_futures=True),
-            count,
-            "local pool",
-        )
+        def close(failed: bool) -> None:
+            if failed and isinstance(pool, WorkerPool):
+                pool.terminate()  # an error or a signal: the workers stop now
+            else:
+                pool.shutdown(wait=True)
+
+        return cls(submit, lambda fs: as_completed(fs), close, count, "local pool")
 
     @classmethod
     def dask(cls, scheduler: str | None = None, workers: int = 2) -> Executor:
@@ -340,7 +358,9 @@ class Executor:
             client = Client(scheduler)
         count = len(client.scheduler_info().get("workers", {})) or workers
 
-        def close() -> None:
+        def close(failed: bool) -> None:
+            if failed:
+                client.cancel(list(client.futures.values()), force=True)
             client.close()
             if cluster is not None:
                 cluster.close()
@@ -375,6 +395,7 @@ def run_study(
     count: int | None = None,
     chunk_size: int | None = None,
     resume: bool = False,
+    replace: bool = False,
     progress: bool = False,
 ) -> StudyResult:
     """Run every (controller, chunk) of a study, writing each finished chunk at once.
@@ -390,12 +411,15 @@ def run_study(
     jobs : int
         Workers of the default local pool (0: every core).
     count : int, optional
-        Number of plants (default the file's ``plants.count``); the first ``count`` plants of
-        the file's population, so a smaller run is a prefix of a larger one.
+        Number of plants (default the file's ``plants.count``); plant i is the same plant
+        whatever the count, so a smaller run is a prefix of a larger one.
     chunk_size : int, optional
         Plants per task (default the file's ``run.chunk_size``).
     resume : bool
-        Load the finished chunks of an earlier run of the same study and run only the rest.
+        Load the finished chunks of an earlier run of the same study in ``out`` and run only
+        the rest (a folder with nothing to resume is started afresh).
+    replace : bool
+        Replace another result in ``out`` instead of refusing the folder.
     progress : bool
         A progress bar over chunks.
 
@@ -411,38 +435,51 @@ def run_study(
         raise InvalidParameterError(f"chunk_size must be an integer >= 1, got {size!r}")
     out = Path(out)
     nominal = _robot(defn.robot)
-    # the population is drawn for the file's count, so that count= takes a prefix of it
-    population = draw_plants(
-        max(defn.count, n_plants), nominal.n_joints, defn.distributions, defn.seed
-    )
-    samples = population.rows(0, n_plants)
+    # plant i does not depend on the count: a smaller run is a prefix of a larger one
+    samples = draw_plants(n_plants, nominal.n_joints, defn.distributions, defn.seed)
     noise = noise_std_of(defn, nominal)
     chunks = plan_chunks(defn, samples, noise, size)
-    fp = fingerprint(defn, n_plants)
-    chunk_dir = out / "chunks"
-    if chunk_dir.exists() and any(chunk_dir.rglob("*.npz")) and not resume:
-        raise ResumeError(
-            f"{chunk_dir} holds chunks of an earlier run: pass resume=True (--resume) to "
-            "continue it, or choose another output folder"
-        )
+    fp = fingerprint(defn)
     results: dict[str, ChunkResult] = {}
     todo = []
-    for c in chunks:
+    for c in chunks:  # before the folder is touched: a chunk of another study is refused
         loaded = ChunkResult.load(_chunk_path(out, c), fp) if resume else None
         if loaded is not None:
             results[c.key] = loaded
         else:
             todo.append(c)
     n_loaded = len(results)
+    _prepare(out, resume=resume, replace=replace, needed_bytes=_size(defn, n_plants))
     if todo:
-        own = executor is None
-        ex = Executor.local(jobs) if executor is None else executor
-        try:
-            _run_chunks(ex, todo, results, out, fp, progress)
-        finally:
-            if own:
-                ex.close()
+        if executor is None:
+            with Executor.local(jobs) as ex:
+                _run_chunks(ex, todo, results, out, fp, progress)
+        else:
+            _run_chunks(executor, todo, results, out, fp, progress)
     return _collect(defn, samples, noise, chunks, results, n_loaded)
+
+
+def _size(defn: MonteCarloDefinition, count: int) -> int:
+    """A rough size of the results: chunks and tables (~0.4 kB per plant and controller),
+    four figures and the report."""
+    return 2**20 + 400 * count * len(defn.controllers) + 4 * 300_000
+
+
+def _prepare(out: Path, *, resume: bool, replace: bool, needed_bytes: int) -> None:
+    """Ready ``out`` before any work: a fresh result folder, or (``resume``) an earlier run's
+    folder whose chunks are kept and whose other files (an earlier report) are removed."""
+    chunks = [p for p in out.glob(f"{CHUNK_PREFIX}*.npz")] if out.is_dir() else []
+    if not (resume and chunks):
+        prepare_folder(out, command="montecarlo", replace=replace, needed_bytes=needed_bytes)
+        return
+    atomic_write(
+        out / MARKER,
+        f"This folder is being written by `armcontrol montecarlo --resume` (process "
+        f"{os.getpid()}).\nWhile this file exists the folder is incomplete.\n",
+    )
+    for p in out.iterdir():
+        if p.is_file() and not p.name.startswith((CHUNK_PREFIX, ".")) and p.name != MARKER:
+            p.unlink()
 
 
 def _run_chunks(
