@@ -85,6 +85,15 @@ def _panda() -> Manipulator:
     return Manipulator(model, "panda", joint_limits=limits)
 
 
+def random_inertia(rng: np.random.Generator) -> pin.Inertia:
+    """A random rigid body (every Manipulator refuses one that is not): second moments
+    s_k = ∫ x_k² dm ≥ 0 about random principal axes give moments that satisfy A + B ≥ C."""
+    s = rng.uniform(0.01, 0.5, 3)
+    tensor = np.diag([s[1] + s[2], s[0] + s[2], s[0] + s[1]])
+    rot = pin.exp3(rng.normal(size=3))
+    return pin.Inertia(rng.uniform(0.5, 5.0), rng.normal(size=3) * 0.2, rot @ tensor @ rot.T)
+
+
 def random_chain(seed: int = 7) -> Manipulator:
     """Revolute and prismatic joints about aligned, negative and oblique axes; random
     placements and inertias; armature; oblique gravity."""
@@ -103,12 +112,11 @@ def random_chain(seed: int = 7) -> Manipulator:
         pin.JointModelRevoluteUnaligned(np.array([0.0, -1.0, 0.0])),
     ]
     model = pin.Model()
-    pin.seed(seed)
     parent = 0
     for k, joint in enumerate(joints):
         placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3) * 0.3)
         parent = model.addJoint(parent, joint, placement, f"j{k + 1}")
-        model.appendBodyToJoint(parent, pin.Inertia.Random(), pin.SE3.Identity())
+        model.appendBodyToJoint(parent, random_inertia(rng), pin.SE3.Identity())
     model.armature = rng.uniform(0.0, 0.3, len(joints))
     model.gravity = pin.Motion(np.array([1.0, -2.0, -9.0]), np.zeros(3))
     model.name = "random-chain"
@@ -405,11 +413,12 @@ def test_from_models_refuses_different_kinematics_naming_the_joint():
 
 def test_from_models_refuses_other_joint_axis_and_type():
     def chain(joint: pin.JointModel) -> Manipulator:
+        rng = np.random.default_rng(5)
         model = pin.Model()
         j1 = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "first")
-        model.appendBodyToJoint(j1, pin.Inertia.Random(), pin.SE3.Identity())
+        model.appendBodyToJoint(j1, random_inertia(rng), pin.SE3.Identity())
         j2 = model.addJoint(j1, joint, pin.SE3(np.eye(3), np.array([0.3, 0, 0])), "second")
-        model.appendBodyToJoint(j2, pin.Inertia.Random(), pin.SE3.Identity())
+        model.appendBodyToJoint(j2, random_inertia(rng), pin.SE3.Identity())
         return Manipulator(model, f"arm-{joint.shortname()}")
 
     with pytest.raises(ModelError, match=r"'second'.*axis"):
@@ -420,9 +429,10 @@ def test_from_models_refuses_other_joint_axis_and_type():
 
 def test_from_models_refuses_branched_model():
     model = pin.Model()
+    rng = np.random.default_rng(6)
     for name in ("left", "right"):
         j = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), name)
-        model.appendBodyToJoint(j, pin.Inertia.Random(), pin.SE3.Identity())
+        model.appendBodyToJoint(j, random_inertia(rng), pin.SE3.Identity())
     with pytest.raises(ModelError, match="serial"):
         K.ChainDynamics.from_model(Manipulator(model, "tree"))
     with pytest.raises(ModelError, match="serial"):

@@ -7,19 +7,30 @@ from __future__ import annotations
 import pickle
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
-from armcontrol.errors import InvalidParameterError, ModelError
+from armcontrol.errors import InvalidParameterError, JointLockError, ModelError
 from armcontrol.models import (
+    ROBOTS,
     DHLink,
     JointFriction,
     LinkInertial,
+    Manipulator,
+    check_physical_inertials,
+    dh_transform,
     from_dh,
+    load_robot,
     puma560,
     puma560_3dof,
     two_link_arm,
 )
-from armcontrol.models.robots import TWO_LINK_LENGTHS, TWO_LINK_MASSES
+from armcontrol.models.robots import (
+    PUMA560_DH,
+    PUMA560_INERTIALS,
+    TWO_LINK_LENGTHS,
+    TWO_LINK_MASSES,
+)
 
 G0 = 9.81
 N_RANDOM = 200
@@ -483,7 +494,7 @@ def test_dh_non_symmetric_inertia_names_link():
 def test_dh_other_inertial_errors_name_link():
     with pytest.raises(ModelError, match=r"link 2.*com"):
         from_dh(_ROWS, [_GOOD, LinkInertial(1.0, (0.0, 0.0), (0.1, 0.1, 0.1))])
-    with pytest.raises(ModelError, match=r"link 1.*positive semi-definite"):
+    with pytest.raises(ModelError, match=r"link 'link1' .*\(-0\.1, 0\.1, 0\.1\).*negative"):
         from_dh(_ROWS, [LinkInertial(1.0, (0, 0, 0), (0.1, -0.1, 0.1)), _GOOD])
     with pytest.raises(ModelError, match=r"link 2.*finite"):
         from_dh((_ROWS[0], DHLink(d=float("nan"), a=0.4, alpha=0.0)), [_GOOD, _GOOD])
@@ -528,3 +539,173 @@ def test_perturbed_three_joint_puma_scales_every_physical_link(kwargs) -> None:
         np.testing.assert_allclose(
             p3.nonlinear_effects(q, dq), pf.nonlinear_effects(q6, dq6)[:3], atol=1e-11
         )
+
+
+# --------------------------------------------------------------------------------------------
+# physical inertials: refused at load on every path, naming the link
+# --------------------------------------------------------------------------------------------
+_PLANAR = tuple(DHLink(d=0.0, a=length, alpha=0.0) for length in (L1, L2))
+
+
+def test_dh_broken_triangle_inequality_is_refused_then_repaired_exactly(two_link_states):
+    """(0, 0.3 I, I) about the c.o.m. is no body (0 + 0.3 I < I). A planar arm only feels the
+    moment about its joint axes, so the exact repair exists and the closed forms still hold."""
+    rows = [
+        LinkInertial(M1, (-LC1, 0.0, 0.0), (0.0, 0.3 * I1, I1)),
+        LinkInertial(M2, (-LC2, 0.0, 0.0), (0.0, 0.3 * I2, I2)),
+    ]
+    with pytest.raises(ModelError) as info:
+        from_dh(_PLANAR, rows, gravity=(0.0, -G0, 0.0))
+    message = str(info.value)
+    for link in (
+        "link 'link1' (moved by joint 'joint1')",
+        "link 'link2' (moved by joint 'joint2')",
+    ):
+        assert f"{link}: principal moments" in message
+    assert "triangle inequality" in message and "repair_inertials=True" in message
+    arm = from_dh(_PLANAR, rows, gravity=(0.0, -G0, 0.0), repair_inertials=True)
+    assert check_physical_inertials(arm, strict=False) == []
+    for q, _ in zip(*two_link_states, strict=True):
+        np.testing.assert_allclose(arm.mass_matrix(q), closed_M(q), rtol=0, atol=1e-10)
+        np.testing.assert_allclose(arm.gravity_torque(q), closed_G(q), rtol=0, atol=1e-10)
+
+
+def test_dh_massless_moving_link_is_refused_at_load():
+    """Formerly loaded and failed at t = 1 ms as 'q = nan'."""
+    with pytest.raises(ModelError, match=r"link 'link2' \(moved by joint 'joint2'\): mass 0 kg"):
+        from_dh(_ROWS, [_GOOD, LinkInertial(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))])
+
+
+def test_singular_mass_matrix_at_home_names_the_joint():
+    """A last link that is a point mass on its own joint axis: q2 moves nothing."""
+    on_axis = LinkInertial(1.0, (-0.4, 0.0, 0.0), (0.0, 0.0, 0.0))
+    with pytest.raises(ModelError, match=r"M\(q\) at q = 0 is singular.*joint 'joint2'"):
+        from_dh(_ROWS, [_GOOD, on_axis])
+    # a little rotational inertia about the axis is enough
+    spun = LinkInertial(1.0, (-0.4, 0.0, 0.0), (1e-4, 1e-4, 1e-4))
+    assert from_dh(_ROWS, [_GOOD, spun]).n_joints == 2
+
+
+def test_any_pinocchio_model_is_checked_by_the_manipulator():
+    """The check is in the constructor, so every loader, perturbed() and copy() pass it."""
+    model = pin.Model()
+    j = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "spin")
+    # positive diagonal, yet indefinite: principal moments (-0.1, 0.1, 0.3)
+    tensor = np.array([[0.1, 0.2, 0.0], [0.2, 0.1, 0.0], [0.0, 0.0, 0.1]])
+    model.appendBodyToJoint(j, pin.Inertia(1.0, np.array([0.3, 0, 0]), tensor), pin.SE3.Identity())
+    with pytest.raises(ModelError, match=r"mine: .*link 1 \(moved by joint 'spin'\).*negative"):
+        Manipulator(model, "mine")
+
+
+def test_every_shipped_robot_and_its_perturbations_are_rigid_bodies(any_robot):
+    assert check_physical_inertials(any_robot, strict=False) == []
+    heavy = any_robot.perturbed(mass_scale=0.5, inertia_scale=2.0, payload_mass=1.0)
+    assert check_physical_inertials(heavy, strict=False) == []
+
+
+def _published_puma() -> pin.Model:
+    """The PUMA 560 with the inertials as printed (which no Manipulator accepts)."""
+    model = puma560().pinocchio_model.copy()
+    for i, (row, link) in enumerate(zip(PUMA560_DH, PUMA560_INERTIALS, strict=True), start=1):
+        body = pin.Inertia(link.mass, np.array(link.com, dtype=float), link.tensor())
+        model.inertias[i] = dh_transform(row).act(body)
+    return model
+
+
+def test_shipped_puma_has_the_dynamics_of_the_published_table(sample_states):
+    with pytest.raises(ModelError, match=r"link 'link1'.*mass 0 kg.*link 'link3'.*triangle"):
+        from_dh(PUMA560_DH, PUMA560_INERTIALS)
+    raw, robot = _published_puma(), puma560()
+    data = raw.createData()
+    for q, dq in zip(*sample_states(robot, np.random.default_rng(13), 100), strict=True):
+        m = pin.crba(raw, data, q)
+        np.testing.assert_allclose(
+            robot.mass_matrix(q), np.triu(m) + np.triu(m, 1).T, rtol=0, atol=1e-12
+        )
+        np.testing.assert_allclose(
+            robot.nonlinear_effects(q, dq), pin.nonLinearEffects(raw, data, q, dq), atol=1e-11
+        )
+
+
+# --------------------------------------------------------------------------------------------
+# locking joints of a Manipulator
+# --------------------------------------------------------------------------------------------
+_WRIST = {"joint4": 0.3, "joint5": -0.4, "joint6": 0.5}
+
+
+@pytest.mark.parametrize("rotor", [False, True], ids=["links", "rotor"])
+def test_locked_wrist_is_the_full_arm_restricted(rotor):
+    full = puma560(rotor_inertia=rotor)
+    arm = full.with_locked_joints(_WRIST)
+    assert arm.joint_names == ["joint1", "joint2", "joint3"]
+    np.testing.assert_array_equal(arm.joint_limits, full.joint_limits[:3])
+    rng = np.random.default_rng(21)
+    for _ in range(50):
+        q3, dq3 = rng.uniform(-1.5, 1.5, 3), rng.uniform(-2, 2, 3)
+        q6, dq6 = np.r_[q3, list(_WRIST.values())], np.r_[dq3, 0, 0, 0]
+        np.testing.assert_allclose(arm.mass_matrix(q3), full.mass_matrix(q6)[:3, :3], atol=1e-12)
+        np.testing.assert_allclose(
+            arm.nonlinear_effects(q3, dq3), full.nonlinear_effects(q6, dq6)[:3], atol=1e-11
+        )
+    # The tool stays where it was on the arm: frame 3 -> flange through the locked wrist.
+    q6 = np.r_[0.1, 0.2, 0.3, list(_WRIST.values())]
+    pm = full.pinocchio_model
+    data = pm.createData()
+    pin.forwardKinematics(pm, data, q6)
+    want = data.oMi[3].actInv(data.oMi[6]) * full.tool_placement
+    np.testing.assert_allclose(arm.tool_placement.homogeneous, want.homogeneous, atol=1e-14)
+    # locked at 0 it is the shipped 3-joint arm, and locking a locked model composes
+    zero = full.with_locked_joints(dict.fromkeys(_WRIST, 0.0))
+    three = puma560_3dof(rotor_inertia=rotor)
+    twice = three.with_locked_joints({"joint3": 0.2})
+    once = full.with_locked_joints({"joint3": 0.2, **dict.fromkeys(_WRIST, 0.0)})
+    for q in rng.uniform(-1.5, 1.5, (20, 3)):
+        np.testing.assert_allclose(zero.mass_matrix(q), three.mass_matrix(q), atol=1e-12)
+        np.testing.assert_allclose(twice.mass_matrix(q[:2]), once.mass_matrix(q[:2]), atol=1e-12)
+        np.testing.assert_allclose(
+            twice.gravity_torque(q[:2]), once.gravity_torque(q[:2]), atol=1e-12
+        )
+
+
+def test_perturbing_a_locked_arm_scales_every_physical_link():
+    full = puma560()
+    arm = full.with_locked_joints(_WRIST)
+    kwargs = {"mass_scale": [1.2, 0.8, 1.5], "inertia_scale": [1.0, 2.0, 0.5]}
+    p3 = arm.perturbed(**kwargs)
+    p6 = full.perturbed(**{k: [*v, v[-1], v[-1], v[-1]] for k, v in kwargs.items()})
+    rng = np.random.default_rng(22)
+    for _ in range(50):
+        q3, dq3 = rng.uniform(-1.5, 1.5, 3), rng.uniform(-2, 2, 3)
+        q6, dq6 = np.r_[q3, list(_WRIST.values())], np.r_[dq3, 0, 0, 0]
+        np.testing.assert_allclose(p3.mass_matrix(q3), p6.mass_matrix(q6)[:3, :3], atol=1e-12)
+        np.testing.assert_allclose(
+            p3.nonlinear_effects(q3, dq3), p6.nonlinear_effects(q6, dq6)[:3], atol=1e-11
+        )
+
+
+@pytest.mark.parametrize(
+    ("locks", "match"),
+    [
+        (
+            {"wrist": 0.0},
+            r"lock_joints\['wrist'\]: puma560 has no joint 'wrist'.*'joint1', 'joint2'",
+        ),
+        ({"joint2": 4.5}, r"lock_joints\['joint2'\]: 4\.5 rad is outside the joint's range"),
+        ({"joint2": float("nan")}, r"lock_joints\['joint2'\]: the value must be a finite number"),
+        (dict.fromkeys([f"joint{i}" for i in range(1, 7)], 0.0), r"locks every joint"),
+    ],
+)
+def test_lock_errors_name_the_entry(locks, match):
+    with pytest.raises(JointLockError, match=match):
+        puma560().with_locked_joints(locks)
+
+
+def test_load_robot_locks_a_shipped_robot_and_refuses_a_tip():
+    arm = load_robot("puma560", lock_joints=dict.fromkeys(_WRIST, 0.0))
+    q = np.array([0.2, -0.3, 0.4])
+    np.testing.assert_allclose(arm.mass_matrix(q), puma560_3dof().mass_matrix(q), atol=1e-12)
+    with pytest.raises(JointLockError, match=r"tip_link: puma560 is a serial chain") as info:
+        load_robot("puma560", tip_link="link3")
+    assert info.value.argument == "tip_link"
+    for name in ROBOTS:
+        assert load_robot(name).n_joints == ROBOTS[name]().n_joints

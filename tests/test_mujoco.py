@@ -28,6 +28,7 @@ from armcontrol.models import (
     JointFriction,
     Manipulator,
     check_physical_inertials,
+    dh_transform,
     friction_to_mujoco,
     make_inertials_physical,
     puma560,
@@ -36,6 +37,7 @@ from armcontrol.models import (
     to_mjcf,
     two_link_arm,
 )
+from armcontrol.models.robots import PUMA560_DH, PUMA560_INERTIALS
 from armcontrol.references import Quintic
 from armcontrol.simulation import Plant, PlantLike, SimulationResult, simulate
 from armcontrol.simulation.mujoco_plant import MujocoPlant
@@ -74,28 +76,42 @@ def _run(plant: PlantLike, robot: Manipulator, substeps: int = 1) -> SimulationR
 
 
 # -- inertial checks and the exact repair (no MuJoCo needed) ---------------------------------
+def _published_puma() -> pin.Model:
+    """The PUMA 560 with its inertials as printed (which no Manipulator accepts)."""
+    model = puma560().pinocchio_model.copy()
+    for i, (row, link) in enumerate(zip(PUMA560_DH, PUMA560_INERTIALS, strict=True), start=1):
+        body = pin.Inertia(link.mass, np.array(link.com, dtype=float), link.tensor())
+        model.inertias[i] = dh_transform(row).act(body)
+    return model
+
+
 def test_check_names_the_puma_links_and_conditions() -> None:
-    problems = check_physical_inertials(puma560())
+    problems = check_physical_inertials(_published_puma())
     assert len(problems) == 4
-    assert all(p.startswith(("link 1 (moved by joint 'joint1')", "link 3 ")) for p in problems)
-    assert "link 1 (moved by joint 'joint1'): mass 0 kg is not > 0" in problems[0]
+    assert all(
+        p.startswith(("link 'link1' (moved by joint 'joint1')", "link 'link3' ")) for p in problems
+    )
+    assert "link 'link1' (moved by joint 'joint1'): mass 0 kg is not > 0" in problems[0]
     assert "are not all > 0" in problems[1]
     assert "break the triangle inequality 0.0125 + 0.066 >= 0.086" in problems[3]
-    assert check_physical_inertials(make_inertials_physical(puma560())) == []
+    assert check_physical_inertials(make_inertials_physical(_published_puma())) == []
+    assert check_physical_inertials(puma560()) == []  # the shipped model is the repaired one
 
 
 def test_check_flags_slender_rods_of_the_two_link_arm() -> None:
     problems = check_physical_inertials(two_link_arm())
     assert {p.split(":")[0] for p in problems} == {
-        "link 1 (moved by joint 'joint1')",
-        "link 2 (moved by joint 'joint2')",
+        "link 'link1' (moved by joint 'joint1')",
+        "link 'link2' (moved by joint 'joint2')",
     }
     assert any("boundary of the triangle inequality" in p for p in problems)
 
 
 def test_three_joint_puma_link3_carries_links_4_to_6() -> None:
-    problems = check_physical_inertials(puma560_3dof())
-    (link3,) = [p for p in problems if p.startswith("link 3")]
+    raw = _published_puma()
+    locked = [raw.getJointId(f"joint{i}") for i in (4, 5, 6)]
+    problems = check_physical_inertials(pin.buildReducedModel(raw, locked, np.zeros(raw.nq)))
+    (link3,) = [p for p in problems if p.startswith("link 'link3'")]
     assert "break the triangle inequality" in link3
 
 
@@ -115,9 +131,15 @@ def test_repair_is_exact(robot: Manipulator, sample_states: States) -> None:
 
 
 def test_puma_repair_moves_axis_symmetric_inertia_from_link2_to_link3() -> None:
-    robot = puma560()
-    fixed = make_inertials_physical(robot)
-    old, new = robot.pinocchio_model.inertias, fixed.pinocchio_model.inertias
+    raw = _published_puma()
+    fixed = make_inertials_physical(raw)
+    old, new = raw.inertias, fixed.inertias
+    shipped = puma560().pinocchio_model.inertias  # the shipped PUMA carries this repair
+    for k in range(2, 7):
+        np.testing.assert_allclose(shipped[k].toDynamicParameters(), new[k].toDynamicParameters())
+    # (link 1's point mass may sit anywhere on the joint-1 axis)
+    assert shipped[1].mass == new[1].mass
+    np.testing.assert_allclose(shipped[1].inertia, new[1].inertia, atol=1e-15)
     # Joint 3's axis is z of both the joint-3 frame and (jointPlacements[3] has R = 1) link 2's.
     d2 = np.array(new[2].inertia) - np.array(old[2].inertia)
     d3 = np.array(new[3].inertia) - np.array(old[3].inertia)
@@ -137,14 +159,15 @@ def test_puma_repair_moves_axis_symmetric_inertia_from_link2_to_link3() -> None:
     np.testing.assert_allclose(np.cross(new[1].lever, [0, 0, 1]), 0.0, atol=1e-15)
 
 
-def _chain(inertias: list[pin.Inertia], rotations: list[np.ndarray]) -> Manipulator:
+def _chain(inertias: list[pin.Inertia], rotations: list[np.ndarray]) -> pin.Model:
     model = pin.Model()
     parent = 0
     for k, (inertia, rot) in enumerate(zip(inertias, rotations, strict=True)):
         placement = pin.SE3(rot, np.array([0.3, 0.0, 0.0]) if k else np.zeros(3))
         parent = model.addJoint(parent, pin.JointModelRZ(), placement, f"j{k + 1}")
         model.appendBodyToJoint(parent, inertia, pin.SE3.Identity())
-    return Manipulator(model, "chain")
+    model.name = "chain"
+    return model
 
 
 def test_repair_refuses_what_cannot_be_exact() -> None:
@@ -163,9 +186,10 @@ def test_repair_refuses_what_cannot_be_exact() -> None:
 
 
 def test_to_mjcf_refuses_unphysical_inertials_and_suggests_the_repair() -> None:
-    with pytest.raises(ModelError, match=r"link 1 .*link 3 .*repair_inertials=True"):
-        to_mjcf(puma560())
-    text = to_mjcf(puma560(), repair_inertials=True)
+    # The two-link arm's slender rods are physical but on the boundary MuJoCo fails by rounding.
+    with pytest.raises(ModelError, match=r"link 'link1' .*link 'link2' .*repair_inertials=True"):
+        to_mjcf(two_link_arm())
+    text = to_mjcf(two_link_arm(), repair_inertials=True)
     assert 'balanceinertia="false"' in text and 'boundmass="0"' in text
     assert "fullinertia" in text and 'contact="disable"' in text
 

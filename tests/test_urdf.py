@@ -9,14 +9,21 @@ from __future__ import annotations
 
 import pathlib
 import re
+import warnings
 from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from armcontrol.errors import InvalidParameterError, ModelError
-from armcontrol.models import Manipulator, puma560, puma560_3dof, two_link_arm
+from armcontrol.errors import InvalidParameterError, JointLockError, ModelError, ModelWarning
+from armcontrol.models import (
+    Manipulator,
+    check_physical_inertials,
+    puma560,
+    puma560_3dof,
+    two_link_arm,
+)
 from armcontrol.models.urdf import SHIPPED_URDF, from_urdf, shipped_urdf, to_urdf
 
 TOL = 1e-9
@@ -91,6 +98,11 @@ def test_three_joint_puma_from_the_six_joint_urdf(
     reduced = pin.buildReducedModel(full, locked, np.zeros(full.nq))
     robot = Manipulator(reduced, "puma-3 from urdf")
     _assert_same_dynamics(robot, puma560_3dof(), sample_states)
+    wrist = {f"joint{i}": 0.0 for i in (4, 5, 6)}
+    by_lock = from_urdf(shipped_urdf("puma560"), lock_joints=wrist)
+    _assert_same_dynamics(by_lock, puma560_3dof(), sample_states)
+    by_tip = from_urdf(shipped_urdf("puma560"), tip_link="joint3_body")
+    _assert_same_dynamics(by_tip, puma560_3dof(), sample_states)
 
 
 def test_gravity_argument_and_two_link_default(
@@ -339,8 +351,10 @@ def test_branching_tree_names_the_link_and_joints() -> None:
         _joint("jl", "l1", "left"),
         _joint("jr", "l1", "right"),
     )
-    with pytest.raises(ModelError, match=r"link 'l1' branches into 2 chains.*'jl', 'jr'"):
+    with pytest.raises(ModelError, match=r"link 'l1' branches into 2 chains.*'jl', 'jr'") as info:
         from_urdf(text)
+    assert "tip_link='l1'" in str(info.value)
+    assert "lock_joints={'jl': 0, 'jr': 0}" in str(info.value)
 
 
 def test_branch_through_a_fixed_joint_is_still_a_branch() -> None:
@@ -414,3 +428,284 @@ def test_bad_numbers_are_named() -> None:
     bad_limit = _two_joint().replace('lower="-1" upper="1"', 'lower="1" upper="-1"', 1)
     with pytest.raises(ModelError, match=r"joint 'j1' <limit>: lower"):
         from_urdf(bad_limit)
+
+
+# -- trees: tip_link and lock_joints ---------------------------------------------------------
+def _hand(right_limit: str = '<limit lower="-1" upper="1" effort="1" velocity="2"/>') -> str:
+    """An arm (j1) with a two-finger hand: l1 branches into jl -> left and jr -> right."""
+    return _robot(
+        '<link name="base"/>',
+        _link("l1"),
+        _link("left"),
+        _link("right"),
+        _joint("j1", "base", "l1"),
+        _joint("jl", "l1", "left", xyz="0.1 0 0"),
+        _joint("jr", "l1", "right", extra=right_limit, xyz="0 0.2 0"),
+    )
+
+
+def _pinocchio_locked(text: str, locks: dict[str, float]) -> pin.Model:
+    full = pin.buildModelFromXML(text)
+    q = pin.neutral(full)
+    ids = [full.getJointId(j) for j in locks]
+    for jid, value in zip(ids, locks.values(), strict=True):
+        q[full.idx_qs[jid]] = value
+    return pin.buildReducedModel(full, ids, q)
+
+
+def _same_as_pinocchio(robot: Manipulator, ref: pin.Model) -> None:
+    data = ref.createData()
+    assert robot.joint_names == [str(s) for s in list(ref.names)[1:]]
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q, dq = rng.uniform(-1, 1, robot.n_joints), rng.uniform(-2, 2, robot.n_joints)
+        m = pin.crba(ref, data, q)
+        np.testing.assert_allclose(robot.mass_matrix(q), np.triu(m) + np.triu(m, 1).T, atol=1e-14)
+        np.testing.assert_allclose(
+            robot.nonlinear_effects(q, dq), pin.nonLinearEffects(ref, data, q, dq), atol=1e-13
+        )
+
+
+def test_tip_link_keeps_one_branch_and_carries_the_other_as_a_rigid_load() -> None:
+    text = _hand()
+    left = from_urdf(text, tip_link="left")
+    assert left.joint_names == ["j1", "jl"]
+    np.testing.assert_allclose(left.link_masses(), [2.0, 1.0])  # 'right' rides on l1
+    _same_as_pinocchio(left, _pinocchio_locked(text, {"jr": 0.0}))
+    hand = from_urdf(text, tip_link="l1")
+    np.testing.assert_allclose(hand.link_masses(), [3.0])
+    _same_as_pinocchio(hand, _pinocchio_locked(text, {"jl": 0.0, "jr": 0.0}))
+    # a value in lock_joints wins over the default 0
+    bent = from_urdf(text, tip_link="left", lock_joints={"jr": 0.5})
+    _same_as_pinocchio(bent, _pinocchio_locked(text, {"jr": 0.5}))
+    # the default is the end of the range nearest to 0
+    shifted = _hand('<limit lower="0.2" upper="0.8" effort="1" velocity="2"/>')
+    _same_as_pinocchio(from_urdf(shifted, tip_link="left"), _pinocchio_locked(shifted, {"jr": 0.2}))
+    # perturbed() scales the locked finger as its own link, at its own centre of mass
+    heavy = bent.perturbed(mass_scale=[1.0, 2.0], inertia_scale=[3.0, 1.0])
+    ref = pin.buildModelFromXML(text)
+    ref.inertias[ref.getJointId("jr")] = ref.inertias[ref.getJointId("jr")]  # owned by j1
+    body = ref.inertias[ref.getJointId("jr")]
+    ref.inertias[ref.getJointId("jr")] = pin.Inertia(body.mass, body.lever, 3.0 * body.inertia)
+    body = ref.inertias[ref.getJointId("j1")]
+    ref.inertias[ref.getJointId("j1")] = pin.Inertia(body.mass, body.lever, 3.0 * body.inertia)
+    body = ref.inertias[ref.getJointId("jl")]
+    ref.inertias[ref.getJointId("jl")] = pin.Inertia(2.0 * body.mass, body.lever, body.inertia)
+    q = pin.neutral(ref)
+    q[ref.idx_qs[ref.getJointId("jr")]] = 0.5
+    _same_as_pinocchio(heavy, pin.buildReducedModel(ref, [ref.getJointId("jr")], q))
+
+
+def test_lock_joints_alone_can_make_a_tree_serial() -> None:
+    text = _hand()
+    arm = from_urdf(text, lock_joints={"jl": -0.3})
+    assert arm.joint_names == ["j1", "jr"]
+    _same_as_pinocchio(arm, _pinocchio_locked(text, {"jl": -0.3}))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (
+            {"tip_link": "palm"},
+            r"tip_link: 'palm' is not a link of URDF string; its links are 'base', 'l1'",
+        ),
+        (
+            {"tip_link": "base"},
+            r"tip_link: no movable joint between the base link 'base' and 'base'",
+        ),
+        (
+            {"lock_joints": {"j9": 0.0}},
+            r"lock_joints\['j9'\]: 'j9' is not a joint of .*'j1', 'jl', 'jr'",
+        ),
+        (
+            {"lock_joints": {"jl": 1.5}},
+            r"lock_joints\['jl'\]: 1\.5 rad is outside the joint's range \[-1, 1\]",
+        ),
+        (
+            {"lock_joints": {"jl": "open"}},
+            r"lock_joints\['jl'\]: the value must be a finite number",
+        ),
+        ({"lock_joints": ["jl"]}, r"lock_joints must be a mapping"),
+        ({"lock_joints": {"j1": 0, "jl": 0, "jr": 0}}, r"every movable joint .* is locked"),
+    ],
+)
+def test_bad_tip_or_lock_is_named(kwargs: dict[str, object], match: str) -> None:
+    with pytest.raises(JointLockError, match=match):
+        from_urdf(_hand(), **kwargs)  # type: ignore[arg-type]
+
+
+def test_locking_a_fixed_joint_is_refused() -> None:
+    text = _robot(
+        '<link name="base"/>',
+        _link("l1"),
+        '<link name="flange"/>',
+        _joint("j1", "base", "l1"),
+        _joint("f", "l1", "flange", "fixed", extra=""),
+    )
+    with pytest.raises(JointLockError, match=r"lock_joints\['f'\]: 'f' is a fixed joint"):
+        from_urdf(text, lock_joints={"f": 0.0})
+
+
+# -- mimic joints ----------------------------------------------------------------------------
+def _mimic_chain(mimic: str = '<mimic joint="j1" multiplier="-2" offset="0.1"/>') -> str:
+    return _robot(
+        '<link name="base"/>',
+        _link("l1"),
+        _link("l2"),
+        _link("l3"),
+        _joint("j1", "base", "l1"),
+        _joint(
+            "j2", "l1", "l2", extra='<limit lower="-3" upper="3" effort="1" velocity="2"/>' + mimic
+        ),
+        _joint("j3", "l2", "l3"),
+    )
+
+
+def test_a_movable_mimic_joint_is_refused_naming_it() -> None:
+    with pytest.raises(ModelError, match=r"joint 'j2' mimics joint 'j1' \(q = -2 q_j1 \+ 0\.1\)"):
+        from_urdf(_mimic_chain())
+    with pytest.raises(ModelError, match=r"'j2' mimics joint 'j1', which stays movable"):
+        from_urdf(_mimic_chain(), lock_joints={"j2": 0.1})
+    with pytest.raises(JointLockError, match=r"lock_joints\['j2'\]: 0 contradicts its <mimic>"):
+        from_urdf(_mimic_chain(), lock_joints={"j1": 0.2, "j2": 0.0})
+    # both locked as the coupling says: only j3 moves
+    arm = from_urdf(_mimic_chain(), lock_joints={"j1": 0.2, "j2": -0.3})
+    assert arm.joint_names == ["j3"]
+    with pytest.raises(ModelError, match=r"joint 'j2' <mimic>: joint='j7' is not a movable joint"):
+        from_urdf(_mimic_chain('<mimic joint="j7"/>'))
+
+
+def test_tip_link_derives_a_mimic_joint_from_its_locked_leader() -> None:
+    text = _hand().replace(
+        '<joint name="jr" type="revolute">',
+        '<joint name="jr" type="revolute"><mimic joint="jl" multiplier="-1"/>',
+    )
+    hand = from_urdf(text, tip_link="l1", lock_joints={"jl": 0.4})
+    _same_as_pinocchio(hand, _pinocchio_locked(text, {"jl": 0.4, "jr": -0.4}))
+
+
+# -- what is ignored, said once --------------------------------------------------------------
+def test_meshes_damping_and_fixed_mimics_are_ignored_in_one_warning_per_file() -> None:
+    visual = '<visual><geometry><mesh filename="package://arm/meshes/a.stl"/></geometry></visual>'
+    collision = '<collision><geometry><mesh filename="meshes/b.stl"/></geometry></collision>'
+    text = _robot(
+        '<link name="base">' + visual + "</link>",
+        '<link name="l1">' + _inertial() + visual + collision + "</link>",
+        '<link name="flange"/>',
+        _joint(
+            "j1",
+            "base",
+            "l1",
+            extra='<limit lower="-1" upper="1" effort="1" velocity="2"/>'
+            '<dynamics damping="0.5" friction="0.1"/>',
+        ),
+        _joint("f", "l1", "flange", "fixed", extra='<mimic joint="j1"/>'),
+    )
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        from_urdf(text)
+    assert len(caught) == 1 and caught[0].category is ModelWarning
+    message = str(caught[0].message)
+    assert message.startswith("URDF string: ignored 3 <mesh> and 2 package:// reference(s)")
+    assert "damping/friction of joints 'j1'" in message
+    assert "<mimic> on the fixed joints 'f'" in message
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        from_urdf(_two_joint())  # nothing ignored: no warning
+
+
+# -- non-physical inertials, refused at load naming the link ---------------------------------
+def _one_link(inertial: str, extra_links: str = "", extra_joints: str = "") -> str:
+    return _robot(
+        '<link name="base"/>',
+        f'<link name="arm">{inertial}</link>',
+        extra_links,
+        _joint("spin", "base", "arm"),
+        extra_joints,
+    )
+
+
+def _inertial_full(
+    mass: float, com: str, ixx: float, iyy: float, izz: float, ixy: float = 0.0
+) -> str:
+    return (
+        f'<inertial><origin xyz="{com}" rpy="0 0 0"/><mass value="{mass}"/>'
+        f'<inertia ixx="{ixx}" ixy="{ixy}" ixz="0" iyy="{iyy}" iyz="0" izz="{izz}"/></inertial>'
+    )
+
+
+def test_negative_principal_moment_is_refused() -> None:
+    """izz = -0.05 about the joint axis, centre of mass on it: M = -0.05 (formerly simulated)."""
+    text = _one_link(_inertial_full(1.0, "0 0 0", 0.1, 0.1, -0.05))
+    with pytest.raises(ModelError, match=r"link 'arm': principal moments .*-0\.05.*negative"):
+        from_urdf(text)
+    indefinite = _one_link(_inertial_full(1.0, "0.2 0 0", 0.1, 0.1, 0.1, ixy=0.2))
+    with pytest.raises(
+        ModelError, match=r"link 'arm': principal moments of inertia \(-0\.1, 0\.1, 0\.3\)"
+    ):
+        from_urdf(indefinite)
+
+
+def test_broken_triangle_inequality_is_refused_or_repaired_exactly() -> None:
+    text = _one_link(_inertial_full(1.0, "0.2 0 0", 0.01, 0.01, 0.05))
+    with pytest.raises(
+        ModelError,
+        match=r"link 'arm': .*triangle inequality 0\.01 \+ 0\.01 >= 0\.05.*repair_inertials=True",
+    ):
+        from_urdf(text)
+    fixed = from_urdf(text, repair_inertials=True)
+    assert check_physical_inertials(fixed, strict=False) == []
+    _same_as_pinocchio(fixed, pin.buildModelFromXML(text))  # Pinocchio takes it as written
+
+
+def test_massless_moving_link_is_refused_at_load() -> None:
+    """Formerly it loaded and the first step failed as 'q = nan'."""
+    with pytest.raises(
+        ModelError, match=r"link 'arm' \(moved by joint 'spin'\): mass 0 kg is not > 0"
+    ):
+        from_urdf(_one_link(_inertial_full(0.0, "0 0 0", 0.0, 0.0, 0.0)))
+    with pytest.raises(ModelError, match=r"link 'arm': mass 0 kg .*no inertia either"):
+        from_urdf(_one_link(_inertial_full(0.0, "0 0 0", 0.1, 0.1, 0.1)))
+    # a massless frame on a moving link is fine: the body is the two together
+    carrier = _one_link(
+        _inertial_full(0.0, "0 0 0", 0.0, 0.0, 0.0),
+        '<link name="weight">' + _inertial_full(2.0, "0.3 0 0", 0.01, 0.01, 0.01) + "</link>",
+        _joint("w", "arm", "weight", "fixed", extra=""),
+    )
+    np.testing.assert_allclose(from_urdf(carrier).link_masses(), [2.0])
+
+
+def test_an_unphysical_link_on_a_fixed_joint_is_named_itself() -> None:
+    text = _one_link(
+        _inertial_full(1.0, "0.2 0 0", 0.1, 0.1, 0.1),
+        '<link name="sensor">' + _inertial_full(0.1, "0 0 0", 0.001, 0.001, 0.01) + "</link>",
+        _joint("mount", "arm", "sensor", "fixed", extra=""),
+    )
+    with pytest.raises(ModelError, match=r"link 'sensor': principal moments.*triangle"):
+        from_urdf(text)
+
+
+def test_links_that_never_move_are_not_checked() -> None:
+    """The base (and what is fixed to it) has no effect on a fixed-base arm's dynamics."""
+    text = _robot(
+        '<link name="base">' + _inertial_full(0.0, "0 0 0", 1.0, 0.0, 0.0) + "</link>",
+        _link("l1"),
+        _joint("j1", "base", "l1"),
+    )
+    assert from_urdf(text).n_joints == 1
+
+
+def test_singular_mass_matrix_names_the_joint() -> None:
+    """A point mass on the axis of the last joint: that joint moves nothing."""
+    text = _robot(
+        '<link name="base"/>',
+        _link("l1"),
+        '<link name="bead">' + _inertial_full(1.0, "0 0 0.3", 0.0, 0.0, 0.0) + "</link>",
+        _joint("j1", "base", "l1", xyz="0 0 0.1"),
+        _joint("j2", "l1", "bead", xyz="0.3 0 0"),
+    )
+    with pytest.raises(
+        ModelError, match=r"M\(q\) at q = 0 is singular.*joint 'j2' \(it moves link 'bead'"
+    ):
+        from_urdf(text)

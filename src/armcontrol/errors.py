@@ -51,3 +51,27 @@ class SimulationError(ArmControlError, RuntimeError):
 
 class DependencyNotInstalled(ArmControlError, ImportError):
     """An optional dependency is missing; the message says which extra installs it."""
+
+
+class JointLockError(InvalidParameterError):
+    """A joint lock or a tip link that does not fit the robot description.
+
+    Attributes
+    ----------
+    argument : str
+        ``"lock_joints"`` or ``"tip_link"``: which argument is wrong.
+    joint : str or None
+        The entry of ``lock_joints`` concerned, if one is.
+    """
+
+    def __init__(self, message: str, *, argument: str, joint: str | None = None) -> None:
+        super().__init__(message)
+        self.argument = argument
+        self.joint = joint
+
+
+class ModelWarning(UserWarning):
+    """A robot description holds something armcontrol ignores (meshes, joint damping, ...).
+
+    Issued once per file, in one line that says what was ignored and why.
+    """

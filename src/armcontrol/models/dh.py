@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike
 from .._types import Array
 from .._validation import as_vector
 from ..errors import ModelError
+from .inertia import make_inertials_physical, rigid_body_problems
 from .manipulator import Manipulator
 
 
@@ -71,8 +72,8 @@ def _check_inertial(i: int, link: LinkInertial) -> tuple[float, Array, Array]:
         )
     if not np.allclose(tensor, tensor.T, atol=1e-12):
         raise ModelError(f"{where}: inertia tensor must be symmetric, got {tensor.tolist()}")
-    if np.linalg.eigvalsh(tensor).min() < -1e-12:
-        raise ModelError(f"{where}: inertia tensor must be positive semi-definite")
+    # Whether it is a rigid body (mass > 0, no negative moment, the triangle inequality) is
+    # checked by the Manipulator, on every path, naming the link.
     return float(link.mass), com, tensor
 
 
@@ -94,6 +95,7 @@ def from_dh(
     joint_limits: ArrayLike | None = None,
     velocity_limits: ArrayLike | None = None,
     poses: dict[str, ArrayLike] | None = None,
+    repair_inertials: bool = False,
 ) -> Manipulator:
     """Build a :class:`Manipulator` from a DH table and link inertials.
 
@@ -110,6 +112,19 @@ def from_dh(
     gravity : (3,) array, m/s², in the base frame
     joint_limits, velocity_limits, poses
         As in :class:`Manipulator`.
+    repair_inertials : bool
+        If False (default), a link that is not a physical rigid body (mass 0, a negative
+        principal moment, the triangle inequality broken) raises :class:`ModelError` naming
+        it. If True, the inertials are replaced by the exactly equivalent physical ones of
+        :func:`~armcontrol.models.make_inertials_physical` (same M, C, G) -- for published
+        tables such as the PUMA 560's, whose joint-space dynamics are right but whose links
+        are not bodies -- and an error is raised only when no such repair exists.
+
+    Raises
+    ------
+    ModelError
+        Naming the DH row or link: a bad table or inertial, a non-physical link, or M(q) at
+        q = 0 singular.
     """
     if len(links) == 0:
         raise ModelError("links: a DH table needs at least one row")
@@ -126,10 +141,18 @@ def from_dh(
         jid = model.addJoint(parent, pin.JointModelRZ(), placement, f"joint{i + 1}")
         mass, com, tensor = _check_inertial(i, inertial)
         fixed = dh_transform(link, 0.0)
-        model.appendBodyToJoint(jid, pin.Inertia(mass, com, tensor), fixed)
+        try:
+            body = pin.Inertia(mass, com, tensor)
+        except RuntimeError as exc:  # Pinocchio refuses a negative moment on the diagonal
+            where = f"link 'link{i + 1}' (moved by joint 'joint{i + 1}')"
+            why = rigid_body_problems(mass, tensor, where) or [f"{where}: {exc}"]
+            raise ModelError(f"{name}: not a physical rigid body: " + "; ".join(why)) from exc
+        model.appendBodyToJoint(jid, body, fixed)
         joint_frame = model.addJointFrame(jid, parent_frame)
         parent_frame = model.addBodyFrame(f"link{i + 1}", jid, fixed, joint_frame)
         parent, placement = jid, fixed
+    if repair_inertials:
+        model = make_inertials_physical(model)
     return Manipulator(
         model,
         name,

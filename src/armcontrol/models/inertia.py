@@ -1,12 +1,21 @@
 """Physical inertials: which links no rigid body can have, and the exact repair.
 
 A rigid body has a mass above zero and a rotational inertia about its centre of mass whose
-principal moments are positive and satisfy the triangle inequality (A + B ≥ C). Published
-data sets do not always: two links of the PUMA 560 set break it. Such a model still has a
+principal moments are non-negative and satisfy the triangle inequality (A + B ≥ C). Published
+data sets do not always: two links of the PUMA 560 set break it. Such a model may still have a
 valid joint-space M(q), C, G (only some combinations of the inertials reach the joint space),
-so the dynamics can be simulated, but a physics engine such as MuJoCo refuses the file.
+but it is not a description of a body, and nothing guarantees that it stays valid under a
+perturbation or a payload; a physics engine such as MuJoCo refuses the file.
 
-:func:`check_physical_inertials` names each failing link and condition;
+Two checks, one per use:
+
+* :func:`rigid_body_problems` -- what every :class:`~armcontrol.models.Manipulator` must pass
+  when it is built (mass > 0 on every moving body, no negative principal moment, the triangle
+  inequality up to the rounding of the written numbers). Slender rods, flat discs and point
+  masses, on the boundary, pass.
+* :func:`check_physical_inertials` (``strict=True``) -- what MuJoCo's compiler asks, strictly:
+  also principal moments > 0 and the boundary of the triangle inequality excluded.
+
 :func:`make_inertials_physical` moves inertia between a link and its parent along the joint
 axis, the one direction that leaves M, C and G unchanged (exact, not a "balance"), so that
 every link becomes physical. See docs/mujoco.md for the derivation.
@@ -14,26 +23,56 @@ every link becomes physical. See docs/mujoco.md for the derivation.
 
 from __future__ import annotations
 
+import math
+from typing import TYPE_CHECKING, overload
+
 import numpy as np
 import pinocchio as pin
 
 from .._types import Array
 from .._validation import as_positive
 from ..errors import ModelError
-from .manipulator import Manipulator
-from .urdf import check_serial, joint_axis
 
-__all__ = ["MJ_MINVAL", "check_physical_inertials", "make_inertials_physical"]
+if TYPE_CHECKING:
+    from .manipulator import Manipulator
+
+__all__ = [
+    "LOAD_RTOL",
+    "MJ_MINVAL",
+    "body_link_name",
+    "check_physical_inertials",
+    "make_inertials_physical",
+    "refuse_unphysical",
+    "repair_hint",
+    "rigid_body_problems",
+]
 
 #: Smallest mass and principal moment of a moving body (MuJoCo's mjMINVAL).
 MJ_MINVAL = 1e-15
 #: Relative tolerance of the triangle-inequality check (MuJoCo checks A + B >= C exactly, on
 #: principal moments from its own eigendecomposition, so a body on the boundary may fail).
 _TRIANGLE_RTOL = 1e-12
+#: Relative tolerance (of A + B + C) of the load-time check: a tensor on the boundary (a rod,
+#: a disc) written with six significant digits may break A + B >= C or A >= 0 by ~1e-6.
+LOAD_RTOL = 1e-6
+
+
+def body_link_name(model: pin.Model, i: int) -> str | None:
+    """Name of the link (body frame) that joint ``i`` of ``model`` moves, if it has one.
+
+    The first body frame attached to the joint: the joint's own child link in a model read
+    from URDF or a DH table (links merged into the body later come after it).
+    """
+    for frame in model.frames:
+        if frame.type == pin.FrameType.BODY and frame.parentJoint == i:
+            return str(frame.name)
+    return None
 
 
 def _where(model: pin.Model, i: int) -> str:
-    return f"link {i} (moved by joint {model.names[i]!r})"
+    link = body_link_name(model, i)
+    what = f"link {link!r}" if link is not None else f"link {i}"
+    return f"{what} (moved by joint {model.names[i]!r})"
 
 
 def _sigma(tensor: Array) -> Array:
@@ -82,28 +121,139 @@ def _problems(mass: float, tensor: Array, where: str) -> list[str]:
     return out
 
 
-def check_physical_inertials(model: Manipulator) -> list[str]:
-    """Why MuJoCo would refuse the inertials of ``model``, one message per link and condition.
+def rigid_body_problems(mass: float, tensor: Array, where: str) -> list[str]:
+    """Why ``mass`` and ``tensor`` are not those of a rigid body; empty if they are.
 
-    Checks what MuJoCo's compiler checks for every moving body: mass > 0, principal moments
-    about the centre of mass > 0, and the triangle inequality A + B ≥ C between them (bodies
-    exactly on its boundary are flagged too, as MuJoCo's exact check then fails by rounding).
+    A rigid body has mass > 0 (above :data:`MJ_MINVAL`) and a rotational inertia about its
+    centre of mass whose principal moments A ≤ B ≤ C satisfy A ≥ 0 and A + B ≥ C (its
+    second-moment matrix ∫ r rᵀ dm is positive semi-definite), both up to :data:`LOAD_RTOL`
+    × (A + B + C). Rods, discs and point masses (on the boundary) pass.
 
     Parameters
     ----------
-    model : Manipulator
+    mass : float, kg
+    tensor : (3, 3) array, kg·m²
+        Rotational inertia about the centre of mass (symmetrised before the check).
+    where : str
+        What the messages start with (the link and its joint).
+
+    Returns
+    -------
+    list of str
+        One message per broken condition.
+    """
+    out = []
+    if not (math.isfinite(mass) and mass > MJ_MINVAL):
+        extra = (
+            "; a body without mass has no inertia either" if np.any(np.asarray(tensor) != 0) else ""
+        )
+        out.append(
+            f"{where}: mass {mass:g} kg is not > 0 (every moving link must have a mass: a "
+            f"massless link makes M(q) singular or is not a body{extra})"
+        )
+    tensor = np.asarray(tensor, dtype=float)
+    if tensor.shape != (3, 3) or not np.all(np.isfinite(tensor)):
+        return [*out, f"{where}: inertia tensor must be a finite (3, 3) array"]
+    lam = np.linalg.eigvalsh(0.5 * (tensor + tensor.T))
+    tol = LOAD_RTOL * float(np.abs(lam).sum())
+    moments = ", ".join(f"{x:.6g}" for x in lam)
+    if lam[0] < -tol or np.any(np.diag(tensor) < 0):
+        out.append(
+            f"{where}: principal moments of inertia ({moments}) kg·m² about the centre of mass "
+            f"include a negative one: no body has a negative moment of inertia (is a sign or an "
+            f"off-diagonal term wrong?)"
+        )
+    elif lam[2] - lam[0] - lam[1] > tol:
+        out.append(
+            f"{where}: principal moments of inertia ({moments}) kg·m² about the centre of mass "
+            f"break the triangle inequality {lam[0]:.6g} + {lam[1]:.6g} >= {lam[2]:.6g} (short by "
+            f"{lam[2] - lam[0] - lam[1]:.3g} kg·m²): no body has them (for a flat plate, "
+            f"A + B = C)"
+        )
+    return out
+
+
+def _model_of(model: Manipulator | pin.Model) -> pin.Model:
+    return model if isinstance(model, pin.Model) else model.pinocchio_model
+
+
+def check_physical_inertials(model: Manipulator | pin.Model, *, strict: bool = True) -> list[str]:
+    """Why the inertials of ``model`` are not physical, one message per link and condition.
+
+    With ``strict=True`` (the default), checks what MuJoCo's compiler checks for every moving
+    body: mass > 0, principal moments about the centre of mass > 0, and the triangle
+    inequality A + B ≥ C between them (bodies exactly on its boundary are flagged too, as
+    MuJoCo's exact check then fails by rounding). With ``strict=False``, checks what every
+    :class:`~armcontrol.models.Manipulator` passes when it is built
+    (:func:`rigid_body_problems`: boundary bodies such as slender rods are physical).
+
+    Parameters
+    ----------
+    model : Manipulator or pinocchio.Model
+        A model (a Pinocchio model to inspect published data that no Manipulator accepts).
+    strict : bool
+        MuJoCo's conditions (True) or the load-time ones (False).
 
     Returns
     -------
     list of str
         Empty if every link is physical. Each message names the link and its joint.
     """
-    pm = model.pinocchio_model
+    pm = _model_of(model)
+    check = _problems if strict else rigid_body_problems
     out: list[str] = []
     for i in range(1, pm.njoints):
         inertia = pm.inertias[i]
-        out += _problems(float(inertia.mass), np.array(inertia.inertia), _where(pm, i))
+        out += check(float(inertia.mass), np.array(inertia.inertia), _where(pm, i))
     return out
+
+
+def refuse_unphysical(model: pin.Model, name: str) -> None:
+    """Raise :class:`ModelError` naming every link of ``model`` that is not a rigid body.
+
+    The load-time check (:func:`rigid_body_problems` on every moving body), run by every
+    :class:`~armcontrol.models.Manipulator` when it is built. When an exactly equivalent
+    physical set of inertials exists (:func:`make_inertials_physical`), the message says so.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    name : str
+        The robot's name, for the message.
+    """
+    problems = check_physical_inertials(model, strict=False)
+    if not problems:
+        return
+    raise ModelError(
+        f"{name}: not a physical rigid body: " + "; ".join(problems) + repair_hint(model)
+    )
+
+
+def repair_hint(model: pin.Model) -> str:
+    """The end of a refusal: says that ``repair_inertials=True`` helps, if it does.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        The refused model.
+
+    Returns
+    -------
+    str
+        Empty when no exact repair (:func:`make_inertials_physical`) makes every link a rigid
+        body.
+    """
+    try:
+        fixed = _repaired(model, str(model.name), 1e-3, 1.0)
+    except (ValueError, np.linalg.LinAlgError):  # ModelError is a ValueError
+        return ""
+    if check_physical_inertials(fixed, strict=False):
+        return ""
+    return (
+        ". The joint-space dynamics are those of a physical arm: an exactly equivalent physical "
+        "set of inertials exists (same M, C, G); load with repair_inertials=True (from_dh, "
+        "from_urdf) or use make_inertials_physical on the Pinocchio model to get it"
+    )
 
 
 def _basis(axis: Array) -> Array:
@@ -162,9 +312,17 @@ def _sigma_ok(mass: float, sigma: Array) -> bool:
     return not _problems(mass, _from_sigma(sigma), "")
 
 
+@overload
 def make_inertials_physical(
-    model: Manipulator, *, margin: float = 1e-3, root_mass: float = 1.0
-) -> Manipulator:
+    model: Manipulator, *, margin: float = ..., root_mass: float = ...
+) -> Manipulator: ...
+@overload
+def make_inertials_physical(
+    model: pin.Model, *, margin: float = ..., root_mass: float = ...
+) -> pin.Model: ...
+def make_inertials_physical(
+    model: Manipulator | pin.Model, *, margin: float = 1e-3, root_mass: float = 1.0
+) -> Manipulator | pin.Model:
     """An exactly equivalent model (same M, C, G) whose every link is a physical rigid body.
 
     Links that already pass :func:`check_physical_inertials` are kept as they are (except for
@@ -188,8 +346,9 @@ def make_inertials_physical(
 
     Parameters
     ----------
-    model : Manipulator
-        A serial chain of revolute/prismatic joints.
+    model : Manipulator or pinocchio.Model
+        A serial chain of revolute/prismatic joints (a Pinocchio model for published data
+        that no Manipulator accepts, e.g. the PUMA 560 table as printed).
     margin : float, > 0
         Repaired links get a smallest Σ eigenvalue (half the triangle-inequality slack
         A + B − C) of ``margin`` × ½ tr(I), so that MuJoCo's exact checks pass robustly.
@@ -198,8 +357,9 @@ def make_inertials_physical(
 
     Returns
     -------
-    Manipulator
-        A copy with repaired ``model.inertias`` (name, limits, poses, tool kept).
+    Manipulator or pinocchio.Model
+        A copy (of the same kind as ``model``) with repaired ``inertias`` (name, limits,
+        poses, tool kept).
 
     Raises
     ------
@@ -209,8 +369,20 @@ def make_inertials_physical(
     """
     as_positive("margin", margin)
     as_positive("root_mass", root_mass)
-    pm = model.pinocchio_model
-    check_serial(pm, model.name)
+    if isinstance(model, pin.Model):
+        return _repaired(model, str(model.name), margin, root_mass)
+    from .manipulator import Manipulator
+
+    out = _repaired(model.pinocchio_model, model.name, margin, root_mass)
+    return Manipulator(out, model.name, **model._extras())
+
+
+def _repaired(pm: pin.Model, name: str, margin: float, root_mass: float) -> pin.Model:
+    """The exact repair of :func:`make_inertials_physical` on a Pinocchio model (a copy)."""
+    # Imported here: urdf imports the Manipulator, whose construction uses this module.
+    from .urdf import check_serial, joint_axis
+
+    check_serial(pm, name)
     n = pm.nv
     kinds, axes = zip(*(joint_axis(pm, i) for i in range(1, n + 1)), strict=True)
     rot = [np.eye(3)] + [np.array(pm.jointPlacements[i].rotation) for i in range(1, n + 1)]
@@ -309,4 +481,4 @@ def make_inertials_physical(
         sig_k = new[k]
         tensor = np.array(inertias[k].inertia) if sig_k is None else _from_sigma(sig_k)
         out.inertias[k] = pin.Inertia(float(inertias[k].mass), np.array(inertias[k].lever), tensor)
-    return Manipulator(out, model.name, **model._extras())
+    return out

@@ -5,7 +5,7 @@ All quantities are SI: rad, rad/s, rad/s², N·m, kg, m. Joint vectors have shap
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,7 +15,16 @@ from numpy.typing import ArrayLike
 
 from .._types import Array
 from .._validation import as_positive, as_vector
-from ..errors import InvalidParameterError, ModelError
+from ..errors import InvalidParameterError, JointLockError, ModelError
+from .inertia import body_link_name, refuse_unphysical
+
+#: M(0) counts as singular when its smallest eigenvalue is below this fraction of its largest
+#: (forward dynamics would then lose every digit; real arms are above 1e-7).
+SINGULAR_RTOL = 1e-12
+
+#: What a model made by locking joints remembers: the full model, the locked joints' ids in
+#: it, and the full configuration they are locked at.
+LockedFrom = tuple[pin.Model, list[int], Array]
 
 
 @dataclass(frozen=True)
@@ -108,11 +117,21 @@ class Manipulator:
         Named configurations (rad).
     tool_placement : pinocchio.SE3, optional
         Tool (flange) frame relative to the last joint's frame; default identity.
-    locked_from : (pinocchio.Model, list of joint ids), optional
-        For a model made by locking joints of a larger one at 0 (``buildReducedModel``): the
-        full model and the locked joints. :meth:`perturbed` then scales every physical link
-        of the full model and reduces again, so "every link's mass" stays exact for the links
-        merged into one body.
+    locked_from : (pinocchio.Model, list of joint ids[, (nq,) array]), optional
+        For a model made by locking joints of a larger one (``buildReducedModel``): the full
+        model, the locked joints and the full configuration they are locked at (default 0).
+        :meth:`perturbed` then scales every physical link of the full model and reduces
+        again, so "every link's mass" stays exact for the links merged into one body.
+
+    Raises
+    ------
+    ModelError
+        If a moving link is not a physical rigid body (zero mass, a negative principal moment
+        of inertia, the triangle inequality broken; see
+        :func:`~armcontrol.models.inertia.rigid_body_problems`), naming every such link, or if
+        M(q) at q = 0 is singular (a joint that moves no inertia), naming the joint. Every
+        loader, shipped robot and perturbed copy is built through here, so none of these
+        reaches a simulation.
     """
 
     def __init__(
@@ -124,15 +143,19 @@ class Manipulator:
         velocity_limits: ArrayLike | None = None,
         poses: dict[str, ArrayLike] | None = None,
         tool_placement: pin.SE3 | None = None,
-        locked_from: tuple[pin.Model, list[int]] | None = None,
+        locked_from: tuple[pin.Model, list[int]] | LockedFrom | None = None,
     ) -> None:
         if model.nq != model.nv:
             raise ModelError(
                 f"{name}: only joints with nq == nv (revolute, prismatic) are supported; "
                 f"got nq={model.nq}, nv={model.nv}"
             )
+        if model.nv == 0:
+            raise ModelError(f"{name}: the model has no joint")
+        refuse_unphysical(model, name)
         self._model = model
         self._data = model.createData()
+        _refuse_singular_mass_matrix(model, self._data, name)
         self.name = name
         n = model.nv
         if joint_limits is None:
@@ -156,7 +179,11 @@ class Manipulator:
         self.tool_placement: pin.SE3 = (
             pin.SE3.Identity() if tool_placement is None else pin.SE3(tool_placement)
         )
-        self._locked_from = locked_from
+        self._locked_from: LockedFrom | None = None
+        if locked_from is not None:
+            full, ids = locked_from[0], list(locked_from[1])
+            q_lock = locked_from[2] if len(locked_from) == 3 else np.zeros(full.nq)  # type: ignore[misc]
+            self._locked_from = (full, ids, np.array(q_lock, dtype=float))
 
     # -- description -------------------------------------------------------------------------
     @property
@@ -342,19 +369,20 @@ class Manipulator:
         if self._locked_from is None:
             model = _scaled_inertias(self._model, ms, js, list(range(self.n_joints)))
         else:
-            full, locked = self._locked_from
-            # Each joint of the full model belongs to the nearest unlocked joint at or above it.
+            full, locked, q_lock = self._locked_from
+            # Each joint of the full model belongs to the nearest unlocked joint at or above it
+            # (None: a locked joint on the base, whose links never move).
             names = self.joint_names
-            owner = []
+            owner: list[int | None] = []
             for i in range(1, full.njoints):
                 j = i
                 while j in locked:
                     j = full.parents[j]
-                owner.append(names.index(full.names[j]))
+                owner.append(names.index(full.names[j]) if j > 0 else None)
             full_scaled = _scaled_inertias(full, ms, js, owner)
-            model = pin.buildReducedModel(full_scaled, locked, np.zeros(full.nq))
+            model = pin.buildReducedModel(full_scaled, locked, q_lock)
             model.armature = np.array(self._model.armature)
-            extras["locked_from"] = (full_scaled, locked)
+            extras["locked_from"] = (full_scaled, locked, q_lock)
         if pm > 0:
             model.inertias[model.njoints - 1] = model.inertias[model.njoints - 1] + pin.Inertia(
                 pm, pc, np.zeros((3, 3))
@@ -371,13 +399,143 @@ class Manipulator:
         model.armature = arm.copy()
         return Manipulator(model, self.name, **self._extras())
 
+    def with_locked_joints(self, lock_joints: Mapping[str, float]) -> Manipulator:
+        """A copy with the joints of ``lock_joints`` locked at their values.
 
-def _scaled_inertias(model: pin.Model, ms: Array, js: Array, owner: list[int]) -> pin.Model:
+        Pinocchio's ``buildReducedModel`` merges the links a locked joint carries into the
+        body of the nearest movable joint above it, exactly (a rigid load), so M, N and G
+        are those of this model restricted to the other joints with q̇ = 0 on the locked ones.
+        Joint ranges, speeds, poses and rotor inertias of the other joints are kept; the tool
+        frame stays where it was on the arm. :meth:`perturbed` keeps scaling every physical
+        link of the original model.
+
+        Parameters
+        ----------
+        lock_joints : mapping of joint name -> float
+            Value of each locked joint (rad or m); within its joint range.
+
+        Returns
+        -------
+        Manipulator
+
+        Raises
+        ------
+        JointLockError
+            Naming the entry: an unknown joint (the message lists the joint names), a value
+            outside the range, or every joint locked.
+        """
+        from .urdf import joint_axis  # urdf imports this module
+
+        names = self.joint_names
+        if not isinstance(lock_joints, Mapping):
+            raise JointLockError(
+                f"lock_joints must be a mapping of joint name -> value, got "
+                f"{type(lock_joints).__name__}",
+                argument="lock_joints",
+            )
+        values: dict[str, float] = {}
+        for joint, value in lock_joints.items():
+            if joint not in names:
+                raise JointLockError(
+                    f"lock_joints[{joint!r}]: {self.name} has no joint {joint!r}; its joints are "
+                    f"{', '.join(map(repr, names))}",
+                    argument="lock_joints",
+                    joint=str(joint),
+                )
+            i = names.index(joint)
+            unit = "m" if joint_axis(self._model, i + 1)[0] == "prismatic" else "rad"
+            values[joint] = check_lock_value(joint, value, self.joint_limits[i], unit)
+        if not values:
+            return self.copy()
+        keep = [i for i, nm in enumerate(names) if nm not in values]
+        if not keep:
+            raise JointLockError(
+                f"lock_joints: locks every joint of {self.name}; at least one must stay movable",
+                argument="lock_joints",
+            )
+        locked: list[int]
+        if self._locked_from is None:
+            full, locked, q_lock = self._model, [], np.zeros(self._model.nq)
+        else:
+            full, locked, q_lock = self._locked_from
+            locked, q_lock = list(locked), np.array(q_lock, dtype=float)
+        for joint, value in values.items():
+            jid = full.getJointId(joint)
+            locked.append(jid)
+            q_lock[full.idx_qs[jid]] = value
+        locked.sort()
+        reduced = pin.buildReducedModel(full, locked, q_lock)
+        reduced.armature = np.array(self._model.armature)[keep]
+        # The tool moves with the last joint: carry it to the last joint that stays movable.
+        q = np.zeros(self.n_joints)
+        for joint, value in values.items():
+            q[names.index(joint)] = value
+        pin.forwardKinematics(self._model, self._data, q)
+        last_old, last_new = self.n_joints, keep[-1] + 1
+        tool = self._data.oMi[last_new].actInv(self._data.oMi[last_old]) * self.tool_placement
+        return Manipulator(
+            reduced,
+            self.name,
+            joint_limits=self.joint_limits[keep],
+            velocity_limits=self.velocity_limits[keep],
+            poses={k: v[keep] for k, v in self.poses.items()},
+            tool_placement=tool,
+            locked_from=(full.copy(), locked, q_lock),
+        )
+
+
+def check_lock_value(joint: str, value: Any, limits: Array | None, unit: str) -> float:
+    """``value`` as a finite float within ``limits`` (lower, upper), or :class:`JointLockError`."""
+    what = f"lock_joints[{joint!r}]"
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        x = float("nan")
+    if not np.isfinite(x) or isinstance(value, bool):
+        raise JointLockError(
+            f"{what}: the value must be a finite number ({unit}), got {value!r}",
+            argument="lock_joints",
+            joint=joint,
+        )
+    if limits is not None and not (limits[0] <= x <= limits[1]):
+        raise JointLockError(
+            f"{what}: {x:g} {unit} is outside the joint's range [{limits[0]:g}, {limits[1]:g}]",
+            argument="lock_joints",
+            joint=joint,
+        )
+    return x
+
+
+def _scaled_inertias(
+    model: pin.Model, ms: Array, js: Array, owner: Sequence[int | None]
+) -> pin.Model:
     """A copy of ``model`` whose body i has mass × ms[owner[i−1]], rotational inertia about its
-    centre of mass × js[owner[i−1]] (centre of mass kept)."""
+    centre of mass × js[owner[i−1]] (centre of mass kept); bodies owned by None are kept."""
     out = model.copy()
     for i in range(1, out.njoints):
         old = out.inertias[i]
         k = owner[i - 1]
+        if k is None:
+            continue
         out.inertias[i] = pin.Inertia(old.mass * ms[k], old.lever.copy(), old.inertia * js[k])
     return out
+
+
+def _refuse_singular_mass_matrix(model: pin.Model, data: pin.Data, name: str) -> None:
+    """Raise :class:`ModelError` if M(0) of ``model`` is singular, naming the joint."""
+    M = crba_symmetric(model, data, np.zeros(model.nq))
+    if not np.all(np.isfinite(M)):
+        raise ModelError(f"{name}: the mass matrix M(q) at q = 0 is not finite")
+    lam, vec = np.linalg.eigh(M)
+    if lam[0] > SINGULAR_RTOL * lam[-1]:
+        return
+    i = int(np.argmax(np.abs(vec[:, 0]))) + 1
+    link = body_link_name(model, i)
+    moved = f" (it moves link {link!r} and what follows it)" if link else ""
+    raise ModelError(
+        f"{name}: the mass matrix M(q) at q = 0 is singular (smallest eigenvalue {lam[0]:.3g}, "
+        f"largest {lam[-1]:.3g}): joint {str(model.names[i])!r}{moved} turns or slides without "
+        f"moving any inertia -- e.g. a last link that is a point mass on its joint axis -- so "
+        f"no torque would determine its acceleration. Give that link its rotational inertia, "
+        f"or lock the joint"
+    )

@@ -1,7 +1,10 @@
 """The shipped robots: PUMA 560 (6 and 3 joints) and a two-link planar arm.
 
 PUMA 560 data: Armstrong, Khatib & Burdick (1986) as tabulated by Corke (see docs/robots.md).
-Link-only dynamics (no rotor inertia) unless ``rotor_inertia=True``.
+Link-only dynamics (no rotor inertia) unless ``rotor_inertia=True``. Two links of that table
+are not rigid bodies (link 1 has no mass but 0.35 kg·m² about y; link 3 breaks the triangle
+inequality), so the shipped model carries the exactly equivalent physical inertials of
+:func:`~armcontrol.models.make_inertials_physical`: the same M, C and G as the table.
 """
 
 from __future__ import annotations
@@ -60,6 +63,11 @@ PUMA560_COULOMB_MOTOR = np.array(
 def puma560(*, rotor_inertia: bool = False) -> Manipulator:
     """The 6-joint PUMA 560 (standard DH, link-only dynamics by default).
 
+    The published inertials (:data:`PUMA560_INERTIALS`) are not all rigid bodies; the model
+    carries their exact physical equivalent (``from_dh(..., repair_inertials=True)``): the
+    same M, C, G, with link 1 a disc with a 1 kg point mass on the joint-1 axis and some
+    axis-symmetric inertia moved from link 2 to link 3 across the joint-3 axis.
+
     Parameters
     ----------
     rotor_inertia : bool
@@ -68,6 +76,7 @@ def puma560(*, rotor_inertia: bool = False) -> Manipulator:
     robot = from_dh(
         PUMA560_DH,
         PUMA560_INERTIALS,
+        repair_inertials=True,
         name="puma560",
         joint_limits=PUMA560_LIMITS_DEG * _DEG,
         velocity_limits=PUMA560_SPEED,

@@ -5,6 +5,10 @@ it, so that every problem is reported with the link or joint it concerns (Pinocc
 would either fail with a generic message or, worse, silently accept a description that is not
 what its author meant: a movable link without ``<inertial>`` gets zero inertia). It then builds
 the same :class:`~armcontrol.models.Manipulator` type as :func:`~armcontrol.models.from_dh`.
+A tree (an arm with a two-finger hand) becomes one serial chain with ``tip_link`` or
+``lock_joints``: locked joints are made rigid by Pinocchio's ``buildReducedModel`` and the
+links they carry stay on the chain as a rigid load. Geometry is never loaded; what is ignored
+is said once per file (:class:`~armcontrol.errors.ModelWarning`).
 
 :func:`to_urdf` writes a :class:`~armcontrol.models.Manipulator` as URDF exactly: the URDF link
 carried by joint i *is* Pinocchio's joint-i frame, so joint origins are Pinocchio's
@@ -22,8 +26,9 @@ from __future__ import annotations
 
 import math
 import pathlib
+import warnings
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from importlib import resources
 
 import numpy as np
@@ -32,8 +37,9 @@ from numpy.typing import ArrayLike
 
 from .._types import Array
 from .._validation import as_vector
-from ..errors import InvalidParameterError, ModelError
-from .manipulator import Manipulator
+from ..errors import InvalidParameterError, JointLockError, ModelError, ModelWarning
+from .inertia import make_inertials_physical, repair_hint, rigid_body_problems
+from .manipulator import Manipulator, check_lock_value
 
 __all__ = ["SHIPPED_URDF", "from_urdf", "joint_axis", "shipped_urdf", "to_urdf"]
 
@@ -48,6 +54,7 @@ _WHY_UNSUPPORTED = {
 }
 #: Pinocchio's "no limit" value; given to its parser for continuous joints.
 _NO_LIMIT = 1.7976931348623157e308
+_INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
 
 # -- reading -------------------------------------------------------------------------------------
@@ -121,15 +128,30 @@ class _Joint:
     def movable(self) -> bool:
         return self.type in _MOVABLE
 
+    @property
+    def unit(self) -> str:
+        return "m" if self.type == "prismatic" else "rad"
 
-def _check_inertial(link: ET.Element, name: str, joint: str) -> None:
+    def range(self) -> Array | None:
+        """(lower, upper) from ``<limit>``; None for a continuous joint or no range given."""
+        limit = self.elem.find("limit")
+        if self.type == "continuous" or limit is None:
+            return None
+        what = f"joint {self.name!r} <limit>"
+        lo = _number(limit, "lower", what, 0.0)
+        hi = _number(limit, "upper", what, 0.0)
+        if lo < hi:
+            return np.array([lo, hi])
+        if lo == 0.0 and hi == 0.0:
+            return None
+        raise ModelError(f"{what}: lower ({lo}) must be < upper ({hi})")
+
+
+def _inertial_values(link: ET.Element, name: str) -> tuple[float, Array] | None:
+    """(mass, tensor) of a link's ``<inertial>`` (checked to be finite numbers), or None."""
     inertial = link.find("inertial")
     if inertial is None:
-        raise ModelError(
-            f"link {name!r} (moved by joint {joint!r}) has no <inertial>: Pinocchio would "
-            f"silently give it zero mass and inertia; add <inertial> with <mass> and <inertia> "
-            f"(zero values are allowed if that is what is meant)"
-        )
+        return None
     what = f"link {name!r}: <inertial>"
     mass = inertial.find("mass")
     if mass is None:
@@ -140,12 +162,19 @@ def _check_inertial(link: ET.Element, name: str, joint: str) -> None:
     inertia = inertial.find("inertia")
     if inertia is None:
         raise ModelError(f"{what} has no <inertia ixx=... iyy=... izz=.../>")
-    for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
-        _number(inertia, key, f"{what} <inertia>")
+    v = {k: _number(inertia, k, f"{what} <inertia>") for k in _INERTIA_KEYS}
     origin = inertial.find("origin")
     if origin is not None:
         _floats(origin, "xyz", 3, (0, 0, 0), f"{what} <origin>")
         _floats(origin, "rpy", 3, (0, 0, 0), f"{what} <origin>")
+    tensor = np.array(
+        [
+            [v["ixx"], v["ixy"], v["ixz"]],
+            [v["ixy"], v["iyy"], v["iyz"]],
+            [v["ixz"], v["iyz"], v["izz"]],
+        ]
+    )
+    return m, tensor
 
 
 def _find_loop(start: str, parent_joint: dict[str, _Joint]) -> list[str]:
@@ -158,12 +187,13 @@ def _find_loop(start: str, parent_joint: dict[str, _Joint]) -> list[str]:
     return seen[seen.index(link) :]
 
 
-class _Structure:
-    """A checked URDF: the serial chain of movable joints and the links around it."""
+class _Tree:
+    """A checked URDF: one tree of links and supported joints, rooted at the base link."""
 
     def __init__(self, root: ET.Element, where: str) -> None:
         if root.tag != "robot":
             raise ModelError(f"{where}: the root element must be <robot>, got <{root.tag}>")
+        self.where = where
         self.robot_name = root.get("name") or "urdf-arm"
         links: dict[str, ET.Element] = {}
         for k, elem in enumerate(root.findall("link")):
@@ -175,13 +205,11 @@ class _Structure:
             links[name] = elem
         if not links:
             raise ModelError(f"{where}: no <link> elements")
-        joints: list[_Joint] = []
-        names: set[str] = set()
+        joints: dict[str, _Joint] = {}
         for k, elem in enumerate(root.findall("joint")):
             joint = _Joint(elem, k)
-            if joint.name in names:
+            if joint.name in joints:
                 raise ModelError(f"{where}: joint {joint.name!r} is defined twice")
-            names.add(joint.name)
             if joint.type not in _SUPPORTED:
                 why = _WHY_UNSUPPORTED.get(joint.type, f"unknown type {joint.type!r}")
                 raise ModelError(
@@ -194,10 +222,10 @@ class _Structure:
                     raise ModelError(f"joint {joint.name!r}: {role} link {link!r} is not defined")
             if joint.parent == joint.child:
                 raise ModelError(f"joint {joint.name!r} connects link {joint.parent!r} to itself")
-            joints.append(joint)
+            joints[joint.name] = joint
 
         parent_joint: dict[str, _Joint] = {}
-        for joint in joints:
+        for joint in joints.values():
             other = parent_joint.get(joint.child)
             if other is not None:
                 raise ModelError(
@@ -220,15 +248,16 @@ class _Structure:
             )
         self.base = roots[0]
         children: dict[str, list[_Joint]] = {name: [] for name in links}
-        for joint in joints:
+        for joint in joints.values():
             children[joint.parent].append(joint)
-        reached = {self.base}
+        # Links in depth-first order from the base (iterative: deep chains are fine).
+        order: list[str] = []
         stack = [self.base]
         while stack:
-            for joint in children[stack.pop()]:
-                reached.add(joint.child)
-                stack.append(joint.child)
-        missing = [name for name in links if name not in reached]
+            link = stack.pop()
+            order.append(link)
+            stack.extend(joint.child for joint in reversed(children[link]))
+        missing = [name for name in links if name not in set(order)]
         if missing:
             loop = _find_loop(missing[0], parent_joint)
             raise ModelError(
@@ -236,41 +265,12 @@ class _Structure:
                 f"(loop) not connected to the base link {self.base!r}; closed chains are not "
                 f"supported"
             )
-
-        movable_below: dict[str, bool] = {}
-
-        def has_movable(link: str) -> bool:
-            if link not in movable_below:
-                movable_below[link] = any(j.movable or has_movable(j.child) for j in children[link])
-            return movable_below[link]
-
-        # Depth-first (iterative) so that deep chains do not hit the recursion limit.
-        for link in sorted(reached, key=lambda s: -_depth(s, parent_joint)):
-            has_movable(link)
-        for link in links:
-            branches = [j for j in children[link] if j.movable or movable_below[j.child]]
-            if len(branches) > 1:
-                raise ModelError(
-                    f"link {link!r} branches into {len(branches)} chains with movable joints "
-                    f"(via joints {', '.join(repr(j.name) for j in branches)}): only serial "
-                    f"chains are supported (fixed side branches are fine)"
-                )
-        chain: list[_Joint] = []
-        link = self.base
-        while movable_below[link]:
-            (joint,) = [j for j in children[link] if j.movable or movable_below[j.child]]
-            if joint.movable:
-                chain.append(joint)
-            link = joint.child
-        if not chain:
-            raise ModelError(f"{where}: the robot has no movable (revolute/prismatic) joint")
-        self.chain = chain
         self.links = links
+        self.joints = joints
+        self.parent_joint = parent_joint
         self.children = children
-        self.last_link = chain[-1].child
-        for joint in chain:
-            _check_inertial(links[joint.child], joint.child, joint.name)
-        for joint in joints:
+        self.order = order
+        for joint in joints.values():
             what = f"joint {joint.name!r}"
             origin = joint.elem.find("origin")
             if origin is not None:
@@ -283,53 +283,270 @@ class _Structure:
                     if np.linalg.norm(axis) < 1e-12:
                         raise ModelError(f"{what} <axis>: xyz must not be the zero vector")
 
-    def rigid_descendants(self, link: str) -> list[str]:
-        """Links rigidly attached (through fixed joints) below ``link``, depth first."""
+    @property
+    def movable(self) -> list[_Joint]:
+        """Movable joints, parents before children."""
+        return [self.parent_joint[s] for s in self.order[1:] if self.parent_joint[s].movable]
+
+    def path(self, link: str) -> list[_Joint]:
+        """The joints from the base to ``link``, base first."""
+        out = []
+        while link in self.parent_joint:
+            joint = self.parent_joint[link]
+            out.append(joint)
+            link = joint.parent
+        return out[::-1]
+
+    def attached(self, link: str, through: set[str]) -> list[str]:
+        """Links below ``link`` reached through fixed joints and the joints in ``through``."""
         out: list[str] = []
         stack = [link]
         while stack:
             for joint in self.children[stack.pop()]:
-                if joint.type == "fixed":
+                if joint.type == "fixed" or joint.name in through:
                     out.append(joint.child)
                     stack.append(joint.child)
         return out
 
 
-def _depth(link: str, parent_joint: dict[str, _Joint]) -> int:
-    d = 0
-    while link in parent_joint:
-        link = parent_joint[link].parent
-        d += 1
-    return d
+def _default_lock(joint: _Joint) -> float:
+    """Where a joint off the kept chain is locked: 0, or the end of its range nearest to 0."""
+    rng = joint.range()
+    return 0.0 if rng is None else float(np.clip(0.0, rng[0], rng[1]))
 
 
-def _limits(struct: _Structure) -> tuple[Array, Array]:
-    """Joint ranges and speeds from ``<limit>`` (±π and π rad/s where absent); fix the tree.
+def _mimic(joint: _Joint, tree: _Tree) -> tuple[str, float, float] | None:
+    """(leader, multiplier, offset) of a joint's ``<mimic>``, or None."""
+    elem = joint.elem.find("mimic")
+    if elem is None:
+        return None
+    what = f"joint {joint.name!r} <mimic>"
+    leader = elem.get("joint")
+    if not leader or leader not in tree.joints or not tree.joints[leader].movable:
+        raise ModelError(f"{what}: joint={leader!r} is not a movable joint of {tree.where}")
+    return leader, _number(elem, "multiplier", what, 1.0), _number(elem, "offset", what, 0.0)
+
+
+class _Selection:
+    """Which joints stay movable (a serial chain) and where the others are locked."""
+
+    def __init__(
+        self, tree: _Tree, lock_joints: Mapping[str, float] | None, tip_link: str | None
+    ) -> None:
+        where = tree.where
+        movable = tree.movable
+        names = [j.name for j in movable]
+        locked: dict[str, float] = {}
+        if lock_joints is not None and not isinstance(lock_joints, Mapping):
+            raise JointLockError(
+                f"lock_joints must be a mapping of joint name -> value, got "
+                f"{type(lock_joints).__name__}",
+                argument="lock_joints",
+            )
+        for name, value in (lock_joints or {}).items():
+            joint = tree.joints.get(name)
+            if joint is None or not joint.movable:
+                why = "a fixed joint of" if joint is not None else "not a joint of"
+                raise JointLockError(
+                    f"lock_joints[{name!r}]: {name!r} is {why} {where}; its movable joints are "
+                    f"{', '.join(map(repr, names))}",
+                    argument="lock_joints",
+                    joint=str(name),
+                )
+            locked[name] = check_lock_value(name, value, joint.range(), joint.unit)
+        given = set(locked)
+        if tip_link is not None:
+            if tip_link not in tree.links:
+                raise JointLockError(
+                    f"tip_link: {tip_link!r} is not a link of {where}; its links are "
+                    f"{', '.join(map(repr, tree.order))}",
+                    argument="tip_link",
+                )
+            on_path = {j.name for j in tree.path(tip_link)}
+            for joint in movable:
+                if joint.name not in on_path and joint.name not in locked:
+                    locked[joint.name] = _default_lock(joint)
+        kept = [j for j in movable if j.name not in locked]
+        if not movable:
+            raise ModelError(f"{where}: the robot has no movable (revolute/prismatic) joint")
+        if not kept:
+            if tip_link is not None and not any(j.movable for j in tree.path(tip_link)):
+                raise JointLockError(
+                    f"tip_link: no movable joint between the base link {tree.base!r} and "
+                    f"{tip_link!r} ({where})",
+                    argument="tip_link",
+                )
+            raise JointLockError(
+                f"lock_joints: every movable joint of {where} is locked; at least one must stay "
+                f"movable",
+                argument="lock_joints",
+            )
+        self._check_serial(tree, {j.name for j in kept}, locked)
+        self._check_mimic(tree, kept, locked, given)
+        chain = [j for j in movable if j.name not in locked]
+        self.chain = chain
+        self.locked = {j.name: locked[j.name] for j in movable if j.name in locked}
+        self.moving_links = set(tree.order) - {tree.base, *tree.attached(tree.base, set(locked))}
+
+    @staticmethod
+    def _check_serial(tree: _Tree, kept: set[str], locked: dict[str, float]) -> None:
+        below: dict[str, bool] = {}  # link -> a kept joint is at or below it
+        for link in reversed(tree.order):
+            below[link] = any(j.name in kept or below[j.child] for j in tree.children[link])
+        for link in tree.order:
+            branches = [j for j in tree.children[link] if j.name in kept or below[j.child]]
+            if len(branches) < 2:
+                continue
+            example: dict[str, float] = {}
+            for j in branches:
+                inside = [j] if j.name in kept else []
+                inside += [
+                    tree.parent_joint[s]
+                    for s in tree.attached(j.child, set(tree.joints))
+                    if tree.parent_joint[s].name in kept
+                ]
+                example.update({k.name: _default_lock(k) for k in inside})
+            lock_example = ", ".join(f"{k!r}: {v:g}" for k, v in example.items())
+            raise ModelError(
+                f"link {link!r} branches into {len(branches)} chains with movable joints "
+                f"(via joints {', '.join(repr(j.name) for j in branches)}): armcontrol models "
+                f"serial chains (fixed side branches are fine). Keep one chain: "
+                f"tip_link={link!r} keeps the arm up to that link and "
+                f"carries the branches below it as a rigid load (their joints locked at 0, or at "
+                f"the end of their range nearest to 0), tip_link='<a link of one branch>' keeps "
+                f"that branch; or lock joints yourself, e.g. lock_joints={{{lock_example}}}"
+            )
+
+    @staticmethod
+    def _check_mimic(
+        tree: _Tree, kept: list[_Joint], locked: dict[str, float], given: set[str]
+    ) -> None:
+        for joint in kept:
+            mimic = _mimic(joint, tree)
+            if mimic is not None:
+                leader, mult, off = mimic
+                raise ModelError(
+                    f"joint {joint.name!r} mimics joint {leader!r} (q = {mult:g} q_{leader} + "
+                    f"{off:g}): coupled (mimic) joints are not supported -- the dynamics would "
+                    f"need the coupling as a constraint; lock both with lock_joints, e.g. "
+                    f"lock_joints={{{leader!r}: ..., {joint.name!r}: ...}}, or pick a tip_link "
+                    f"that leaves them off the chain"
+                )
+        for name in list(locked):
+            mimic = _mimic(tree.joints[name], tree)
+            if mimic is None:
+                continue
+            leader, mult, off = mimic
+            if leader not in locked:
+                raise ModelError(
+                    f"joint {name!r} mimics joint {leader!r}, which stays movable: locking "
+                    f"{name!r} alone would break the coupling; lock {leader!r} too (or neither)"
+                )
+            want = mult * locked[leader] + off
+            if name not in given:
+                locked[name] = want
+            elif abs(locked[name] - want) > 1e-9 * max(1.0, abs(want)):
+                raise JointLockError(
+                    f"lock_joints[{name!r}]: {locked[name]:g} contradicts its <mimic> of "
+                    f"{leader!r}: q = {mult:g} × {locked[leader]:g} + {off:g} = {want:g}",
+                    argument="lock_joints",
+                    joint=name,
+                )
+
+
+def _check_inertials(tree: _Tree, sel: _Selection, physical: bool) -> list[str]:
+    """Every link's ``<inertial>`` is well formed; why those that move are not rigid bodies.
+
+    A link moved by a kept joint must have an ``<inertial>`` (Pinocchio would silently give
+    it none). Links that never move (the base and what is fixed to it) are not checked for
+    physics: their inertia has no effect on a fixed-base arm.
+    """
+    for joint in sel.chain:
+        if tree.links[joint.child].find("inertial") is None:
+            raise ModelError(
+                f"link {joint.child!r} (moved by joint {joint.name!r}) has no <inertial>: "
+                f"Pinocchio would silently give it zero mass and inertia; add <inertial> with "
+                f"<mass> and <inertia>"
+            )
+    problems: list[str] = []
+    for name in tree.order:
+        values = _inertial_values(tree.links[name], name)
+        if values is None or not physical or name not in sel.moving_links:
+            continue
+        mass, tensor = values
+        where = f"link {name!r}"
+        if mass == 0.0 and not np.any(tensor):
+            continue  # a massless frame; the body it belongs to is checked as a whole
+        problems += rigid_body_problems(mass, tensor, where)
+    return problems
+
+
+def _notice_ignored(root: ET.Element, tree: _Tree, sel: _Selection) -> None:
+    """One warning per file listing what the dynamics do not use (meshes, damping, ...)."""
+    meshes = root.findall(".//mesh")
+    packages = sum(1 for e in root.iter() for v in e.attrib.values() if v.startswith("package://"))
+    damped = []
+    for joint in sel.chain:
+        dyn = joint.elem.find("dynamics")
+        if dyn is not None and any(
+            _number(dyn, k, f"joint {joint.name!r} <dynamics>", 0.0) != 0.0
+            for k in ("damping", "friction")
+        ):
+            damped.append(joint.name)
+    mimic_fixed = [
+        j.name
+        for j in tree.joints.values()
+        if j.type == "fixed" and j.elem.find("mimic") is not None
+    ]
+
+    def listed(names: list[str]) -> str:
+        shown = ", ".join(map(repr, names[:3]))
+        return shown + (f" and {len(names) - 3} more" if len(names) > 3 else "")
+
+    parts = []
+    if meshes or packages:
+        parts.append(
+            f"{len(meshes)} <mesh> and {packages} package:// reference(s) (geometry is not "
+            f"loaded: only joints and <inertial> enter the dynamics)"
+        )
+    if damped:
+        parts.append(
+            f"the <dynamics> damping/friction of joints {listed(damped)} (friction belongs to "
+            f"the plant: JointFriction)"
+        )
+    if mimic_fixed:
+        parts.append(
+            f"<mimic> on the fixed joints {listed(mimic_fixed)} (a fixed joint has no "
+            f"coordinate to couple)"
+        )
+    if parts:
+        warnings.warn(f"{tree.where}: ignored {'; '.join(parts)}", ModelWarning, stacklevel=3)
+
+
+def _complete_limits(tree: _Tree, sel: _Selection) -> tuple[Array, Array]:
+    """Joint ranges and speeds of the chain (±π and π rad/s where absent); fix the tree.
 
     Pinocchio's parser (urdfdom) refuses a revolute or prismatic joint without ``<limit>`` or
     without its effort/velocity attributes, and turns a continuous joint into a 2-coordinate
     (cos, sin) joint; none of that matters to the dynamics, so the tree handed to it is
-    completed here: continuous joints become revolute without position limits.
+    completed here, for every movable joint: continuous joints become revolute without
+    position limits.
     """
-    n = len(struct.chain)
+    n = len(sel.chain)
     lim = np.column_stack([np.full(n, -np.pi), np.full(n, np.pi)])
     vel = np.full(n, np.pi)
-    for i, joint in enumerate(struct.chain):
-        what = f"joint {joint.name!r} <limit>"
+    index = {j.name: i for i, j in enumerate(sel.chain)}
+    for joint in tree.movable:
+        rng = joint.range()
         limit = joint.elem.find("limit")
-        if limit is not None:
-            v = _number(limit, "velocity", what, 0.0)
-            if v > 0:
-                vel[i] = v
-            if joint.type != "continuous":
-                lo = _number(limit, "lower", what, 0.0)
-                hi = _number(limit, "upper", what, 0.0)
-                if lo < hi:
-                    lim[i] = (lo, hi)
-                elif not (lo == 0.0 and hi == 0.0):
-                    raise ModelError(f"{what}: lower ({lo}) must be < upper ({hi})")
-        else:
+        if limit is None:
             limit = ET.SubElement(joint.elem, "limit")
+        elif joint.name in index:
+            v = _number(limit, "velocity", f"joint {joint.name!r} <limit>", 0.0)
+            if v > 0:
+                vel[index[joint.name]] = v
+        if rng is not None and joint.name in index:
+            lim[index[joint.name]] = rng
         limit.set("effort", limit.get("effort", "0"))
         limit.set("velocity", limit.get("velocity", "0"))
         if joint.type == "continuous":
@@ -348,6 +565,9 @@ def from_urdf(
     gravity: ArrayLike = (0.0, 0.0, -9.81),
     poses: dict[str, ArrayLike] | None = None,
     tool_link: str | None = None,
+    lock_joints: Mapping[str, float] | None = None,
+    tip_link: str | None = None,
+    repair_inertials: bool = False,
 ) -> Manipulator:
     """Build a :class:`Manipulator` from a URDF file or string (through Pinocchio).
 
@@ -355,9 +575,14 @@ def from_urdf(
     link or joint: malformed XML (with the parser's message), a joint type other than
     revolute, continuous, prismatic or fixed (e.g. a floating or planar base), a link that is
     the child of two joints or a loop (closed chain), a link from which more than one branch
-    with movable joints leaves (not a serial chain; fixed side branches are fine), a link
-    moved by a joint without ``<inertial>``, a missing file. Fixed joints are merged by
+    with movable joints leaves (not a serial chain: the message names the branches and
+    suggests ``tip_link`` or ``lock_joints``; fixed side branches are fine), a ``<mimic>``
+    joint that stays movable, a link moved by a joint without ``<inertial>``, a moving link
+    that is not a physical rigid body (mass 0 with inertia, a negative principal moment, the
+    triangle inequality broken), a missing file. Fixed and locked joints are merged by
     Pinocchio: the inertials of rigidly attached links are added to their parent body.
+    Geometry (``<mesh>``, ``package://`` files) and joint ``<dynamics>`` are not used; a
+    :class:`~armcontrol.errors.ModelWarning` says so, once per file.
 
     Parameters
     ----------
@@ -374,54 +599,109 @@ def from_urdf(
         Gravity in the base frame (URDF does not record it). Default (0, 0, −9.81). The
         shipped two-link arm needs ``(0, -9.81, 0)``.
     poses : dict of name -> (n,) array, optional
-        Named configurations.
+        Named configurations (of the joints that stay movable).
     tool_link : str, optional
         A link rigidly attached to the last moving link whose frame becomes the
-        :attr:`~Manipulator.tool_placement`. Default: the link named ``tool`` if there is one,
-        else the only leaf rigidly attached to the last moving link, else its own frame.
+        :attr:`~Manipulator.tool_placement`. Default: ``tip_link`` if given, else the link
+        named ``tool`` if there is one, else the only leaf attached to the last moving link by
+        fixed joints, else its own frame.
+    lock_joints : mapping of joint name -> float, optional
+        Joints to lock and their values (rad or m, within the joint's ``<limit>``), e.g.
+        ``{"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}``. A locked joint becomes
+        rigid at that value (Pinocchio's ``buildReducedModel``): the links it carries ride on
+        its parent body as a rigid load, so their mass stays in M, C and G.
+    tip_link : str, optional
+        For a tree (e.g. an arm with a two-finger hand): keep the chain of movable joints from
+        the base to this link and lock every other movable joint -- side branches and
+        everything below the tip -- at 0, or at the end of its range nearest to 0 (a value in
+        ``lock_joints`` wins). Their mass is kept as a rigid load, not dropped: a control
+        engineer's model of an arm carrying a closed hand includes the hand's fingers.
+    repair_inertials : bool
+        If True, moving links that are not rigid bodies are replaced by the exactly
+        equivalent physical set of :func:`~armcontrol.models.make_inertials_physical`
+        (same M, C, G) instead of refused; an error is raised only when none exists. With
+        locked joints off a serial chain, the repair is made on the reduced model, whose
+        merged bodies :meth:`~Manipulator.perturbed` then scales as one body each.
 
     Returns
     -------
     Manipulator
+
+    Raises
+    ------
+    ModelError
+        For a description that is not a usable serial arm (see above).
+    JointLockError
+        For an unknown or fixed joint in ``lock_joints`` (the message lists the movable
+        joints), a value outside its range, or an unknown ``tip_link`` (listing the links).
     """
     text, where = _read_source(path_or_string)
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise ModelError(f"{where}: malformed URDF XML: {exc}") from exc
-    struct = _Structure(root, where)
-    limits, speeds = _limits(struct)
+    tree = _Tree(root, where)
+    sel = _Selection(tree, lock_joints, tip_link)
+    unphysical = _check_inertials(tree, sel, physical=not repair_inertials)
+    _notice_ignored(root, tree, sel)
+    limits, speeds = _complete_limits(tree, sel)
     g = as_vector("gravity", gravity, 3)
 
     try:
-        model = pin.buildModelFromXML(ET.tostring(root, encoding="unicode"))
+        full = pin.buildModelFromXML(ET.tostring(root, encoding="unicode"))
     except Exception as exc:  # urdfdom's errors are plain RuntimeError / ValueError
         raise ModelError(f"{where}: Pinocchio could not build the model: {exc}") from exc
-    got = [str(s) for s in list(model.names)[1:]]
-    want = [j.name for j in struct.chain]
-    if got != want or model.nq != model.nv:
+    if full.nq != full.nv or sorted(map(str, list(full.names)[1:])) != sorted(
+        j.name for j in tree.movable
+    ):
         raise ModelError(
-            f"{where}: Pinocchio built joints {got} (nq={model.nq}, nv={model.nv}); expected "
-            f"the serial chain {want} with one coordinate each"
+            f"{where}: Pinocchio built joints {list(map(str, full.names))[1:]} (nq={full.nq}, "
+            f"nv={full.nv}); expected {[j.name for j in tree.movable]} with one coordinate each"
         )
-    model.gravity = pin.Motion(g, np.zeros(3))
-    model.name = name or struct.robot_name
+    full.gravity = pin.Motion(g, np.zeros(3))
+    full.name = name or tree.robot_name
+    locked_ids = sorted(full.getJointId(s) for s in sel.locked)
+    q_lock = np.zeros(full.nq)
+    for s, value in sel.locked.items():
+        q_lock[full.idx_qs[full.getJointId(s)]] = value
+    if repair_inertials and (not locked_ids or _is_serial(full)):
+        full = make_inertials_physical(full)
+    model = pin.buildReducedModel(full, locked_ids, q_lock) if locked_ids else full
+    locked_from = (full, locked_ids, q_lock) if locked_ids else None
+    if repair_inertials and locked_from is not None and not _is_serial(full):
+        model = make_inertials_physical(model)
+        locked_from = None
+    got = [str(s) for s in list(model.names)[1:]]
+    want = [j.name for j in sel.chain]
+    if got != want:
+        raise ModelError(f"{where}: Pinocchio built the chain {got}; expected {want}")
+    model.name = full.name
+    if unphysical:
+        # Refused here, once the model exists, so that the message can say whether the exact
+        # repair would do.
+        raise ModelError(
+            f"{where}: not a physical rigid body: {'; '.join(unphysical)}{repair_hint(model)}"
+        )
 
-    rigid = struct.rigid_descendants(struct.last_link)
+    last = sel.chain[-1].child
+    fixed_below = tree.attached(last, set())
     if tool_link is None:
-        leaves = [s for s in rigid if not struct.children[s]]
-        if "tool" in rigid:
+        leaves = [s for s in fixed_below if not tree.children[s]]
+        if tip_link is not None:
+            tool_link = tip_link
+        elif "tool" in fixed_below:
             tool_link = "tool"
         elif len(leaves) == 1:
             tool_link = leaves[0]
     tool = pin.SE3.Identity()
-    if tool_link is not None and tool_link != struct.last_link:
+    if tool_link is not None and tool_link != last:
+        rigid = tree.attached(last, set(sel.locked))
         if tool_link not in rigid:
             raise ModelError(
                 f"tool_link {tool_link!r} is not a link rigidly attached to the last moving "
-                f"link {struct.last_link!r} (candidates: {rigid})"
+                f"link {last!r} (candidates: {rigid})"
             )
-        frame = model.frames[model.getFrameId(tool_link)]
+        frame = model.frames[model.getFrameId(tool_link, pin.FrameType.BODY)]
         tool = pin.SE3(frame.placement)
 
     return Manipulator(
@@ -431,7 +711,12 @@ def from_urdf(
         velocity_limits=speeds if velocity_limits is None else velocity_limits,
         poses=poses,
         tool_placement=tool,
+        locked_from=locked_from,
     )
+
+
+def _is_serial(model: pin.Model) -> bool:
+    return all(model.parents[i] == i - 1 for i in range(1, model.njoints))
 
 
 # -- writing -------------------------------------------------------------------------------------

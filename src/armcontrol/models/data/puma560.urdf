@@ -15,8 +15,8 @@
   <link name="joint1_body">
     <inertial>
       <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
-      <mass value="0.0"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="1.3122898098291254e-33" iyz="2.143131898507868e-17" izz="0.35"/>
+      <mass value="1.0"/>
+      <inertia ixx="0.17517499999999997" ixy="0.0" ixz="0.0" iyy="0.17517499999999997" iyz="2.143131898507868e-17" izz="0.35"/>
     </inertial>
   </link>
   <joint name="joint2" type="revolute">
@@ -30,7 +30,7 @@
     <inertial>
       <origin xyz="0.068 0.006 0.2275" rpy="0 0 0"/>
       <mass value="17.4"/>
-      <inertia ixx="0.13" ixy="0.0" ixz="0.0" iyy="0.524" iyz="0.0" izz="0.539"/>
+      <inertia ixx="0.12616775000000002" ixy="0.0" ixz="0.0" iyy="0.52016775" iyz="0.0" izz="0.539"/>
     </inertial>
   </link>
   <joint name="joint3" type="revolute">
@@ -44,7 +44,7 @@
     <inertial>
       <origin xyz="0.0 0.07 0.16415" rpy="0 0 0"/>
       <mass value="4.8"/>
-      <inertia ixx="0.066" ixy="0.0" ixz="0.0" iyy="0.0125" iyz="-4.500576986866523e-18" izz="0.086"/>
+      <inertia ixx="0.06983225" ixy="0.0" ixz="0.0" iyy="0.016332249999999993" iyz="-4.500576986866523e-18" izz="0.08599999999999998"/>
     </inertial>
   </link>
   <joint name="joint4" type="revolute">

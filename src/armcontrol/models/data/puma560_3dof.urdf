@@ -15,8 +15,8 @@
   <link name="joint1_body">
     <inertial>
       <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
-      <mass value="0.0"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="0.0" iyz="2.143131898507868e-17" izz="0.35"/>
+      <mass value="1.0"/>
+      <inertia ixx="0.17517499999999997" ixy="0.0" ixz="0.0" iyy="0.17517499999999997" iyz="2.143131898507868e-17" izz="0.35"/>
     </inertial>
   </link>
   <joint name="joint2" type="revolute">
@@ -30,7 +30,7 @@
     <inertial>
       <origin xyz="0.068 0.006 0.2275" rpy="0 0 0"/>
       <mass value="17.4"/>
-      <inertia ixx="0.13" ixy="0.0" ixz="0.0" iyy="0.524" iyz="0.0" izz="0.539"/>
+      <inertia ixx="0.12616775000000002" ixy="0.0" ixz="0.0" iyy="0.52016775" iyz="0.0" izz="0.539"/>
     </inertial>
   </link>
   <joint name="joint3" type="revolute">
@@ -44,7 +44,7 @@
     <inertial>
       <origin xyz="0.004194214876033058 0.14780330578512396 0.1612367768595041" rpy="0 0 0"/>
       <mass value="6.05"/>
-      <inertia ixx="0.209194258876033" ixy="-0.007581154115702477" ixz="0.0002838644628099168" iyy="0.014745851239669417" iyz="0.005265727735537175" izz="0.2295057762314049"/>
+      <inertia ixx="0.213026508876033" ixy="-0.007581154115702477" ixz="0.0002838644628099168" iyy="0.018578101239669412" iyz="0.005265727735537175" izz="0.22950577623140486"/>
     </inertial>
   </link>
   <joint name="tool_joint" type="fixed">
