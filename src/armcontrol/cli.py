@@ -93,6 +93,19 @@ def _parser() -> argparse.ArgumentParser:
         "simulate", help="run one closed-loop simulation, print metrics, write figures"
     )
     s.add_argument("--robot", default="puma560-3dof", help="shipped robot name or path to a .urdf")
+    s.add_argument(
+        "--lock",
+        action="append",
+        default=[],
+        metavar="JOINT=VALUE",
+        help="lock a joint at a value (rad or m), e.g. --lock panda_finger_joint1=0 (repeatable)",
+    )
+    s.add_argument(
+        "--tip",
+        default=None,
+        metavar="LINK",
+        help="URDF tree: keep the chain from the base to LINK; other branches ride as rigid loads",
+    )
     s.add_argument("--controller", default="idc", help="registered controller name")
     s.add_argument(
         "--param",
@@ -165,15 +178,53 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _locks(items: Sequence[str]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for item in items:
+        joint, sep, text = item.partition("=")
+        joint = joint.strip()
+        if not sep or not joint:
+            raise _UsageError(f"--lock: expected JOINT=VALUE, got {item!r}")
+        if joint in out:
+            raise _UsageError(f"--lock: joint {joint!r} is given twice")
+        try:
+            out[joint] = float(text)
+        except ValueError:
+            raise _UsageError(f"--lock {item}: the value must be a number (rad or m)") from None
+    return out
+
+
+def _load_robot(args: argparse.Namespace) -> Any:
+    """The nominal model of ``--robot`` with ``--lock`` and ``--tip`` applied."""
+    from .errors import JointLockError
+    from .models import load_robot
+
+    locks = _locks(args.lock)
+    try:
+        return load_robot(args.robot, lock_joints=locks or None, tip_link=args.tip)
+    except JointLockError as exc:
+        # Name the option instead of the Python argument the message starts with.
+        message = str(exc)
+        if exc.joint is not None:
+            arg, prefix = (
+                f"--lock {exc.joint}={locks.get(exc.joint, '')}",
+                f"lock_joints[{exc.joint!r}]: ",
+            )
+        elif exc.argument == "tip_link":
+            arg, prefix = "--tip", "tip_link: "
+        else:
+            arg, prefix = "--lock", "lock_joints: "
+        raise _UsageError(f"{arg}: {message.removeprefix(prefix)}") from exc
+
+
 def _simulate(args: argparse.Namespace) -> int:
     from .controllers import make_controller
     from .disturbances import BandLimitedNoise
     from .metrics import compute_metrics
-    from .models import load_robot
     from .references import make_reference
     from .simulation import make_plant, simulate
 
-    nominal = load_robot(args.robot)
+    nominal = _load_robot(args)
     n = nominal.n_joints
     start = _joint_vector(args.start, nominal, "--start")
     goal = _joint_vector(args.goal, nominal, "--goal")

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ..controllers import CONTROLLERS, FuzzyNonlinearEstimator
-from ..errors import ArmControlError, DependencyNotInstalled, ExperimentFileError
+from ..errors import ArmControlError, DependencyNotInstalled, ExperimentFileError, JointLockError
 from ..models import ROBOTS, Manipulator, load_robot
 from ..references import REFERENCES
 
@@ -333,6 +333,10 @@ class ExperimentDefinition:
     report: ReportSpec
     source: str = "<memory>"
     text: str = ""
+    #: ``[experiment.lock]``: joints of the robot locked at these values (rad or m).
+    robot_lock: tuple[tuple[str, float], ...] = ()
+    #: ``experiment.tip_link``: for a URDF tree, the link the kept chain ends at.
+    robot_tip_link: str | None = None
 
     def scenario(self, name: str) -> ScenarioSpec:
         """The scenario called ``name``."""
@@ -665,6 +669,12 @@ def parse_experiment(
     if robot.lower().endswith(".urdf") and source != "<memory>":
         # A URDF path is relative to the experiment file, like any path a user writes there.
         robot = str((Path(source).parent / robot).resolve())
+    lock_t = exp.table("lock", required=False)
+    robot_lock: tuple[tuple[str, float], ...] = ()
+    if lock_t is not None:
+        robot_lock = tuple((str(j), lock_t.get(str(j), _number)) for j in lock_t.data)
+        lock_t.finish()
+    robot_tip_link = exp.get("tip_link", _string, None)
     exp.get("units", _one_of(("rad",)), "rad")
     seed = exp.get("seed", _integer(0))
     sample_time = exp.get("sample_time", _positive)
@@ -841,6 +851,8 @@ def parse_experiment(
         report=report,
         source=source,
         text=text,
+        robot_lock=robot_lock,
+        robot_tip_link=robot_tip_link,
     )
 
 
@@ -883,17 +895,12 @@ def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
     if defn.robot.lower().endswith(".urdf"):
         if not Path(defn.robot).is_file():
             raise err("experiment.robot", f"URDF file not found: {defn.robot}")
-        try:
-            robot = load_robot(defn.robot)
-        except ValueError as exc:
-            raise err("experiment.robot", str(exc)) from exc
     elif defn.robot not in ROBOTS:
         raise err(
             "experiment.robot",
             f"must be one of {sorted(ROBOTS)} or a path to a .urdf file, got {defn.robot!r}",
         )
-    else:
-        robot = load_robot(defn.robot)
+    robot = _load_robot(defn, err)
     n = robot.n_joints
     lim = np.rad2deg(robot.joint_limits)
 
@@ -1036,6 +1043,28 @@ def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
                 ctrls[d.controller], {**base_params, **over}, robot, err, f"drift.variants.{vname}"
             )
     return robot
+
+
+def _load_robot(
+    defn: ExperimentDefinition, err: Callable[[str, str], ExperimentFileError]
+) -> Manipulator:
+    """The nominal robot with ``[experiment.lock]`` and ``experiment.tip_link`` applied."""
+    try:
+        return load_robot(
+            defn.robot, lock_joints=dict(defn.robot_lock) or None, tip_link=defn.robot_tip_link
+        )
+    except JointLockError as exc:
+        # The key the error is about, without the Python argument the message starts with.
+        message = str(exc)
+        if exc.joint is not None:
+            key, prefix = f"experiment.lock.{exc.joint}", f"lock_joints[{exc.joint!r}]: "
+        elif exc.argument == "tip_link":
+            key, prefix = "experiment.tip_link", "tip_link: "
+        else:
+            key, prefix = "experiment.lock", "lock_joints: "
+        raise err(key, message.removeprefix(prefix)) from exc
+    except ValueError as exc:
+        raise err("experiment.robot", str(exc)) from exc
 
 
 def _fixed_params(c: ControllerSpec, robot: Manipulator) -> dict[str, Any]:

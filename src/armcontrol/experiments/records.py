@@ -38,6 +38,9 @@ class RunTask:
     seed: int
     keep: str = "none"
     trace_step: float = 0.05
+    #: The robot's locked joints and tip link (``[experiment.lock]``, ``experiment.tip_link``).
+    robot_lock: tuple[tuple[str, float], ...] = ()
+    robot_tip_link: str | None = None
 
 
 @dataclass

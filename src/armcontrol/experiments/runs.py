@@ -22,15 +22,24 @@ __all__ = ["build_plant", "execute"]
 
 
 @lru_cache(maxsize=4)
-def _robot(name: str) -> Manipulator:
-    return load_robot(name)
+def _robot(
+    name: str, lock: tuple[tuple[str, float], ...] = (), tip_link: str | None = None
+) -> Manipulator:
+    return load_robot(name, lock_joints=dict(lock) or None, tip_link=tip_link)
 
 
-def build_plant(robot: str, spec: PlantSpec) -> Any:
-    """The true plant of a spec (see :func:`armcontrol.simulation.make_plant`)."""
+def build_plant(
+    robot: str,
+    spec: PlantSpec,
+    *,
+    lock: tuple[tuple[str, float], ...] = (),
+    tip_link: str | None = None,
+) -> Any:
+    """The true plant of a spec (see :func:`armcontrol.simulation.make_plant`) for the robot
+    ``robot`` with the joints of ``lock`` locked and the chain ending at ``tip_link``."""
     from ..simulation import make_plant
 
-    nominal = _robot(robot)
+    nominal = _robot(robot, lock, tip_link)
     return make_plant(
         nominal,
         mass_scale=spec.mass_scale,
@@ -60,8 +69,8 @@ def _run(task: RunTask) -> RunOutput:
     from ..simulation import simulate
 
     t0 = time.perf_counter()
-    nominal = _robot(task.robot)
-    plant = build_plant(task.robot, task.plant)
+    nominal = _robot(task.robot, task.robot_lock, task.robot_tip_link)
+    plant = build_plant(task.robot, task.plant, lock=task.robot_lock, tip_link=task.robot_tip_link)
     try:
         controller = CONTROLLERS[task.controller_type](nominal, **_arrays(task.params))
         # reset() runs the controller's own checks against the sample time

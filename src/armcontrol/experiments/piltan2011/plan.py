@@ -267,6 +267,8 @@ class _Planner:
             ),
             keep=keep,
             trace_step=defn.drift.trace_step if defn.drift else 0.05,
+            robot_lock=defn.robot_lock,
+            robot_tip_link=defn.robot_tip_link,
         )
 
     def cost(self, ctrl: str, duration: float, overrides: Mapping[str, Any] | None = None) -> float:
