@@ -24,6 +24,7 @@ every link becomes physical. See docs/mujoco.md for the derivation.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, overload
 
 import numpy as np
@@ -201,10 +202,21 @@ def check_physical_inertials(model: Manipulator | pin.Model, *, strict: bool = T
     """
     pm = _model_of(model)
     check = _problems if strict else rigid_body_problems
+    bodies = [pm.inertias[i] for i in range(1, pm.njoints)]
+    masses = np.array([b.mass for b in bodies], dtype=float)
+    tensors = np.array([b.inertia for b in bodies], dtype=float).reshape(-1, 3, 3)
+    suspects: Sequence[int] = range(1, pm.njoints)
+    if not strict and np.isfinite(masses.sum() + tensors.sum()):
+        # One batched test (every Manipulator runs this); messages only for the failures.
+        lam = np.linalg.eigvalsh(0.5 * (tensors + tensors.transpose(0, 2, 1)))
+        tol = LOAD_RTOL * np.abs(lam).sum(axis=1)
+        diagonal = np.diagonal(tensors, axis1=1, axis2=2).min(axis=1)
+        ok = (masses > MJ_MINVAL) & (lam[:, 0] >= -tol) & (diagonal >= 0)
+        ok &= lam[:, 2] - lam[:, 0] - lam[:, 1] <= tol
+        suspects = (np.flatnonzero(~ok) + 1).tolist()
     out: list[str] = []
-    for i in range(1, pm.njoints):
-        inertia = pm.inertias[i]
-        out += check(float(inertia.mass), np.array(inertia.inertia), _where(pm, i))
+    for i in suspects:
+        out += check(float(masses[i - 1]), tensors[i - 1], _where(pm, i))
     return out
 
 

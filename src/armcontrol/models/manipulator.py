@@ -524,11 +524,12 @@ def _scaled_inertias(
 def _refuse_singular_mass_matrix(model: pin.Model, data: pin.Data, name: str) -> None:
     """Raise :class:`ModelError` if M(0) of ``model`` is singular, naming the joint."""
     M = crba_symmetric(model, data, np.zeros(model.nq))
-    if not np.all(np.isfinite(M)):
+    if not np.isfinite(M.sum()):
         raise ModelError(f"{name}: the mass matrix M(q) at q = 0 is not finite")
-    lam, vec = np.linalg.eigh(M)
+    lam = np.linalg.eigvalsh(M)
     if lam[0] > SINGULAR_RTOL * lam[-1]:
         return
+    lam, vec = np.linalg.eigh(M)
     i = int(np.argmax(np.abs(vec[:, 0]))) + 1
     link = body_link_name(model, i)
     moved = f" (it moves link {link!r} and what follows it)" if link else ""
