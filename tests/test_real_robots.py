@@ -301,9 +301,11 @@ def test_cli_simulates_the_panda_cut_at_its_hand(tmp_path: pathlib.Path) -> None
         (["--lock", "panda_joint4=0"], r"--lock panda_joint4=0\.0: 0 rad is outside"),
         (["--lock", "panda_joint4"], r"--lock: expected JOINT=VALUE"),
         (["--tip", "hand"], r"--tip: 'hand' is not a link of .*'panda_hand'"),
+        (["--tip", "panda_hand", "--friction", "puma"], r"--friction puma: only for the PUMA"),
         ([], r"branches into 2 chains"),
     ],
 )
+@pytest.mark.filterwarnings("ignore::armcontrol.errors.ModelWarning")
 def test_cli_names_the_option(
     extra: list[str], shown: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -351,6 +353,7 @@ def test_experiment_file_locks_the_robot_in_every_run(tmp_path: pathlib.Path) ->
         ('\n[experiment.lock]\njoint4 = "up"\n', "experiment.lock.joint4", "must be a number"),
         ("\n[experiment.lock]\njoint2 = 9.0\n", "experiment.lock.joint2", "outside the joint's"),
         ('\ntip_link = "link3"\n', "experiment.tip_link", "serial chain"),
+        (_WRIST_LOCK + "#friction", "plants.nominal.friction_scale", "unlocked arm"),
         ('\ntip = "link3"\n', "experiment.tip", "unknown key; allowed here: .*tip_link"),
     ],
 )
@@ -359,7 +362,9 @@ def test_experiment_file_lock_errors_name_the_dotted_key(
 ) -> None:
     path = tmp_path / "bad.toml"
     # tip_link/tip are keys of [experiment]: put them right after its first line
-    text = _paper_with("" if "[experiment.lock]" not in extra else extra)
+    text = _paper_with("" if "[experiment.lock]" not in extra else extra.split("#")[0])
+    if extra.endswith("#friction"):
+        text = text.replace("friction_scale = 0.0", "friction_scale = 0.5", 1)
     if "[experiment.lock]" not in extra:
         text = text.replace("[experiment]\n", "[experiment]" + extra, 1)
     path.write_text(text)

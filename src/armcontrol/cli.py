@@ -238,6 +238,9 @@ def _simulate(args: argparse.Namespace) -> int:
     )
     if args.friction == "puma" and not (n in (3, 6) and nominal.name.startswith("puma")):
         raise _UsageError("--friction puma: only for the PUMA 560 robots")
+    if args.friction == "puma" and args.lock:
+        # the published friction is per joint of the unlocked arm
+        raise _UsageError("--friction puma: not with --lock (use --robot puma560-3dof)")
     friction_scale = 1.0 if args.friction == "puma" else 0.0
     if args.plant == "mujoco" and friction_scale > 0:
         # the inertia repair is exact (docs/mujoco.md); MuJoCo's frictionloss is symmetric

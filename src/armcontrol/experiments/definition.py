@@ -946,6 +946,14 @@ def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
                 f"plants.{pname}.friction_scale",
                 "plant friction uses the PUMA 560 data; it must be 0 for " + defn.robot,
             )
+        if p.friction_scale > 0 and defn.robot_lock:
+            # The published friction is per joint of the unlocked arm; after a lock the
+            # joints it would be given to are not those.
+            raise err(
+                f"plants.{pname}.friction_scale",
+                "plant friction uses the PUMA 560 data of the unlocked arm; it must be 0 with "
+                '[experiment.lock] (use robot = "puma560-3dof" for the arm of the paper)',
+            )
 
     def check_plant(name: str, key: str) -> None:
         if name not in defn.plants:
