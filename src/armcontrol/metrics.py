@@ -527,7 +527,7 @@ def peak_torque(tau: ArrayLike) -> float:
     Returns
     -------
     float
-        Peak |tau|, N·m.
+        Peak ``|tau|``, N·m.
     """
     tq = _signal("tau", tau)
     return float(np.max(np.abs(tq)))

@@ -95,11 +95,13 @@ class AdaptiveFuzzySlidingControl(CompiledController):
     sigma : float, >= 0 [rad/(N·m·s)]
         σ-modification: θ̇_j = γ_j (S_j ζ_j − σ θ_j); 0 (default) is the plain law.
     dead_zone : float or (n,) array, >= 0 [rad/s]
-        No adaptation while |S_j| <= dead_zone_j; 0 (default) is the plain law.
+        No adaptation while ``|S_j| <= dead_zone_j``; 0 (default) is the plain law.
     theta_star : float, (n,) or (n, M) array, optional [N·m]
         The ideal θ* used in the logged Lyapunov function V (eq 57–64); without it V is
         logged about θ* = 0, i.e. its θ term then measures parameter growth.
 
+    Notes
+    -----
     ``reset(sample_time)`` rejects an A that the sampled loop cannot sustain
     (T_s λ_max(M̂⁻¹A) >= 2, see :func:`~armcontrol.controllers.sliding.check_sampled_stability`).
     The law is :func:`armcontrol.controllers.laws.aidlc_law`; its state is θ, shape (n, M).

@@ -237,6 +237,8 @@ class FuzzyInverseDynamicControl(CompiledController):
     sets_per_input, q_range, dq_range, overlap, refine, n_samples, seed, damping
         Passed to :class:`FuzzyNonlinearEstimator`.
 
+    Notes
+    -----
     The law is :func:`armcontrol.controllers.laws.fidlc_law`; N̂_F is evaluated there from the
     packed rule base (:func:`armcontrol.fuzzy.kernels.grid_eval`).
     """

@@ -20,9 +20,9 @@ class SlidingModeControl(CompiledController):
         τ = M̂(q) q̈_r + Ĉ(q, q̇) q̇_r + Ĝ(q) + A S + K sat(S / Φ)    (eq 28)
 
     with S = ė + Λe, q̇_r = q̇_d + Λe, q̈_r = q̈_d + Λė and e = q_d − q. The closed loop is
-    M Ṡ = Δf − (C + A) S − K sgn(S); with k_j ≥ |Δf_j| the surface is reached and kept
+    M Ṡ = Δf − (C + A) S − K sgn(S); with k_j ≥ ``|Δf_j|`` the surface is reached and kept
     (V = ½SᵀMS, V̇ ≤ −SᵀAS, eq 24–27). With sat, S is driven into the boundary layer
-    |S_j| ≤ Φ_j and stays there.
+    ``|S_j| ≤ Φ_j`` and stays there.
 
     Parameters
     ----------
@@ -33,12 +33,14 @@ class SlidingModeControl(CompiledController):
     a : float or (n,) array, > 0 [N·m·s/rad]
         A, linear feedback on S.
     k : float or (n,) array, >= 0 [N·m]
-        K, switching gain; should bound the model error |Δf_j|.
+        K, switching gain; should bound the model error ``|Δf_j|``.
     switching : "sat" or "sgn"
         Boundary-layer saturation (default) or the discontinuous sign function.
     boundary_layer : float or (n,) array, > 0 [rad/s]
         Φ, used with ``switching="sat"``.
 
+    Notes
+    -----
     ``reset(sample_time)`` rejects gains the sampled loop cannot sustain: inside the boundary
     layer the feedback gain is A + K/Φ, and T_s λ_max(M̂⁻¹(A + K/Φ)) must stay below 2 (see
     :func:`~armcontrol.controllers.sliding.check_sampled_stability`). The law is

@@ -26,6 +26,8 @@ class DHLink:
     offset : float, rad
         Constant added to the joint angle: θ_i = q_i + offset.
 
+    Notes
+    -----
     Every DH joint is revolute (a prismatic joint can come from a URDF file).
     """
 

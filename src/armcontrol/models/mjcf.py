@@ -52,8 +52,8 @@ def friction_to_mujoco(
 
     Viscous B maps to ``damping`` exactly. MuJoCo's ``frictionloss`` is symmetric (a
     dry-friction constraint of magnitude f that also holds the joint at rest), so Coulomb
-    friction with T_c⁺ ≠ |T_c⁻| is refused unless ``symmetric_coulomb=True``: then f is the
-    mean magnitude (T_c⁺ + |T_c⁻|)/2 and the asymmetric part (T_c⁺ + T_c⁻)/2 is dropped.
+    friction with T_c⁺ ≠ ``|T_c⁻|`` is refused unless ``symmetric_coulomb=True``: then f is the
+    mean magnitude ``(T_c⁺ + |T_c⁻|)/2`` and the asymmetric part (T_c⁺ + T_c⁻)/2 is dropped.
 
     Returns
     -------

@@ -108,7 +108,7 @@ def puma560_3dof(*, rotor_inertia: bool = False) -> Manipulator:
 
 
 def puma560_friction(n_joints: int = 6) -> JointFriction:
-    """PUMA 560 joint friction reflected to the link side: viscous B G², Coulomb T_c |G|, for
+    """PUMA 560 joint friction reflected to the link side: viscous B G², Coulomb T_c ``|G|``, for
     the first ``n_joints`` (3 or 6) joints."""
     g = np.abs(PUMA560_GEAR_RATIO[:n_joints])
     return JointFriction(

@@ -86,7 +86,7 @@ def simulate(
     q0, dq0 : (n,) arrays, optional
         Initial state; default ``reference.start`` and q̇_d(0).
     position_bound, velocity_bound : float
-        The run stops with :class:`SimulationError` when a joint's |q| (rad) or |q̇| (rad/s)
+        The run stops with :class:`SimulationError` when a joint's ``|q|`` (rad) or ``|q̇|`` (rad/s)
         exceeds these, or the state becomes NaN/Inf.
     log_signals : bool
         Ask the controller to log its internal signals (θ, S, V, ...).
