@@ -21,6 +21,28 @@ from .simulation.result import NAMED_SIGNALS, SimulationResult
 _Column = tuple[str, str, Callable[[Axes, int], object]]
 
 
+def show_inline_in_notebooks() -> None:
+    """In IPython (Jupyter), show a returned Figure as a PNG, as ``%matplotlib inline`` does.
+
+    The figures are drawn without pyplot (no global state, no backend), so IPython does not
+    know how to show one; this registers the PNG formatter for :class:`Figure` once. Outside
+    IPython it does nothing.
+    """
+    import sys
+
+    if "IPython" not in sys.modules:
+        return
+    from IPython import get_ipython  # type: ignore[attr-defined]
+    from IPython.core.pylabtools import print_figure
+
+    shell = get_ipython()
+    if shell is None:
+        return
+    png = shell.display_formatter.formatters["image/png"]
+    if Figure not in png.type_printers:
+        png.for_type(Figure, lambda fig: print_figure(fig, "png", bbox_inches="tight"))
+
+
 def _joint_axes(n: int, title: str) -> tuple[Figure, list[Axes]]:
     fig = Figure(figsize=(8, 2.2 * n + 0.6), constrained_layout=True)
     axes = list(np.atleast_1d(fig.subplots(n, 1, sharex=True)))

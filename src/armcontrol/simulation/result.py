@@ -315,6 +315,7 @@ class SimulationResult:
             raise InvalidParameterError(f"kind must be one of {list(PLOT_KINDS)}, got {kind!r}")
         from .. import plotting  # Matplotlib only when a figure is asked for
 
+        plotting.show_inline_in_notebooks()
         draws: dict[str, Callable[[SimulationResult], Figure]] = {
             "overview": plotting.plot_overview,
             "tracking": plotting.plot_tracking,
