@@ -13,20 +13,34 @@ import itertools
 
 import numpy as np
 import pytest
+from scipy.interpolate import RegularGridInterpolator
 
 from armcontrol.errors import InvalidParameterError
 from armcontrol.fuzzy import (
+    AdditiveRuleBase,
     GaussianMF,
     GridRuleBase,
     RuleBase,
     TrapezoidalMF,
     TriangularMF,
+    anova_fit_size,
     evenly_spaced_gaussians,
+    fit_anova,
+    fit_grid,
     gaussian,
+    grid_fit_size,
     log_gaussian,
     normalized_gaussian_basis,
     trapezoidal,
     triangular,
+)
+from armcontrol.fuzzy.kernels import (
+    grid_eval,
+    grid_scratch_size,
+    pack_grid,
+    pack_sum,
+    sum_eval,
+    sum_scratch_size,
 )
 
 EPS = np.finfo(float).eps
@@ -489,6 +503,146 @@ def test_least_squares_fit_error_falls_with_more_sets():
 
 
 # --------------------------------------------------------------------------------------------
+# triangular partitions, sums of grids, fits, and their compiled evaluation
+# --------------------------------------------------------------------------------------------
+
+
+def random_triangular(rng: np.random.Generator, ms: list[int], n_out: int = 2) -> GridRuleBase:
+    centers = [np.sort(rng.uniform(-1.0, 1.0, m)) for m in ms]
+    return GridRuleBase(centers, None, rng.normal(size=(*ms, n_out)), membership="triangular")
+
+
+@pytest.mark.parametrize("ms", [[2], [4], [3, 5], [4, 2, 3]])
+def test_triangular_grid_is_multilinear_interpolation_of_its_consequents(ms):
+    """Against SciPy's linear grid interpolation (inputs clamped to the grid: the end sets
+    are shoulders), and the same rules as an explicit RuleBase of triangles."""
+    rng = np.random.default_rng(len(ms) * 10 + ms[0])
+    grid = random_triangular(rng, ms)
+    lo = np.array([c[0] for c in grid.centers])
+    hi = np.array([c[-1] for c in grid.centers])
+    x = rng.uniform(lo - 0.3, hi + 0.3, size=(200, len(ms)))
+    interp = RegularGridInterpolator(grid.centers, grid.consequents, method="linear")
+    np.testing.assert_allclose(grid(x), interp(np.clip(x, lo, hi)), rtol=1e-12, atol=1e-13)
+    z = grid.firing_strengths(x)
+    np.testing.assert_allclose(z.sum(axis=1), 1.0, rtol=0, atol=1e-14)
+    assert np.all(np.count_nonzero(z, axis=1) <= 2 ** len(ms))  # two sets per input fire
+    np.testing.assert_allclose(grid.to_rule_base()(x), grid(x), rtol=1e-12, atol=1e-13)
+    # exactly the consequents at the rule centres
+    np.testing.assert_array_equal(grid(grid.rule_centers()), grid.theta)
+    assert grid.membership == "triangular" and grid.widths is None
+
+
+def test_evenly_spaced_triangular_sets_are_linspace():
+    grid = GridRuleBase.evenly_spaced([-1.0, 0.0], [1.0, 3.0], [3, 4], membership="triangular")
+    np.testing.assert_array_equal(grid.centers[1], np.linspace(0.0, 3.0, 4))
+    assert grid.grid_shape == (3, 4) and "triangular" in repr(grid)
+
+
+def test_additive_rule_base_is_one_rule_base_with_dont_care_inputs():
+    """Σ_t g_t(x_S_t) of triangular terms equals the RuleBase of all their rules (don't care
+    on the other inputs, consequents × T), and the sum of SciPy interpolations of the terms."""
+    rng = np.random.default_rng(8)
+    terms = [((0,), random_triangular(rng, [4])), ((2, 0), random_triangular(rng, [3, 5]))]
+    terms.append(((1, 3, 2), random_triangular(rng, [2, 3, 2])))
+    system = AdditiveRuleBase(4, terms)
+    assert system.n_rules == 4 + 15 + 12 and system.output_shape == (2,)
+    x = rng.uniform(-1.2, 1.2, size=(100, 4))
+    want = np.zeros((100, 2))
+    for inputs, grid in terms:
+        lo = [c[0] for c in grid.centers]
+        hi = [c[-1] for c in grid.centers]
+        interp = RegularGridInterpolator(grid.centers, grid.consequents)
+        want += interp(np.clip(x[:, list(inputs)], lo, hi))
+    np.testing.assert_allclose(system(x), want, rtol=1e-12, atol=1e-12)
+    rb = system.to_rule_base()
+    assert rb.n_rules == system.n_rules
+    np.testing.assert_allclose(rb(x), system(x), rtol=1e-12, atol=1e-12)
+    assert system(x[0]).shape == (2,)
+    gauss = AdditiveRuleBase(1, [((0,), GridRuleBase([[0.0, 1.0]], [[1.0, 1.0]], [1.0, 2.0]))])
+    with pytest.raises(InvalidParameterError, match="triangular"):
+        gauss.to_rule_base()
+
+
+def test_compiled_sum_evaluates_every_layout_as_python_does():
+    """A Gaussian grid through the sum layout is grid_eval's result bit for bit; triangular
+    grids and sums agree with Python to rounding and are exact at the rule centres."""
+    rng = np.random.default_rng(12)
+    gauss = random_grid(rng, 3, [3, 4, 2], n_out=2)
+    tri = random_triangular(rng, [3, 4, 2])
+    added = AdditiveRuleBase(
+        3,
+        [
+            ((1,), random_triangular(rng, [5])),
+            ((0, 2), random_triangular(rng, [3, 3])),
+            ((0, 1, 2), tri),
+        ],
+    )
+    packed_grid = pack_grid(gauss)
+    grid_scratch = np.empty(grid_scratch_size(packed_grid))
+    out_a, out_b = np.empty(2), np.empty(2)
+    xs = rng.uniform(-1.5, 1.5, size=(100, 3))
+    for system in (gauss, tri, added):
+        packed = pack_sum(system)
+        scratch = np.empty(sum_scratch_size(packed))
+        for x in xs:
+            sum_eval(packed, x, out_a, scratch)
+            np.testing.assert_allclose(out_a, system(x), rtol=1e-12, atol=1e-12)
+            if system is gauss:
+                grid_eval(packed_grid, x, out_b, grid_scratch)
+                np.testing.assert_array_equal(out_a, out_b)
+    packed = pack_sum(tri)
+    scratch = np.empty(sum_scratch_size(packed))
+    for c, theta in zip(tri.rule_centers(), tri.theta, strict=True):
+        sum_eval(packed, c, out_a, scratch)
+        np.testing.assert_array_equal(out_a, theta)
+    with pytest.raises(InvalidParameterError, match="pack_sum"):
+        pack_grid(tri)
+
+
+def _pairs_function(x):
+    """Parts of single inputs and of the pairs (1, 2) and (0, 3) only; two outputs."""
+    a = np.sin(2.0 * x[:, 0]) + x[:, 1] ** 2 * np.cos(x[:, 2]) + 0.5 * x[:, 3]
+    b = np.exp(0.5 * x[:, 3]) * x[:, 0] - x[:, 2] ** 3 + np.tanh(x[:, 1] * x[:, 2])
+    return np.column_stack([a, b])
+
+
+def test_anova_fit_is_exact_at_the_nodes_for_sums_of_single_and_pair_parts():
+    low, high = [-1.0, -0.5, 0.0, -2.0], [1.0, 1.5, 2.0, 1.0]
+    fit = fit_anova(_pairs_function, low, high, 5, 2, max_pairs=2, completions=9, seed=2)
+    assert set(fit.pairs) == {(1, 2), (0, 3)}  # the two pairs that carry a part
+    for pair, share in fit.importance.items():
+        assert (share > 1e-3) if pair in fit.pairs else (share < 1e-20)
+    assert fit.rule_base.n_rules == 4 * 5 + 2 * 25
+    nodes = np.array(
+        list(itertools.product(*(np.linspace(a, b, 5) for a, b in zip(low, high, strict=True))))
+    )
+    want = _pairs_function(nodes)
+    np.testing.assert_allclose(fit.rule_base(nodes), want, rtol=0, atol=1e-12 * np.abs(want).max())
+    size = anova_fit_size(5, 4, 2, max_pairs=2, completions=9)
+    assert fit.evaluations == size.evaluations == 9 * (1 + 4 * 5 + 6 * 25)
+    assert size.n_rules == fit.rule_base.n_rules
+    again = fit_anova(_pairs_function, low, high, 5, 2, max_pairs=2, completions=9, seed=2)
+    for (_, g1), (_, g2) in zip(fit.rule_base.terms, again.rule_base.terms, strict=True):
+        np.testing.assert_array_equal(g1.theta, g2.theta)  # same seed, same numbers
+    # without the pairs it is the additive part only: no longer exact
+    additive = fit_anova(_pairs_function, low, high, 5, 2, max_pairs=0, completions=9, seed=2)
+    assert np.abs(additive.rule_base(nodes) - want).max() > 0.1
+
+
+def test_fit_grid_consequents_are_the_function_at_the_rule_centres():
+    low, high = [-1.0, -0.5, 0.0, -2.0], [1.0, 1.5, 2.0, 1.0]
+    grid = fit_grid(_pairs_function, low, high, [3, 2, 4, 3], 2, overlap=0.4)
+    np.testing.assert_array_equal(grid.theta, _pairs_function(grid.rule_centers()))
+    chunked = fit_grid(_pairs_function, low, high, [3, 2, 4, 3], 2, overlap=0.4, chunk=7)
+    np.testing.assert_array_equal(chunked.theta, grid.theta)
+    ref = GridRuleBase.evenly_spaced(low, high, [3, 2, 4, 3], overlap=0.4)
+    for a, b in zip(grid.widths, ref.widths, strict=True):
+        np.testing.assert_array_equal(a, b)
+    size = grid_fit_size([3, 2, 4, 3], 4, 2)
+    assert size.n_rules == size.evaluations == 72 and size.table_bytes == 72 * 2 * 8
+
+
+# --------------------------------------------------------------------------------------------
 # bad parameters
 # --------------------------------------------------------------------------------------------
 
@@ -547,6 +701,38 @@ _T = np.zeros((2, 3))
             "centers",
         ),
         (lambda: normalized_gaussian_basis([np.nan, 1.0], np.zeros((2, 3)), np.ones((2, 3))), "x"),
+        (lambda: GridRuleBase(_C, _W, _T, membership="triangular"), "widths must be None"),
+        (lambda: GridRuleBase(_C, None, _T), "widths"),
+        (lambda: GridRuleBase(_C, _W, _T, membership="bell"), "membership"),
+        (
+            lambda: GridRuleBase([[0.0, 1.0], [0.0, 2.0, 1.0]], None, _T, membership="triangular"),
+            "centers[1]",
+        ),
+        (lambda: GridRuleBase([[0.0]], None, [1.0], membership="triangular"), "centers[0]"),
+        (lambda: GridRuleBase.evenly_spaced([0.0], [1.0], 1, membership="triangular"), "m"),
+        (lambda: AdditiveRuleBase(2, []), "terms"),
+        (lambda: AdditiveRuleBase(2, [((0, 2), GridRuleBase(_C, _W, _T))]), "terms[0] inputs"),
+        (lambda: AdditiveRuleBase(2, [((1, 1), GridRuleBase(_C, _W, _T))]), "terms[0] inputs"),
+        (lambda: AdditiveRuleBase(2, [((0,), GridRuleBase(_C, _W, _T))]), "terms[0] inputs"),
+        (lambda: AdditiveRuleBase(2, [((0, 1), "grid")]), "terms[0]"),
+        (
+            lambda: AdditiveRuleBase(
+                2,
+                [
+                    ((0, 1), GridRuleBase(_C, _W, _T)),
+                    ((0,), GridRuleBase([[0.0]], [[1.0]], [[1.0, 2.0]])),
+                ],
+            ),
+            "terms[1] must have output shape",
+        ),
+        (lambda: fit_anova(_pairs_function, [0.0] * 4, [1.0] * 4, 3, 2, max_pairs=-1), "max_pairs"),
+        (lambda: fit_anova(_pairs_function, [0.0] * 4, [1.0] * 4, 3, 3), "func must return"),
+        (lambda: fit_anova(_pairs_function, [0.0] * 4, [1.0] * 4, 1, 2), "m"),
+        (
+            lambda: fit_anova(_pairs_function, [0.0] * 4, [1.0] * 4, 3, 2, completions=0),
+            "completions",
+        ),
+        (lambda: fit_grid(_pairs_function, [1.0] * 4, [0.0] * 4, 3, 2), "high"),
     ],
 )
 def test_bad_parameters_raise_named_error(make, name):

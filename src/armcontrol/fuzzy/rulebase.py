@@ -53,7 +53,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._types import Array
-from .._validation import as_vector, one_of
+from .._validation import as_int, as_vector, one_of
 from ..errors import InvalidParameterError
 from .membership import (
     _D_MAX,
@@ -69,7 +69,14 @@ from .membership import (
     evenly_spaced_gaussians,
 )
 
-__all__ = ["GridRuleBase", "RuleBase", "normalized_gaussian_basis"]
+__all__ = ["MEMBERSHIPS", "GridRuleBase", "RuleBase", "normalized_gaussian_basis"]
+
+#: Set shapes of a :class:`GridRuleBase`.
+MEMBERSHIPS = ("gaussian", "triangular")
+
+#: The largest float: the outer edge of a triangular partition's shoulder sets, so that they
+#: are finite trapezoids (:meth:`GridRuleBase.to_rule_base`).
+_FAR = float(np.finfo(float).max)
 
 
 # --------------------------------------------------------------------------------------------
@@ -212,51 +219,147 @@ def _finish(values: Array, lead: tuple[int, ...], tail: tuple[int, ...]) -> Any:
 
 
 # --------------------------------------------------------------------------------------------
+# triangular partitions
+# --------------------------------------------------------------------------------------------
+
+
+def _hat_memberships(xi: Array, centers: Array) -> Array:
+    """``(B, m)`` memberships of the triangular partition on ``centers`` at ``xi`` ``(B,)``.
+
+    Two neighbouring sets share each point (weights ``1 - t`` and ``t``); beyond the end
+    centres the end set has membership 1.
+    """
+    m = centers.shape[0]
+    x = np.clip(xi, centers[0], centers[-1])
+    k = np.clip(np.searchsorted(centers, x, side="right") - 1, 0, m - 2)
+    t = (x - centers[k]) / (centers[k + 1] - centers[k])
+    out = np.zeros((xi.shape[0], m))
+    rows = np.arange(xi.shape[0])
+    out[rows, k] = 1.0 - t
+    out[rows, k + 1] += t
+    return out
+
+
+def _triangular_partition(centers: Array) -> list[MembershipFunction]:
+    """The sets of a triangular partition as membership-function objects."""
+    c = [float(v) for v in centers]
+    sets: list[MembershipFunction] = [TrapezoidalMF(-_FAR, -_FAR, c[0], c[1])]
+    sets += [TriangularMF(c[j - 1], c[j], c[j + 1]) for j in range(1, len(c) - 1)]
+    sets.append(TrapezoidalMF(c[-2], c[-1], _FAR, _FAR))
+    return sets
+
+
+# --------------------------------------------------------------------------------------------
 # grid rule base
 # --------------------------------------------------------------------------------------------
 
 
 class GridRuleBase:
-    """Zero-order TSK system on the full grid of Gaussian sets (eq 44, product inference).
+    """Zero-order TSK system on the full grid of sets (eq 44, product inference).
 
-    Input ``i`` has ``m_i`` Gaussian sets (eq 40) with centres ``centers[i]`` and widths
-    ``widths[i]``; there is one rule per combination ``(j_1, ..., j_p)``,
+    Input ``i`` has ``m_i`` fuzzy sets with centres ``centers[i]``; there is one rule per
+    combination ``(j_1, ..., j_p)``,
 
     ``IF x_1 is A_1^{j_1} AND ... AND x_p is A_p^{j_p} THEN f = theta[j_1, ..., j_p]``,
 
     so ``R = prod m_i`` rules.  Rules are numbered in C order of the grid (the last input's set
     index varies fastest), the order used by :meth:`firing_strengths`, :meth:`rule_centers`
-    and :attr:`theta`.
+    and :attr:`theta`.  The sets are one of
+
+    ``"gaussian"`` (default)
+        The Gaussians of eq 40 with widths ``widths[i]``.
+    ``"triangular"``
+        A triangular partition (Ruspini): set ``j`` peaks at ``c_j`` and has its feet at the
+        neighbouring centres ``c_{j-1}``, ``c_{j+1}``; the two end sets are shoulders that stay
+        at 1 beyond the end centres.  At every ``x`` at most two sets per input are non-zero
+        and they sum to 1, so the firing strengths of the grid already sum to 1 and ``f`` is
+        the multilinear interpolation of the consequents between the rule centres: exactly
+        ``theta`` at a rule centre, and held at the edge values outside the grid.  Centres
+        must be strictly increasing, at least two per input; ``widths`` must be ``None``.
 
     Because the grid denominator factorises, ``zeta(x) = phi_1(x_1) (x) ... (x) phi_p(x_p)``
-    (outer product of the per-input normalised memberships of eq 54), and ``f(x)`` is computed
-    as ``p`` successive contractions of the consequent tensor, costing ``O(B R n_out)`` flops
-    without a loop over rules.  See the module docstring for the (log-domain) numerical
-    safety: outputs are finite for every finite input.
+    (outer product of the per-input normalised memberships, eq 54 for Gaussians), and ``f(x)``
+    is computed as ``p`` successive contractions of the consequent tensor, costing
+    ``O(B R n_out)`` flops without a loop over rules.  See the module docstring for the
+    (log-domain) numerical safety: outputs are finite for every finite input.
 
     Parameters
     ----------
     centers : sequence of array_like, each of shape (m_i,)
         Centres of the sets of each input (finite); ``p = len(centers) >= 1``.
-    widths : sequence of array_like, each of shape (m_i,)
-        Widths ``delta > 0`` matching ``centers``; a scalar is broadcast to ``(m_i,)``.
+    widths : sequence of array_like, each of shape (m_i,), or None
+        Gaussian widths ``delta > 0`` matching ``centers``; a scalar is broadcast to
+        ``(m_i,)``.  ``None`` for triangular sets.
     consequents : array_like, shape (m_1, ..., m_p) or (m_1, ..., m_p, n_out)
         Constant consequents ``theta`` (finite).  Flattened ``(R,)`` / ``(R, n_out)`` in C
         order is accepted too.  Without an output axis the system is scalar-valued.
+    membership : {"gaussian", "triangular"}, optional
+        Shape of the sets (see above).
 
     Raises
     ------
     InvalidParameterError
         On empty or non-finite centres, non-positive widths, mismatched lengths, or
-        consequents of the wrong shape; the message names the parameter.
+        consequents of the wrong shape; for triangular sets, on fewer than two or not strictly
+        increasing centres or widths that are not ``None``; the message names the parameter.
     """
 
     def __init__(
         self,
         centers: Sequence[ArrayLike],
-        widths: Sequence[ArrayLike],
+        widths: Sequence[ArrayLike] | None,
         consequents: ArrayLike,
+        *,
+        membership: str = "gaussian",
     ) -> None:
+        self._init_sets(centers, widths, membership)
+        theta = _as_float_array("consequents", consequents)
+        flat, out = _split_output_shape(theta, self._grid_shape, self._n_rules)
+        self._output_shape = out
+        self._consequents = _readonly(flat.reshape(self._grid_shape + out))
+
+    @classmethod
+    def _from_owned(
+        cls,
+        centers: Sequence[ArrayLike],
+        widths: Sequence[ArrayLike] | None,
+        consequents: Array,
+        membership: str = "gaussian",
+    ) -> GridRuleBase:
+        """A rule base that takes ownership of ``consequents`` instead of copying it.
+
+        For tables built in this package (e.g. fitted in chunks), where a copy would double
+        the peak memory: the sets are checked as by the constructor; ``consequents`` must be a
+        finite float64 array of shape ``grid_shape + (n_out,)``, and is made read-only in place.
+        """
+        new = object.__new__(cls)
+        new._init_sets(centers, widths, membership)
+        shape = new._grid_shape
+        if (
+            not isinstance(consequents, np.ndarray)
+            or consequents.dtype != np.float64
+            or consequents.ndim != len(shape) + 1
+            or consequents.shape[:-1] != shape
+            or consequents.shape[-1] < 1
+            or not consequents.flags.c_contiguous
+        ):
+            raise InvalidParameterError(
+                f"consequents must be a C-contiguous float64 array of shape {shape} + (n_out,), "
+                f"got {getattr(consequents, 'shape', consequents)!r}"
+            )
+        if not np.isfinite(consequents).all():
+            raise InvalidParameterError("consequents must be finite (no NaN or inf)")
+        consequents.flags.writeable = False
+        new._output_shape = consequents.shape[-1:]
+        new._consequents = consequents
+        return new
+
+    def _init_sets(
+        self, centers: Sequence[ArrayLike], widths: Sequence[ArrayLike] | None, membership: str
+    ) -> None:
+        """Check and store the sets (everything but the consequents)."""
+        self._membership = one_of("membership", membership, MEMBERSHIPS)
+        triangular = self._membership == "triangular"
         if isinstance(centers, np.ndarray) and centers.ndim == 1:
             raise InvalidParameterError(
                 "centers must be a sequence of per-input arrays (e.g. [c_1, c_2]), got a 1-D "
@@ -270,16 +373,28 @@ class GridRuleBase:
             ) from exc
         if p < 1:
             raise InvalidParameterError("centers must contain at least one input, got 0")
-        try:
-            n_w = len(widths)
-        except TypeError as exc:
-            raise InvalidParameterError(
-                f"widths must be a sequence of per-input arrays, got {widths!r}"
-            ) from exc
-        if n_w != p:
-            raise InvalidParameterError(
-                f"widths must have one entry per input ({p}, as centers), got {n_w}"
-            )
+        if triangular:
+            if widths is not None:
+                raise InvalidParameterError(
+                    "widths must be None for triangular sets (their feet are the neighbouring "
+                    f"centres), got {widths!r}"
+                )
+        else:
+            if widths is None:
+                raise InvalidParameterError(
+                    "widths must be a sequence of per-input arrays for Gaussian sets, got None"
+                )
+            try:
+                n_w = len(widths)
+            except TypeError as exc:
+                raise InvalidParameterError(
+                    f"widths must be a sequence of per-input arrays, got {widths!r}"
+                ) from exc
+            if n_w != p:
+                raise InvalidParameterError(
+                    f"widths must have one entry per input ({p}, as centers), got {n_w}"
+                )
+        gauss_widths: Sequence[ArrayLike] = () if widths is None else widths
         cs: list[Array] = []
         ws: list[Array] = []
         for i in range(p):
@@ -288,29 +403,32 @@ class GridRuleBase:
                 raise InvalidParameterError(
                     f"centers[{i}] must be a non-empty 1-D array (m_i,), got shape {c.shape}"
                 )
-            w = _as_widths(f"widths[{i}]", widths[i])
+            cs.append(_readonly(c))
+            if triangular:
+                if c.size < 2 or np.any(np.diff(c) <= 0):
+                    raise InvalidParameterError(
+                        f"centers[{i}] of triangular sets must be at least two strictly "
+                        f"increasing values, got {c}"
+                    )
+                continue
+            w = _as_widths(f"widths[{i}]", gauss_widths[i])
             if w.ndim == 0:
                 w = np.full(c.shape, float(w))
             if w.shape != c.shape:
                 raise InvalidParameterError(
                     f"widths[{i}] must have shape {c.shape} like centers[{i}], got {w.shape}"
                 )
-            cs.append(_readonly(c))
             ws.append(_readonly(w))
         self._centers = tuple(cs)
-        self._widths = tuple(ws)
+        self._widths: tuple[Array, ...] | None = None if triangular else tuple(ws)
         self._grid_shape = tuple(c.shape[0] for c in cs)
         self._n_rules = int(np.prod(self._grid_shape))
         self._init_concatenated()
-        theta = _as_float_array("consequents", consequents)
-        flat, out = _split_output_shape(theta, self._grid_shape, self._n_rules)
-        self._output_shape = out
-        self._consequents = _readonly(flat.reshape(self._grid_shape + out))
 
     def _init_concatenated(self) -> None:
         # all sets of all inputs side by side, for evaluating every input in one pass
         self._cat_centers = _readonly(np.concatenate(self._centers))
-        self._cat_widths = _readonly(np.concatenate(self._widths))
+        self._cat_widths = None if self._widths is None else _readonly(np.concatenate(self._widths))
         self._set_input = np.repeat(np.arange(len(self._grid_shape)), self._grid_shape)
         self._starts = np.concatenate(([0], np.cumsum(self._grid_shape)[:-1])).astype(np.intp)
 
@@ -325,20 +443,28 @@ class GridRuleBase:
         *,
         overlap: float = 0.5,
         consequents: ArrayLike | None = None,
+        membership: str = "gaussian",
     ) -> GridRuleBase:
-        """Grid of :func:`~armcontrol.fuzzy.membership.evenly_spaced_gaussians` per input.
+        """Grid of evenly spaced sets per input.
+
+        Gaussian sets are :func:`~armcontrol.fuzzy.membership.evenly_spaced_gaussians`;
+        triangular sets have their centres at ``numpy.linspace(low_i, high_i, m_i)``.
 
         Parameters
         ----------
         low, high : array_like, shape (p,)
             Bounds of each input's universe of discourse.
         m : int or sequence of int
-            Sets per input (same for all inputs if an int).
+            Sets per input (same for all inputs if an int); at least 2 for triangular sets.
         overlap : float, optional
-            Crossing membership of neighbouring sets, see ``evenly_spaced_gaussians``.
+            Crossing membership of neighbouring Gaussian sets, see
+            ``evenly_spaced_gaussians`` (triangular neighbours always cross at 0.5).
         consequents : array_like, optional
             As in the constructor; zeros of the grid shape (scalar output) by default.
+        membership : {"gaussian", "triangular"}, optional
+            Shape of the sets (see the class docstring).
         """
+        membership = one_of("membership", membership, MEMBERSHIPS)
         lo = as_vector("low", low)
         hi = as_vector("high", high, lo.shape[0])
         ms = [m] * lo.shape[0] if isinstance(m, (int, np.integer)) else list(m)
@@ -346,6 +472,15 @@ class GridRuleBase:
             raise InvalidParameterError(
                 f"m must be an int or have one entry per input ({lo.shape[0]}), got {m!r}"
             )
+        if membership == "triangular":
+            for i, k in enumerate(ms):
+                as_int(f"m[{i}]" if len(ms) > 1 else "m", k, minimum=2)
+            if not np.all(lo < hi):
+                raise InvalidParameterError(f"high must be > low for every input, got {lo}, {hi}")
+            centers = [np.linspace(a, b, k) for a, b, k in zip(lo, hi, ms, strict=True)]
+            grid = tuple(len(c) for c in centers)
+            theta = np.zeros(grid) if consequents is None else consequents
+            return cls(centers, None, theta, membership="triangular")
         parts = [
             evenly_spaced_gaussians(a, b, k, overlap) for a, b, k in zip(lo, hi, ms, strict=True)
         ]
@@ -368,11 +503,19 @@ class GridRuleBase:
         return new
 
     def to_rule_base(self) -> RuleBase:
-        """The same system as an explicit :class:`RuleBase` (``R`` rules, C order)."""
-        sets = [
-            [GaussianMF(c, w) for c, w in zip(ci, wi, strict=True)]
-            for ci, wi in zip(self._centers, self._widths, strict=True)
-        ]
+        """The same system as an explicit :class:`RuleBase` (``R`` rules, C order).
+
+        Triangular partitions become :class:`TriangularMF` sets with trapezoidal shoulders at
+        both ends (flat out to the largest float).
+        """
+        sets: list[list[MembershipFunction]]
+        if self._widths is None:
+            sets = [_triangular_partition(ci) for ci in self._centers]
+        else:
+            sets = [
+                [GaussianMF(c, w) for c, w in zip(ci, wi, strict=True)]
+                for ci, wi in zip(self._centers, self._widths, strict=True)
+            ]
         antecedents = [list(rule) for rule in itertools.product(*sets)]
         return RuleBase(antecedents, self.theta)
 
@@ -404,9 +547,14 @@ class GridRuleBase:
         return self._centers
 
     @property
-    def widths(self) -> tuple[Array, ...]:
-        """Per-input widths (read-only arrays)."""
+    def widths(self) -> tuple[Array, ...] | None:
+        """Per-input Gaussian widths (read-only arrays); ``None`` for triangular sets."""
         return self._widths
+
+    @property
+    def membership(self) -> str:
+        """Shape of the sets, ``"gaussian"`` or ``"triangular"``."""
+        return self._membership
 
     @property
     def consequents(self) -> Array:
@@ -428,10 +576,14 @@ class GridRuleBase:
     def _phis(self, x2: Array) -> list[Array]:
         """Per-input normalised memberships ``phi_i`` (eq 54 per input), each ``(B, m_i)``.
 
+        Triangular partitions are already normalised (two neighbouring sets per point).
+
         All inputs at once on the concatenated sets (``reduceat`` per input segment), i.e. a
         fixed handful of NumPy calls independent of ``p``; stable as
         :func:`normalized_gaussian_basis`.
         """
+        if self._cat_widths is None:
+            return [_hat_memberships(x2[:, i], c) for i, c in enumerate(self._centers)]
         inp, starts = self._set_input, self._starts
         with np.errstate(over="ignore"):
             z = (x2[:, inp] - self._cat_centers) / self._cat_widths
@@ -489,7 +641,7 @@ class GridRuleBase:
     def __repr__(self) -> str:
         return (
             f"GridRuleBase(grid_shape={self._grid_shape}, n_rules={self._n_rules}, "
-            f"output_shape={self._output_shape})"
+            f"output_shape={self._output_shape}, membership={self._membership!r})"
         )
 
 
