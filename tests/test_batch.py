@@ -31,6 +31,12 @@ from armcontrol.simulation import Plant, simulate, simulate_batch
 from armcontrol.simulation.batch import ONLINE_METRICS
 
 COMPILED = sorted(k for k, v in CONTROLLERS.items() if issubclass(v, CompiledController))
+#: The compiled laws and the variants of a law with another layout of its tables: FIDLC with
+#: the decomposed estimator (a sum of triangular rule bases instead of one Gaussian grid).
+VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    "fidlc-decomposed": ("fidlc", {"estimator": "decomposed", "sets_per_input": 3}),
+}
+LAWS = COMPILED + sorted(VARIANTS)
 DURATION = 0.6
 
 
@@ -44,7 +50,7 @@ def reference() -> Ramp:
 
 
 def controller(name: str, **extra: Any) -> CompiledController:
-    kwargs: dict[str, Any] = {"fidlc": {"sets_per_input": 3}}.get(name, {})
+    name, kwargs = VARIANTS.get(name, (name, {"fidlc": {"sets_per_input": 3}}.get(name, {})))
     ctrl = make_controller(name, nominal(), **kwargs, **extra)
     assert isinstance(ctrl, CompiledController)
     return ctrl
@@ -71,7 +77,7 @@ def noise() -> BandLimitedNoise:
 SENSOR = SensorNoise(q_std=1e-4, dq_std=1e-3)
 
 
-@pytest.mark.parametrize("name", COMPILED)
+@pytest.mark.parametrize("name", LAWS)
 def test_batch_member_equals_simulate_bit_for_bit(name: str) -> None:
     members = plants(3)
     seeds = [3, 11, 5]
@@ -280,7 +286,7 @@ def test_stiff_six_joint_puma_with_friction_gets_the_substeps_it_needs() -> None
 # -------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", COMPILED)
+@pytest.mark.parametrize("name", LAWS)
 def test_object_api_in_a_hand_written_loop_equals_simulate(name: str) -> None:
     """The same law, held by the object and called from a user's loop with the built-in
     integrator, gives simulate()'s numbers bit for bit."""
@@ -301,7 +307,7 @@ def test_object_api_in_a_hand_written_loop_equals_simulate(name: str) -> None:
         np.testing.assert_array_equal(ctrl.state[key], value)
 
 
-@pytest.mark.parametrize("name", COMPILED)
+@pytest.mark.parametrize("name", LAWS)
 def test_step_carries_a_batch_axis(name: str) -> None:
     ctrl = controller(name)
     rng = np.random.default_rng(0)

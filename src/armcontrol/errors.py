@@ -51,3 +51,11 @@ class SimulationError(ArmControlError, RuntimeError):
 
 class DependencyNotInstalled(ArmControlError, ImportError):
     """An optional dependency is missing; the message says which extra installs it."""
+
+
+class SizeLimitError(InvalidParameterError):
+    """A requested table or fit would exceed a stated size limit.
+
+    Raised before the work starts; the message gives the size (e.g. rules and bytes), the
+    limit and the keyword that raises it, and what to change instead.
+    """

@@ -18,7 +18,11 @@ from ..errors import InvalidParameterError
 from ..models import Manipulator
 from .aidlc import AdaptiveFuzzySlidingControl
 from .base import Controller, ControllerFacts
-from .fidlc import FuzzyInverseDynamicControl, FuzzyNonlinearEstimator
+from .fidlc import (
+    DecomposedNonlinearEstimator,
+    FuzzyInverseDynamicControl,
+    FuzzyNonlinearEstimator,
+)
 from .idc import InverseDynamicControl
 from .smc import SlidingModeControl
 
@@ -46,6 +50,7 @@ __all__ = [
     "AdaptiveFuzzySlidingControl",
     "Controller",
     "ControllerFacts",
+    "DecomposedNonlinearEstimator",
     "FuzzyInverseDynamicControl",
     "FuzzyNonlinearEstimator",
     "InverseDynamicControl",

@@ -24,7 +24,7 @@ import numba
 import numpy as np
 
 from .._borrowed import borrow
-from ..fuzzy.kernels import grid_eval, normalized_basis
+from ..fuzzy.kernels import grid_eval, normalized_basis, sum_eval
 from ..models.kernels import WORK_COLS, rnea, slotine_li
 
 #: Law identifiers of :func:`control_law`.
@@ -103,8 +103,9 @@ def fidlc_law(
 ):
     """C3: τ = M̂(q) [q̈_d + K_v ė + K_p e] + N̂_F(q, q̇) (eq 30–43).
 
-    p = [kp (n), kv (n)]; aux = the packed rule base of N̂_F over x = (q, q̇); no state;
-    sig = [N̂_F (n)].
+    p = [kp (n), kv (n)]; aux = the estimator's rule base of N̂_F over x = (q, q̇) in the sum
+    layout of :func:`armcontrol.fuzzy.kernels.sum_eval` (one full grid, or the terms of the
+    decomposed estimator); no state; sig = [N̂_F (n)].
     """
     n = q.shape[0]
     v, zero, x, nhat = cwork[:n], cwork[n : 2 * n], cwork[2 * n : 4 * n], cwork[4 * n : 5 * n]
@@ -114,7 +115,7 @@ def fidlc_law(
         x[j] = q[j]
         x[n + j] = dq[j]
     rnea(kin, inert, g, q, zero, v, False, dwork, tau)  # M̂ v
-    grid_eval(aux, x, nhat, cwork[5 * n :])
+    sum_eval(aux, x, nhat, cwork[5 * n :])
     for j in range(n):
         tau[j] = tau[j] + nhat[j]
         if log:
