@@ -532,6 +532,25 @@ def test_triangular_grid_is_multilinear_interpolation_of_its_consequents(ms):
     assert grid.membership == "triangular" and grid.widths is None
 
 
+def test_a_large_grid_evaluates_a_batch_in_bounded_memory():
+    """5^8 rules, 2 outputs, 300 points: one contraction of the whole batch would allocate
+    300 × 5^7 × 2 × 8 bytes = 375 MB; the points are taken in chunks instead."""
+    import tracemalloc
+
+    rng = np.random.default_rng(21)
+    grid = GridRuleBase.evenly_spaced(
+        [-1.0] * 8, [1.0] * 8, 5, consequents=rng.normal(size=(5,) * 8 + (2,))
+    )
+    x = rng.uniform(-1.0, 1.0, size=(300, 8))
+    tracemalloc.start()
+    batch = grid(x)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 120 * 2**20
+    rows = np.array([grid(xi) for xi in x[:5]])
+    np.testing.assert_allclose(batch[:5], rows, rtol=1e-12, atol=1e-12)
+
+
 def test_evenly_spaced_triangular_sets_are_linspace():
     grid = GridRuleBase.evenly_spaced([-1.0, 0.0], [1.0, 3.0], [3, 4], membership="triangular")
     np.testing.assert_array_equal(grid.centers[1], np.linspace(0.0, 3.0, 4))

@@ -340,34 +340,20 @@ def fit_anova(
     rng = np.random.default_rng(as_int("seed", seed, minimum=0))
     completion = rng.uniform(lo, hi, size=(s, p))
     nodes = [np.linspace(a, b, m) for a, b in zip(lo, hi, strict=True)]
-    count = 0
-
-    def mean_over_completions(inputs: tuple[int, ...]) -> Array:
-        """g_u at the nodes of u: shape (m,) * |u| + (n_out,)."""
-        nonlocal count
-        grid = np.array(list(itertools.product(*(nodes[i] for i in inputs))))
-        out = np.empty((grid.shape[0], n_out))
-        per = max(1, chunk // s)  # nodes per call
-        for start in range(0, grid.shape[0], per):
-            block = grid[start : start + per]
-            x = np.repeat(completion[None, :, :], block.shape[0], axis=0)
-            x[:, :, list(inputs)] = block[:, None, :]
-            y = _evaluate(func, x.reshape(-1, p), n_out)
-            out[start : start + block.shape[0]] = y.reshape(block.shape[0], s, n_out).mean(axis=1)
-            count += block.shape[0] * s
-        return out.reshape((m,) * len(inputs) + (n_out,))
-
     y0 = _evaluate(func, completion, n_out)
-    count += s
     g0, var = y0.mean(axis=0), np.var(y0, axis=0)
-    g1 = [mean_over_completions((i,)) for i in range(p)]
+    singles = [(i,) for i in range(p)]
+    all_pairs = list(itertools.combinations(range(p), 2))
+    means = _means_over_completions(func, [*singles, *all_pairs], nodes, completion, n_out, chunk)
+    count = s * (1 + p * m + len(all_pairs) * m * m)
+    g1 = [means[u] for u in singles]
     scale = np.where(var > 1e-30 * max(float(var.max()), 1e-300), var, np.inf)
     if not np.isfinite(scale).any():
         scale = np.ones(n_out)  # a constant f: every pair component is ~0 anyway
     components: dict[tuple[int, int], Array] = {}
     importance: dict[tuple[int, int], float] = {}
-    for i, k in itertools.combinations(range(p), 2):
-        f = mean_over_completions((i, k)) - g1[i][:, None, :] - g1[k][None, :, :] + g0
+    for i, k in all_pairs:
+        f = means[(i, k)] - g1[i][:, None, :] - g1[k][None, :, :] + g0
         components[(i, k)] = f
         importance[(i, k)] = float(np.max(np.mean(f * f, axis=(0, 1)) / scale))
     ranked = sorted(components, key=lambda ik: -importance[ik])  # stable: ties in index order
@@ -380,3 +366,52 @@ def fit_anova(
         grid = GridRuleBase([nodes[i], nodes[k]], None, components[(i, k)], membership="triangular")
         terms.append(((i, k), grid))
     return AnovaFit(AdditiveRuleBase(p, terms), pairs, importance, count)
+
+
+def _means_over_completions(
+    func: Callable[[Array], Array],
+    subsets: Sequence[tuple[int, ...]],
+    nodes: Sequence[Array],
+    completion: Array,
+    n_out: int,
+    chunk: int,
+) -> dict[tuple[int, ...], Array]:
+    """g_u at the nodes of each subset u: the mean of ``func`` over the completions with the
+    inputs u set to the node, shape ``(m,) * |u| + (n_out,)``.
+
+    The states of consecutive subsets share calls of ``func`` of at most ``max(S, chunk)``
+    states, so a fit makes a few large calls instead of one per subset.
+    """
+    s, p = completion.shape
+    per = max(1, chunk // s)  # nodes per call
+    grids = {u: np.array(list(itertools.product(*(nodes[i] for i in u)))) for u in subsets}
+    out = {u: np.empty((g.shape[0], n_out)) for u, g in grids.items()}
+    calls: list[list[tuple[tuple[int, ...], int, int]]] = []
+    current: list[tuple[tuple[int, ...], int, int]] = []
+    size = 0
+    for u, g in grids.items():
+        start = 0
+        while start < g.shape[0]:
+            take = min(per - size, g.shape[0] - start)
+            current.append((u, start, start + take))
+            size += take
+            start += take
+            if size == per:
+                calls.append(current)
+                current, size = [], 0
+    if current:
+        calls.append(current)
+    for blocks in calls:
+        parts = []
+        for u, a, b in blocks:
+            x = np.repeat(completion[None, :, :], b - a, axis=0)
+            x[:, :, list(u)] = grids[u][a:b, None, :]
+            parts.append(x.reshape(-1, p))
+        y = _evaluate(func, parts[0] if len(parts) == 1 else np.concatenate(parts), n_out)
+        pos = 0
+        for u, a, b in blocks:
+            k = (b - a) * s
+            out[u][a:b] = y[pos : pos + k].reshape(b - a, s, n_out).mean(axis=1)
+            pos += k
+    m = nodes[0].shape[0]
+    return {u: v.reshape((m,) * len(u) + (n_out,)) for u, v in out.items()}

@@ -23,6 +23,7 @@ inputs (p_t), packed grid (L_t)]``.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import numba
 import numpy as np
@@ -389,15 +390,22 @@ def _sum_loop(packed, x, calls, scratch):  # type: ignore[no-untyped-def]
     return total
 
 
-def sum_seconds_per_call(packed: Array, x: Array, budget: float = 2e-3) -> float:
-    """Mean cost (s) of one :func:`sum_eval` at ``x``, timed over about ``budget`` seconds."""
+def sum_seconds_per_call(
+    packed: Array,
+    x: Array,
+    budget: float = 2e-3,
+    clock: Callable[[], float] = time.perf_counter,
+) -> float:
+    """Mean cost (s) of one :func:`sum_eval` at ``x``, timed over about ``budget`` seconds
+    of ``clock`` (wall time by default; ``time.process_time`` leaves out the time the process
+    waits for a core on a busy machine)."""
     scratch = np.empty(sum_scratch_size(packed))
     x = np.ascontiguousarray(x, dtype=float)
     _sum_loop(packed, x, 1, scratch)
-    t0 = time.perf_counter()
+    t0 = clock()
     _sum_loop(packed, x, 10, scratch)
-    first = (time.perf_counter() - t0) / 10
-    calls = max(10, min(100_000, int(budget / max(first, 1e-9))))
-    t0 = time.perf_counter()
+    first = (clock() - t0) / 10
+    calls = max(10, min(1_000_000, int(budget / max(first, 1e-9))))
+    t0 = clock()
     _sum_loop(packed, x, calls, scratch)
-    return (time.perf_counter() - t0) / calls
+    return (clock() - t0) / calls

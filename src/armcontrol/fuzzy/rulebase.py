@@ -74,6 +74,10 @@ __all__ = ["MEMBERSHIPS", "GridRuleBase", "RuleBase", "normalized_gaussian_basis
 #: Set shapes of a :class:`GridRuleBase`.
 MEMBERSHIPS = ("gaussian", "triangular")
 
+#: Floats of the first contraction of one chunk of points in :meth:`GridRuleBase.__call__`
+#: (64 MiB).
+_CONTRACTION_FLOATS = 1 << 23
+
 #: The largest float: the outer edge of a triangular partition's shoulder sets, so that they
 #: are finite trapezoids (:meth:`GridRuleBase.to_rule_base`).
 _FAR = float(np.finfo(float).max)
@@ -610,6 +614,17 @@ class GridRuleBase:
             ``(B,) + output_shape`` for a batch.
         """
         x2, lead = _as_points(x, self.n_inputs)
+        # the first contraction has B * R * n_out / m_1 entries: points are taken in chunks
+        # that keep it near _CONTRACTION_FLOATS (a grid of 5^12 rules would otherwise need
+        # gigabytes for a handful of points)
+        width = max(1, self._consequents.size // self._grid_shape[0])
+        rows = max(1, _CONTRACTION_FLOATS // width)
+        parts = [self._contract(x2[i : i + rows]) for i in range(0, x2.shape[0], rows)]
+        t = parts[0] if len(parts) == 1 else np.concatenate(parts)
+        return _finish(t, lead, self._output_shape)
+
+    def _contract(self, x2: Array) -> Array:
+        """``(B, n_out)`` (or ``(B, 1)``) outputs at the points ``x2`` ``(B, p)``."""
         phis = self._phis(x2)
         # f_b = sum_{j_1..j_p} phi_1[b, j_1] ... phi_p[b, j_p] theta[j_1, ..., j_p, :]
         # contract input 1, then 2, ...: t has shape (B, m_{i+1} * ... * m_p * n_out)
@@ -617,7 +632,7 @@ class GridRuleBase:
         t = phis[0] @ self._consequents.reshape(self._grid_shape[0], -1)
         for phi in phis[1:]:
             t = np.matmul(phi[:, None, :], t.reshape(b, phi.shape[1], -1))[:, 0]
-        return _finish(t, lead, self._output_shape)
+        return np.asarray(t)
 
     def firing_strengths(self, x: ArrayLike) -> Array:
         """Normalised firing strengths ``zeta(x)`` (eq 45), flattened in C order of the grid.
