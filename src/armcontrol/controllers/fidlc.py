@@ -294,9 +294,14 @@ class FuzzyNonlinearEstimator(_NominalEstimator):
         grid = grid_fit_size(self.sets_per_input, 2 * n, n)
         if not self.refined:
             return grid
-        # the refinement: its samples and their N̂, and one dense chunk of firing strengths
-        # (its sparse design matrix is counted as it is built, see _refine)
-        work = self.n_samples * 3 * n * 8 + self._refine_chunk(grid.n_rules) * grid.n_rules * 8
+        # the refinement: its samples and their N̂, one dense chunk of firing strengths, and
+        # the refined consequents and their read-only copy (two more tables); its sparse
+        # design matrix is counted as it is built, see _refine
+        work = (
+            self.n_samples * 3 * n * 8
+            + self._refine_chunk(grid.n_rules) * grid.n_rules * 8
+            + 2 * grid.table_bytes
+        )
         return FitSize(
             grid.n_rules,
             n,
@@ -561,8 +566,8 @@ class FuzzyInverseDynamicControl(CompiledController):
     sets_per_input, q_range, dq_range, seed, max_bytes
         Passed to the estimator.
     overlap, refine, n_samples, damping
-        Passed to the grid estimator (``overlap`` None: its default 0.5); refusing
-        ``refine`` and ``overlap`` with ``estimator="decomposed"``.
+        Passed to the grid estimator (``overlap`` None: its default 0.5); ``refine`` and
+        ``overlap`` are refused with ``estimator="decomposed"``.
     pairs_per_joint, completions
         Passed to the decomposed estimator (None: its defaults, 4 and 64); refused with
         ``estimator="grid"``.
