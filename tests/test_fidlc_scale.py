@@ -131,6 +131,18 @@ def test_the_size_is_the_memory_the_fit_takes_and_max_bytes_moves_the_limit() ->
     assert MAX_ESTIMATOR_BYTES == 2**30
 
 
+def test_the_refinement_is_refused_when_its_design_matrix_would_pass_the_limit() -> None:
+    """Its sparse design cannot be sized beforehand: its entries are counted as it is built."""
+    model = puma3()
+    ranges = {"q_range": [[-1, 1]] * 3, "dq_range": [[-1, 1]] * 3}
+    est = FuzzyNonlinearEstimator(model, 4, refine=True, **ranges, max_bytes=20 * 2**20)
+    assert est.size().total_bytes < 20 * 2**20  # accepted when built
+    with pytest.raises(SizeLimitError, match="design matrix has more than"):
+        est.fit()
+    assert not est.fitted
+    assert FuzzyNonlinearEstimator(model, 4, refine=True, n_samples=300, **ranges).fit().fitted
+
+
 def test_the_decomposed_estimator_checks_its_size_too() -> None:
     model = ur5()
     est = DecomposedNonlinearEstimator(model)

@@ -341,11 +341,10 @@ class FuzzyNonlinearEstimator(_NominalEstimator):
         self._check_size()
         low, high = self._bounds()
         n = self.model.n_joints
-        self.rule_base_ = fit_grid(
-            self._nominal, low, high, self.sets_per_input, n, overlap=self.overlap
-        )
-        if self.refined:
-            self.rule_base_ = self._refine(self.n_samples, self.seed)
+        grid = fit_grid(self._nominal, low, high, self.sets_per_input, n, overlap=self.overlap)
+        if self.refined:  # a refused refinement leaves the estimator unfitted
+            grid = self._refine(grid, self.n_samples, self.seed)
+        self.rule_base_ = grid
         return self
 
     @property
@@ -358,7 +357,7 @@ class FuzzyNonlinearEstimator(_NominalEstimator):
         # samples per dense block of firing strengths: 256, fewer for large grids (<= 32 MiB)
         return max(1, min(256, (1 << 22) // n_rules))
 
-    def _refine(self, n_samples: int, seed: int) -> GridRuleBase:
+    def _refine(self, rb: GridRuleBase, n_samples: int, seed: int) -> GridRuleBase:
         """Damped least squares on random states; the design matrix is kept sparse.
 
         Gaussian firing strengths fall off fast, so each sample fires few rules noticeably;
@@ -371,7 +370,6 @@ class FuzzyNonlinearEstimator(_NominalEstimator):
 
         x = self.sample_states(n_samples, seed)
         y = self._nominal(x)
-        rb = self.rule_base
         size = self.size()
         budget = self.max_bytes - size.table_bytes - size.work_bytes
         chunk = self._refine_chunk(rb.n_rules)
