@@ -108,3 +108,11 @@ class ModelWarning(UserWarning):
 
     Issued once per file, in one line that says what was ignored and why.
     """
+
+
+class SizeLimitError(InvalidParameterError):
+    """A requested table or fit would exceed a stated size limit.
+
+    Raised before the work starts; the message gives the size (e.g. rules and bytes), the
+    limit and the keyword that raises it, and what to change instead.
+    """
