@@ -25,7 +25,7 @@ from armcontrol.controllers import (
     make_controller,
 )
 from armcontrol.disturbances import BandLimitedNoise, ConstantDisturbance
-from armcontrol.errors import InvalidParameterError
+from armcontrol.errors import InvalidParameterError, InvalidTypeError
 from armcontrol.models import ROBOTS, Manipulator
 from armcontrol.references import Quintic
 from armcontrol.simulation import Plant, SimulationResult, simulate
@@ -221,7 +221,6 @@ BAD_PARAMETERS: list[Any] = [
     ("idc", "kp", NAN),
     ("idc", "kp", [1.0, 2.0, 3.0]),
     ("idc", "kp", [[1.0, 2.0]]),
-    ("idc", "kp", "stiff"),
     ("idc", "kv", 0.0),
     ("idc", "kv", [20.0, -1.0]),
     ("idc", "kv", float("inf")),
@@ -241,13 +240,10 @@ BAD_PARAMETERS: list[Any] = [
     ("smc", "boundary_layer", -0.1),
     ("smc", "boundary_layer", [0.1, NAN]),
     ("smc", "switching", "tanh"),
-    ("smc", "switching", None),
     # FIDLC
     ("fidlc", "kp", 0.0),
     ("fidlc", "kv", [NAN, 1.0]),
     ("fidlc", "sets_per_input", 1),
-    ("fidlc", "sets_per_input", 2.5),
-    ("fidlc", "sets_per_input", True),
     ("fidlc", "q_range", [[-1.0, 1.0]]),
     ("fidlc", "q_range", [[1.0, -1.0], [-1.0, 1.0]]),
     ("fidlc", "q_range", [[-1.0, NAN], [-1.0, 1.0]]),
@@ -256,7 +252,6 @@ BAD_PARAMETERS: list[Any] = [
     ("fidlc", "overlap", 0.0),
     ("fidlc", "overlap", 1.0),
     ("fidlc", "overlap", NAN),
-    ("fidlc", "estimator", "fuzzy"),
     # AIDLC
     ("aidlc", "lam", -1.0),
     ("aidlc", "a", [20.0]),
@@ -264,7 +259,6 @@ BAD_PARAMETERS: list[Any] = [
     ("aidlc", "adaptation_rate", 0.0),
     ("aidlc", "adaptation_rate", [50.0, -50.0]),
     ("aidlc", "n_sets", 1),
-    ("aidlc", "n_sets", 7.0),
     ("aidlc", "s_range", 0.0),
     ("aidlc", "s_range", [1.0, 1.0, 1.0]),
     ("aidlc", "overlap", 1.5),
@@ -284,12 +278,33 @@ BAD_PARAMETERS: list[Any] = [
 ]
 
 
+#: (controller, parameter, value) whose value has the wrong type.
+BAD_TYPES = [
+    ("idc", "kp", "stiff"),
+    ("idc", "kv", True),
+    ("smc", "switching", None),
+    ("fidlc", "sets_per_input", 2.5),
+    ("fidlc", "sets_per_input", True),
+    ("fidlc", "estimator", "fuzzy"),
+    ("aidlc", "n_sets", 7.0),
+    ("aidlc", "adaptation_rate", [50.0, "50"]),
+]
+
+
 @pytest.mark.parametrize("name, param, value", BAD_PARAMETERS)
 def test_bad_parameter_is_rejected_by_name(name: str, param: str, value: Any) -> None:
     model = robot("two-link")
     with pytest.raises(InvalidParameterError, match=param) as info:
         make_controller(name, model, **{param: value})
     assert isinstance(info.value, ValueError)
+
+
+@pytest.mark.parametrize("name, param, value", BAD_TYPES)
+def test_wrong_parameter_type_is_a_type_error_by_name(name: str, param: str, value: Any) -> None:
+    model = robot("two-link")
+    with pytest.raises(InvalidTypeError, match=param) as info:
+        make_controller(name, model, **{param: value})
+    assert isinstance(info.value, TypeError)
 
 
 @pytest.mark.parametrize(
@@ -329,7 +344,7 @@ def test_call_and_reset_validate_their_arguments(name: str) -> None:
             args[i] = bad
             with pytest.raises(InvalidParameterError, match=arg):
                 ctrl(0.0, *args)
-    with pytest.raises(InvalidParameterError, match="Manipulator"):
+    with pytest.raises(InvalidTypeError, match="Manipulator"):
         make_controller(name, "two-link")  # type: ignore[arg-type]
     with pytest.raises(InvalidParameterError, match="controller"):
         make_controller("pid", model)

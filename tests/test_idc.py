@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import fsolve
 
 from armcontrol.controllers.idc import InverseDynamicControl
-from armcontrol.errors import InvalidParameterError
+from armcontrol.errors import InvalidParameterError, InvalidTypeError
 from armcontrol.models import puma560_3dof, two_link_arm
 from armcontrol.references import Quintic, Step
 from armcontrol.simulation import Plant, simulate
@@ -273,7 +273,7 @@ def test_gain_validation(two_link, kwargs, name):
 def test_constructor_misc(two_link):
     with pytest.raises(TypeError):
         InverseDynamicControl(two_link, kd=3.0)  # type: ignore[call-arg]
-    with pytest.raises(InvalidParameterError, match="model"):
+    with pytest.raises(InvalidTypeError, match="model"):
         InverseDynamicControl("two-link")  # type: ignore[arg-type]
     ctrl = InverseDynamicControl(two_link)
     with pytest.raises(InvalidParameterError, match="sample_time"):

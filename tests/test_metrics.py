@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from armcontrol.errors import InvalidParameterError
+from armcontrol.errors import InvalidParameterError, InvalidTypeError
 from armcontrol.metrics import (
     JOINT_METRICS,
     METRIC_DEFINITIONS,
@@ -500,7 +500,7 @@ def test_invalid_result_names_field() -> None:
         compute_metrics(r)
     with pytest.raises(InvalidParameterError, match=r"^window"):
         compute_metrics(hand_result(), window=2.0)
-    with pytest.raises(InvalidParameterError, match=r"^result"):
+    with pytest.raises(InvalidTypeError, match=r"^result"):
         compute_metrics("not a result")  # type: ignore[arg-type]
     # InvalidParameterError is a ValueError
     with pytest.raises(ValueError, match=r"^band"):

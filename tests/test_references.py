@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armcontrol.errors import InvalidParameterError
+from armcontrol.errors import InvalidParameterError, InvalidTypeError
 from armcontrol.references import Quintic, Ramp, Reference, Sinusoid, Step
 
 START = np.array([0.2, -1.0, 0.5])
@@ -197,7 +197,6 @@ def test_sinusoid():
         (lambda: Ramp([0], [1], blend=np.nan), "blend"),
         (lambda: Step([0, 0], [1]), "goal"),
         (lambda: Step([0], [1], t_step=-1.0), "t_step"),
-        (lambda: Step(["a"], [1]), "start"),
         (lambda: Quintic([0], [1], duration=0.0), "duration"),
         (lambda: Quintic([0], [1], duration=np.nan), "duration"),
         (lambda: Quintic([0], [1], t_start=-2.0), "t_start"),
@@ -210,6 +209,19 @@ def test_sinusoid():
 )
 def test_bad_arguments(make, name):
     with pytest.raises(InvalidParameterError, match=name):
+        make()
+
+
+@pytest.mark.parametrize(
+    ("make", "name"),
+    [
+        (lambda: Step(["a"], [1]), "start"),
+        (lambda: Ramp([0], [True]), "goal"),
+        (lambda: Quintic([0], [1], duration="2"), "duration"),
+    ],
+)
+def test_wrong_types_are_type_errors(make, name):
+    with pytest.raises(InvalidTypeError, match=name):
         make()
 
 

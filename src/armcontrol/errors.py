@@ -51,3 +51,22 @@ class SimulationError(ArmControlError, RuntimeError):
 
 class DependencyNotInstalled(ArmControlError, ImportError):
     """An optional dependency is missing; the message says which extra installs it."""
+
+
+class InvalidTypeError(ArmControlError, TypeError):
+    """An argument has the wrong type: a bool or a string where a number is expected, None
+    or another object where a model, plant, controller or reference is expected.
+
+    A wrong value of the right type (a negative gain, a wrong shape) is an
+    :class:`InvalidParameterError` (a ValueError); a wrong type is this (a TypeError), as
+    Python's own ``float(None)`` is. The message names the argument and the expected type.
+    """
+
+
+class ExperimentFileTypeError(ExperimentFileError, TypeError):
+    """A key of an experiment file has a value of the wrong type (a string or a boolean where a
+    number is expected, a number where a table is expected).
+
+    Still an :class:`ExperimentFileError` (so everything wrong in a file is caught by one
+    ``except``), and a TypeError as well; names the key and the file.
+    """

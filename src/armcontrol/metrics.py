@@ -37,8 +37,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._types import Array
-from ._validation import as_scalar, as_vector
-from .errors import InvalidParameterError
+from ._validation import as_int, as_scalar, as_vector
+from .errors import InvalidParameterError, InvalidTypeError
 from .simulation.result import SimulationResult
 
 __all__ = [
@@ -719,8 +719,7 @@ class Metrics:
                 raise InvalidParameterError(
                     f"joint_names must have {n} entries (one per joint), got {len(names)}"
                 )
-        if isinstance(precision, bool) or not isinstance(precision, int) or precision < 1:
-            raise InvalidParameterError(f"precision must be an integer >= 1, got {precision!r}")
+        as_int("precision", precision)
 
         header = ["metric", *names, "total"]
         rows: list[list[str]] = []
@@ -774,9 +773,7 @@ def _max_moving(values: Array, moving: NDArray[np.bool_]) -> float:
 def _check_result(result: SimulationResult) -> tuple[Array, Array, Array, Array, Array]:
     """Validate the arrays of ``result`` used here; return t, q, q_ref, tau, controller_time."""
     if not isinstance(result, SimulationResult):
-        raise InvalidParameterError(
-            f"result must be a SimulationResult, got {type(result).__name__}"
-        )
+        raise InvalidTypeError(f"result must be a SimulationResult, got {type(result).__name__}")
     t = _time(result.t, "result.t")
     k = t.shape[0]
     arrays: dict[str, Array] = {}

@@ -12,9 +12,11 @@ name       controller                                              method.md
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
-from ..errors import InvalidParameterError
+from .._validation import one_of
+from ..errors import InvalidTypeError
 from ..models import Manipulator
 from .aidlc import AdaptiveFuzzySlidingControl
 from .base import Controller, ControllerFacts
@@ -33,12 +35,17 @@ CONTROLLERS: dict[str, type[Controller]] = {
 
 def make_controller(name: str, model: Manipulator, **params: Any) -> Controller:
     """Build a registered controller by ``name`` with the nominal ``model`` and its ``params``
-    (keyword arguments of its constructor)."""
-    if name not in CONTROLLERS:
-        raise InvalidParameterError(
-            f"controller must be one of {sorted(CONTROLLERS)}, got {name!r}"
+    (keyword arguments of its constructor; an unknown one raises
+    :class:`~armcontrol.errors.InvalidTypeError`, a TypeError as Python's own)."""
+    cls = CONTROLLERS[one_of("controller", name, sorted(CONTROLLERS))]
+    allowed = [p for p in inspect.signature(cls.__init__).parameters if p not in ("self", "model")]
+    unknown = sorted(set(params) - set(allowed))
+    if unknown:
+        raise InvalidTypeError(
+            f"{cls.__name__}() got unexpected keyword argument(s) {unknown}; its parameters: "
+            f"{allowed}"
         )
-    return CONTROLLERS[name](model, **params)
+    return cls(model, **params)
 
 
 __all__ = [

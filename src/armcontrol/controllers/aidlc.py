@@ -17,7 +17,15 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
-from .._validation import as_fraction, as_gain, as_int, as_positive, one_of
+from .._validation import (
+    as_fraction,
+    as_gain,
+    as_int,
+    as_positive,
+    check_numbers,
+    check_type,
+    one_of,
+)
 from ..errors import InvalidParameterError
 from ..fuzzy import evenly_spaced_gaussians
 from ..fuzzy.kernels import grid_scratch_size, pack_grid
@@ -42,6 +50,7 @@ def _theta_array(name: str, value: ArrayLike | None, n: int, m: int) -> Array | 
     """θ-shaped (n, M) array from a scalar, a per-joint (n,) vector or an (n, M) array."""
     if value is None:
         return None
+    check_numbers(name, value)
     arr = np.array(value, dtype=float)
     if arr.ndim == 0:
         arr = np.full((n, m), float(arr))
@@ -138,6 +147,8 @@ class AdaptiveFuzzySlidingControl(CompiledController):
         self.s_range = as_gain("s_range", s_range, n)
         self.overlap = as_fraction("overlap", overlap)
         self.base = one_of("base", base, BASES)
+        if estimator_options is not None:
+            check_type("estimator_options", estimator_options, Mapping, "a dict of options")
         self.estimator_options = dict(estimator_options or {})
         parts = [evenly_spaced_gaussians(-r, r, self.n_sets, overlap) for r in self.s_range]
         self.centers = np.array([c for c, _ in parts])
@@ -155,11 +166,12 @@ class AdaptiveFuzzySlidingControl(CompiledController):
         if self.base == "fuzzy":
             if base_estimator is None:
                 base_estimator = FuzzyNonlinearEstimator(model, **(estimator_options or {}))
-            elif not isinstance(base_estimator, FuzzyNonlinearEstimator):
-                raise InvalidParameterError(
-                    f"base_estimator must be a FuzzyNonlinearEstimator, got "
-                    f"{type(base_estimator).__name__}"
-                )
+            check_type(
+                "base_estimator",
+                base_estimator,
+                FuzzyNonlinearEstimator,
+                "a FuzzyNonlinearEstimator",
+            )
             self.base_estimator = base_estimator.fit()  # a no-op for a fitted estimator
         elif base_estimator is not None or estimator_options:
             raise InvalidParameterError("base_estimator/estimator_options need base='fuzzy'")

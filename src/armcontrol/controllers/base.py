@@ -34,8 +34,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
-from .._validation import as_positive, as_vector
-from ..errors import InvalidParameterError
+from .._validation import as_positive, as_scalar, as_vector, check_numbers, check_type
+from ..errors import InvalidParameterError, InvalidTypeError
 from ..models import Manipulator
 
 
@@ -83,6 +83,7 @@ class Layout:
             )
         parts = []
         for name, (_, shape) in self.slices().items():
+            check_numbers(f"{what}[{name!r}]", values[name])
             arr = np.asarray(values[name], dtype=float)
             if arr.shape[arr.ndim - len(shape) :] != shape:
                 raise InvalidParameterError(
@@ -169,8 +170,7 @@ class Controller(ABC):
     step_seconds: ClassVar[float] = 10e-6
 
     def __init__(self, model: Manipulator) -> None:
-        if not isinstance(model, Manipulator):
-            raise InvalidParameterError(f"model must be a Manipulator, got {type(model).__name__}")
+        check_type("model", model, Manipulator, "a Manipulator")
         self.model = model
         self.sample_time: float | None = None
         self.logging = False
@@ -313,7 +313,7 @@ class Controller(ABC):
             as_vector(name, x, n) for name, x in zip(names, (q, dq, q_d, dq_d, ddq_d), strict=True)
         ]
         tau, self._state, signals = self.step(
-            self._state, float(t), *args, sample_time=self.sample_time, log=self.logging
+            self._state, as_scalar("t", t), *args, sample_time=self.sample_time, log=self.logging
         )
         if self.logging:
             self._signals = signals
@@ -347,6 +347,7 @@ class StaticController(Controller):
 
 
 def check_no_extra(name: str, kwargs: dict[str, Any]) -> None:
-    """Raise TypeError for unknown keyword arguments (like Python itself does)."""
+    """Raise :class:`~armcontrol.errors.InvalidTypeError` (a TypeError, like Python's own) for
+    unknown keyword arguments."""
     if kwargs:
-        raise TypeError(f"{name}() got unexpected keyword argument(s): {sorted(kwargs)}")
+        raise InvalidTypeError(f"{name}() got unexpected keyword argument(s): {sorted(kwargs)}")

@@ -23,8 +23,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
-from .._validation import as_vector
-from ..errors import InvalidParameterError
+from .._validation import as_scalar, as_vector
+from ..errors import InvalidParameterError, InvalidTypeError
 from ..models import Manipulator
 from ..models.kernels import WORK_COLS, ChainDynamics
 from .base import Controller, Layout
@@ -102,16 +102,19 @@ class CompiledController(Controller):
         (shared) or batched like q.
         """
         n = self.n_joints
-        q = np.asarray(q, dtype=float)
+        # contiguous float arrays: the compiled law has one signature (a strided view would
+        # ask Numba for another)
+        flat = np.ascontiguousarray
+        q = flat(q, dtype=float)
         if q.ndim == 1 and np.ndim(state) == 1 and np.ndim(q_d) == 1:
             bad, tau1, s1, sig1 = self._one(
-                np.asarray(state, dtype=float),
+                flat(state, dtype=float),
                 float(t),
                 q,
-                np.asarray(dq, dtype=float),
-                np.asarray(q_d, dtype=float),
-                np.asarray(dq_d, dtype=float),
-                np.asarray(ddq_d, dtype=float),
+                flat(dq, dtype=float),
+                flat(q_d, dtype=float),
+                flat(dq_d, dtype=float),
+                flat(ddq_d, dtype=float),
                 float(sample_time),
                 bool(log),
             )
@@ -222,8 +225,9 @@ class CompiledController(Controller):
             for name, x in zip(_INPUTS, (q, dq, q_d, dq_d, ddq_d), strict=True)
         ]  # fmt: skip
         q, dq, q_d, dq_d, ddq_d = args
+        t = t if type(t) is float else as_scalar("t", t)
         bad, tau, s_next, sig = self._one(
-            self._state, float(t), q, dq, q_d, dq_d, ddq_d, self.sample_time, self.logging
+            self._state, t, q, dq, q_d, dq_d, ddq_d, self.sample_time, self.logging
         )
         if bad >= 0:
             raise InvalidParameterError(f"{_INPUTS[bad]} must be finite, got {args[bad]}")
@@ -248,7 +252,7 @@ def batch_parameters(controllers: list[CompiledController]) -> tuple[Array, Arra
     first = controllers[0]
     for c in controllers:
         if not isinstance(c, CompiledController):
-            raise InvalidParameterError(
+            raise InvalidTypeError(
                 f"controllers of a batch must be compiled controllers, got {type(c).__name__}"
             )
         if type(c) is not type(first):

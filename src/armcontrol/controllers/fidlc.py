@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
-from .._validation import as_fraction, as_gain, as_int, as_positive
+from .._validation import as_fraction, as_gain, as_int, as_positive, check_numbers, check_type
 from ..errors import InvalidParameterError
 from ..fuzzy import GridRuleBase
 from ..fuzzy.kernels import grid_scratch_size, grid_seconds_per_call, pack_grid
@@ -20,6 +20,8 @@ from .laws import FIDLC
 
 
 def _ranges(name: str, value: ArrayLike | None, default: Array, n: int) -> Array:
+    if value is not None:
+        check_numbers(name, value)
     arr = default if value is None else np.array(value, dtype=float)
     if arr.shape != (n, 2) or not np.all(np.isfinite(arr)) or not np.all(arr[:, 0] < arr[:, 1]):
         raise InvalidParameterError(
@@ -274,10 +276,8 @@ class FuzzyInverseDynamicControl(CompiledController):
                 seed=seed,
                 damping=damping,
             )
-        elif not isinstance(estimator, FuzzyNonlinearEstimator):
-            raise InvalidParameterError(
-                f"estimator must be a FuzzyNonlinearEstimator, got {type(estimator).__name__}"
-            )
+        else:
+            check_type("estimator", estimator, FuzzyNonlinearEstimator, "a FuzzyNonlinearEstimator")
         self.estimator = estimator.fit()  # a no-op for a fitted estimator
         self._p = np.concatenate([self.kp, self.kv])
         self._aux = pack_grid(estimator.rule_base)

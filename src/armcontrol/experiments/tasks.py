@@ -27,7 +27,8 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import ArmControlError, InvalidParameterError
+from .._validation import as_int
+from ..errors import ArmControlError
 
 __all__ = [
     "Task",
@@ -123,8 +124,7 @@ Workers = ProcessPoolExecutor | _Inline
 
 def worker_count(jobs: int) -> int:
     """The number of workers for ``jobs`` (0 = every core), checked."""
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 0:
-        raise InvalidParameterError(f"jobs must be an integer >= 0 (0 = all cores), got {jobs!r}")
+    jobs = as_int("jobs", jobs, minimum=0)  # 0: every core
     return jobs or os.cpu_count() or 1
 
 

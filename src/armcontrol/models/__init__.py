@@ -42,8 +42,13 @@ ROBOTS: dict[str, Callable[[], Manipulator]] = {
 
 def load_robot(name: str) -> Manipulator:
     """A shipped robot by name (see :data:`ROBOTS`) or a URDF file by path (``*.urdf``)."""
-    from ..errors import InvalidParameterError
+    from ..errors import InvalidParameterError, InvalidTypeError
 
+    if not isinstance(name, str):
+        raise InvalidTypeError(
+            f"robot must be a name {sorted(ROBOTS)} or a path to a .urdf file, "
+            f"got {type(name).__name__}"
+        )
     if name in ROBOTS:
         return ROBOTS[name]()
     if name.lower().endswith(".urdf"):

@@ -20,7 +20,7 @@ import pathlib
 from typing import Any
 
 from .._types import Array
-from .._validation import one_of
+from .._validation import check_type, one_of
 from ..errors import DependencyNotInstalled, InvalidParameterError, ModelError
 from ..models import JointFriction, Manipulator
 from ..models.mjcf import MUJOCO_INTEGRATORS, friction_to_mujoco, to_mjcf
@@ -111,8 +111,7 @@ class MujocoPlant:
         symmetric_coulomb: bool = False,
     ) -> None:
         mujoco = _import_mujoco()
-        if not isinstance(model, Manipulator):
-            raise InvalidParameterError(f"model must be a Manipulator, got {type(model).__name__}")
+        check_type("model", model, Manipulator, "a Manipulator")
         n = model.n_joints
         if friction is not None and friction.n_joints != n:
             raise InvalidParameterError(f"friction has {friction.n_joints} joints, model has {n}")
