@@ -251,11 +251,12 @@ def test_cli_failed_run_keeps_its_log(tmp_path: Path, capsys) -> None:  # type: 
     )
     assert code == 1
     err = capsys.readouterr().err
-    assert "t = 0.012 s" in err and "joint 1" in err
+    # the diverging loop stops where joint 1 passes twice its stated speed (2 rad/s)
+    assert "t = 0.005 s" in err and "joint 1" in err and "velocity limit" in err
     settings = json.loads((tmp_path / "settings.json").read_text())
     assert "simulation failed" in settings["failed"]
     with np.load(tmp_path / "run.npz") as data:
-        assert not data["completed"] and data["tau"].shape[0] == 12
+        assert not data["completed"] and data["tau"].shape[0] == 5
 
 
 def test_readme_python_examples_run() -> None:

@@ -145,8 +145,9 @@ def test_batch_result_does_not_depend_on_size_or_split() -> None:
 
 
 def test_diverging_member_is_marked_and_frozen_while_the_others_finish() -> None:
-    """Member 1's plant is 50× lighter than the model: IDC's torque throws it out of the
-    position bound; members 0 and 2 are unaffected and nothing raises."""
+    """Member 1's plant is 50× lighter than the model: IDC's torque throws it past its joint's
+    velocity limit (2 rad/s, widened by the default margin to 4 rad/s); members 0 and 2 are
+    unaffected and nothing raises."""
     good = plants(2)
     light = Plant(nominal().perturbed(mass_scale=0.02, inertia_scale=0.02))
     batch = simulate_batch(
@@ -165,7 +166,7 @@ def test_diverging_member_is_marked_and_frozen_while_the_others_finish() -> None
     steps = int(batch.steps_completed[1])
     assert 0 < steps < int(round(DURATION / 1e-3))
     assert batch.failure_time[1] == pytest.approx(steps * 1e-3)
-    assert "bound" in fail[0]["reason"] or "finite" in fail[0]["reason"]
+    assert "velocity limit" in fail[0]["reason"]
     assert 1 <= fail[0]["joint"] <= 3
     # logs are finite up to and including the state that failed, NaN after
     assert np.all(np.isfinite(batch.tau[1, :steps])) and np.all(np.isnan(batch.tau[1, steps:]))

@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 from armcontrol.controllers.base import Controller, Layout, StaticController
 from armcontrol.controllers.idc import InverseDynamicControl
 from armcontrol.disturbances import BandLimitedNoise, SensorNoise
-from armcontrol.errors import InvalidParameterError, SimulationError
+from armcontrol.errors import InvalidParameterError, InvalidTypeError, SimulationError
 from armcontrol.models import (
     DHLink,
     JointFriction,
@@ -109,7 +109,8 @@ def test_energy_conserved_in_free_motion(two_link):
 
     The potential is zero at the base origin; this state has E(0) ≈ 24.2 J (≫ 0, mostly
     potential), so |E(t) − E(0)| / |E(0)| is a well-posed relative drift. The arm swings
-    chaotically (|q̇| reaches ~40 rad/s); RK4 at h = 1 ms drifts ~1e-7 of E(0) over 10 s.
+    chaotically (|q̇| reaches ~40 rad/s, far past the arm's stated range and speed: no limit
+    check); RK4 at h = 1 ms drifts ~1e-7 of E(0) over 10 s.
     """
     plant = Plant(two_link)
     q0, dq0 = np.array([1.2, 0.4]), np.array([0.5, -1.0])
@@ -123,6 +124,7 @@ def test_energy_conserved_in_free_motion(two_link):
         q0=q0,
         dq0=dq0,
         position_bound=1e6,
+        limit_margin=None,
     )
     assert res.completed
     E = np.array([plant.energy(q, dq) for q, dq in zip(res.q, res.dq, strict=True)])
@@ -143,6 +145,7 @@ def test_viscous_friction_dissipates_energy(two_link):
         duration=2.0,
         q0=[1.2, 0.4],
         dq0=[0.5, -1.0],
+        limit_margin=None,  # a free fall, faster than the arm's stated speed
     )
     E = np.array([plant.energy(q, dq) for q, dq in zip(res.q, res.dq, strict=True)])
     # dE/dt = −q̇ᵀ B q̇ ≤ 0; per step, RK4 error ~1e-10 J at most
@@ -298,7 +301,7 @@ def test_step_reference_starts_before_the_step(two_link):
     [({"disturbance": np.ones(2)}, "disturbance"), ({"sensor_noise": 0.1}, "sensor_noise")],
 )
 def test_wrong_disturbance_or_noise_type_is_named(two_link, kwargs, name):
-    with pytest.raises(InvalidParameterError, match=name):
+    with pytest.raises(InvalidTypeError, match=name):
         simulate(
             Plant(two_link), ZeroTorque(two_link), Step([0, 0], [0, 0]), duration=0.01, **kwargs
         )
@@ -463,12 +466,10 @@ def test_position_bound(two_link):
         ({"sample_time": -1e-3}, "sample_time"),
         ({"sample_time": np.nan}, "sample_time"),
         ({"substeps": 0}, "substeps"),
-        ({"substeps": 1.5}, "substeps"),
         ({"duration": -1.0}, "duration"),
         ({"duration": 0.0}, "duration"),
         ({"duration": 1e-4}, "duration"),  # rounds to zero samples
         ({"seed": -1}, "seed"),
-        ({"seed": 1.0}, "seed"),
         ({"q0": [0.0, 0.0, 0.0]}, "q0"),
         ({"dq0": [np.nan, 0.0]}, "dq0"),
         ({"position_bound": 0.0}, "position_bound"),
@@ -494,6 +495,16 @@ def test_simulate_validation(two_link, kwargs, name):
         simulate(Plant(two_link), ZeroTorque(two_link), Step([0, 0], [0, 0]), **args)
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [({"substeps": 1.5}, "substeps"), ({"seed": 1.0}, "seed"), ({"duration": "1"}, "duration")],
+)
+def test_simulate_wrong_types_are_type_errors(two_link, kwargs, name):
+    args = {"duration": 0.01, "sample_time": 1e-3, **kwargs}
+    with pytest.raises(InvalidTypeError, match=name):
+        simulate(Plant(two_link), ZeroTorque(two_link), Step([0, 0], [0, 0]), **args)
+
+
 def test_correlation_time_multiple_of_substep_is_accepted(two_link):
     noise = BandLimitedNoise(std=[1.0, 1.0], correlation_time=5e-4)
     res = simulate(
@@ -516,13 +527,13 @@ def test_mismatched_joint_counts(two_link):
         simulate(plant, ZeroTorque(two_link), Step([0, 0, 0], [0, 0, 0]), duration=0.01)
     with pytest.raises(InvalidParameterError, match="friction"):
         Plant(two_link, JointFriction([0, 0, 0], [0, 0, 0], [0, 0, 0]))
-    with pytest.raises(InvalidParameterError, match="model"):
+    with pytest.raises(InvalidTypeError, match="model"):
         Plant("two-link")  # type: ignore[arg-type]
-    with pytest.raises(InvalidParameterError, match="plant"):
+    with pytest.raises(InvalidTypeError, match="plant"):
         simulate(object(), ZeroTorque(two_link), Step([0, 0], [0, 0]), duration=0.01)  # type: ignore[arg-type]
-    with pytest.raises(InvalidParameterError, match="controller"):
+    with pytest.raises(InvalidTypeError, match="controller"):
         simulate(plant, object(), Step([0, 0], [0, 0]), duration=0.01)  # type: ignore[arg-type]
-    with pytest.raises(InvalidParameterError, match="reference"):
+    with pytest.raises(InvalidTypeError, match="reference"):
         simulate(plant, ZeroTorque(two_link), object(), duration=0.01)  # type: ignore[arg-type]
 
 

@@ -185,6 +185,13 @@ def _simulate(args: argparse.Namespace) -> int:
         blend=args.blend,
         frequency=args.frequency,
     )
+    end = reference.end_time
+    if end is not None and np.isfinite(args.duration) and end > args.duration:
+        print(
+            f"note: the move ends at {end:g} s, after the {args.duration:g} s horizon "
+            "(--move-time, --duration): the metrics are those of an unfinished move",
+            file=sys.stderr,
+        )
     if args.friction == "puma" and not (n in (3, 6) and nominal.name.startswith("puma")):
         raise _UsageError("--friction puma: only for the PUMA 560 robots")
     friction_scale = 1.0 if args.friction == "puma" else 0.0

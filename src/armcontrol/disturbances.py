@@ -12,10 +12,19 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._types import Array
-from ._validation import as_positive, as_vector
+from ._validation import as_positive, as_vector, check_numbers, check_type, format_bytes
 from .errors import InvalidParameterError
 from .models import Manipulator
 from .references import Reference
+
+#: The largest noise level :meth:`BandLimitedNoise.relative_to_nominal` accepts: a noise std
+#: ten times the RMS of the torque the move needs (the paper's is 0.4). Beyond it a run only
+#: measures how fast the noise throws the arm out of its range.
+MAX_DISTURBANCE_LEVEL = 10.0
+
+#: The most memory the nominal torque along a horizon (:func:`nominal_torque_rms`) may take,
+#: bytes (q_d, q̇_d, q̈_d and τ at every sample, before the RMS); checked before allocation.
+MAX_NOMINAL_BYTES = 4 * 2**30
 
 
 @dataclass(frozen=True)
@@ -84,7 +93,13 @@ class BandLimitedNoise:
         [0, duration]. The paper's "40 % of the input signal" is ``level = 0.4``;
         ``correlation_time`` is the hold time T_n of each noise sample (s).
         """
-        as_positive("level", level, allow_zero=True)
+        x = as_positive("level", level, allow_zero=True)
+        if x > MAX_DISTURBANCE_LEVEL:
+            raise InvalidParameterError(
+                f"level = {x:g} exceeds MAX_DISTURBANCE_LEVEL = {MAX_DISTURBANCE_LEVEL:g}: the "
+                f"noise std would be {x:g} times the RMS of the torque the move needs "
+                f"(the paper's level is 0.4)"
+            )
         rms = nominal_torque_rms(model, reference, duration, sample_time=sample_time)
         return cls(std=level * rms, correlation_time=correlation_time)
 
@@ -118,9 +133,21 @@ Disturbance = BandLimitedNoise | ConstantDisturbance
 def nominal_torque_rms(
     model: Manipulator, reference: Reference, duration: float, *, sample_time: float = 1e-3
 ) -> Array:
-    """Per-joint RMS (N·m) of τ_nom = M̂(q_d) q̈_d + N̂(q_d, q̇_d) over [0, duration]."""
+    """Per-joint RMS (N·m) of τ_nom = M̂(q_d) q̈_d + N̂(q_d, q̇_d) over [0, duration], sampled
+    every ``sample_time`` on the nominal ``model`` along ``reference`` (at most
+    :data:`MAX_NOMINAL_BYTES` of arrays)."""
+    check_type("model", model, Manipulator, "a Manipulator")
+    check_type("reference", reference, Reference, "a Reference")
     as_positive("duration", duration)
     as_positive("sample_time", sample_time)
+    samples = duration / sample_time + 1
+    need = samples * (1 + 4 * model.n_joints) * 8
+    if need > MAX_NOMINAL_BYTES:
+        raise InvalidParameterError(
+            f"duration = {duration:g} s at sample_time = {sample_time:g} s is {samples:.3g} "
+            f"samples; the nominal torque along it would take {format_bytes(need)} "
+            f"(> MAX_NOMINAL_BYTES = {format_bytes(MAX_NOMINAL_BYTES)})"
+        )
     t = np.arange(0.0, duration + 0.5 * sample_time, sample_time)
     qd, dqd, ddqd = reference.evaluate(t)
     from .models.kernels import ChainDynamics
@@ -141,6 +168,11 @@ class SensorNoise:
 
     q_std: ArrayLike = 0.0
     dq_std: ArrayLike = 0.0
+
+    def __post_init__(self) -> None:
+        # types at once; signs and shapes when the joint count is known (arrays())
+        check_numbers("q_std", self.q_std)
+        check_numbers("dq_std", self.dq_std)
 
     def arrays(self, n: int) -> tuple[Array, Array]:
         """The two std vectors as (n,) arrays, checked."""

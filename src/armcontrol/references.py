@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._types import Array
-from ._validation import as_positive, as_vector
+from ._validation import as_positive, as_vector, check_numbers, one_of
 from .errors import InvalidParameterError
 
 
@@ -29,12 +29,19 @@ class Reference(ABC):
     def n_joints(self) -> int:
         return int(np.shape(self.start)[0])
 
+    @property
+    def end_time(self) -> float | None:
+        """When the move reaches its goal and holds (s); None for a reference that never
+        settles (a sinusoid) or does not say. A horizon shorter than this ends mid-move."""
+        return None
+
     @abstractmethod
     def _profile(self, t: Array) -> tuple[Array, Array, Array]:
         """Return s(t), ṡ(t), s̈(t) of shape (K, n) for t of shape (K,)."""
 
     def evaluate(self, t: ArrayLike) -> tuple[Array, Array, Array]:
         """q_d, q̇_d, q̈_d at time(s) ``t`` (s)."""
+        check_numbers("t", t)
         t_arr = np.asarray(t, dtype=float)
         scalar = t_arr.ndim == 0
         tt = np.atleast_1d(t_arr)
@@ -82,6 +89,11 @@ class Ramp(Reference):
                 f"blend must be <= duration / 2 = {self.duration / 2}, got {self.blend}"
             )
 
+    @property
+    def end_time(self) -> float:
+        """t_start + duration, s."""
+        return float(self.t_start + self.duration)
+
     def _profile(self, t: Array) -> tuple[Array, Array, Array]:
         T, b = self.duration, self.blend
         tau = np.clip(t - self.t_start, 0.0, T)
@@ -118,6 +130,11 @@ class Step(Reference):
         object.__setattr__(self, "goal", g)
         as_positive("t_step", self.t_step, allow_zero=True)
 
+    @property
+    def end_time(self) -> float:
+        """t_step, s."""
+        return float(self.t_step)
+
     def _profile(self, t: Array) -> tuple[Array, Array, Array]:
         on = (t >= self.t_step)[:, None]
         q = np.where(on, self.goal, self.start)
@@ -143,6 +160,11 @@ class Quintic(Reference):
         object.__setattr__(self, "goal", g)
         as_positive("duration", self.duration)
         as_positive("t_start", self.t_start, allow_zero=True)
+
+    @property
+    def end_time(self) -> float:
+        """t_start + duration, s."""
+        return float(self.t_start + self.duration)
 
     def _profile(self, t: Array) -> tuple[Array, Array, Array]:
         T = self.duration
@@ -222,9 +244,17 @@ def make_reference(
     frequency : float
         Frequency of the sinusoid, Hz.
     """
-    if kind not in REFERENCES:
-        raise InvalidParameterError(f"kind must be one of {sorted(REFERENCES)}, got {kind!r}")
+    one_of("kind", kind, sorted(REFERENCES))
     start, goal = _endpoints(start, goal)
+    # checked here, under the names the caller used (a Ramp calls move_time its duration)
+    move_time = as_positive("move_time", move_time)
+    t_start = as_positive("t_start", t_start, allow_zero=True)
+    blend = as_positive("blend", blend, allow_zero=True)
+    frequency = as_positive("frequency", frequency)
+    if kind == "ramp" and 2 * blend > move_time:
+        raise InvalidParameterError(
+            f"blend must be <= move_time / 2 = {move_time / 2:g} s, got {blend:g} s"
+        )
     if kind == "ramp":
         return Ramp(start, goal, duration=move_time, t_start=t_start, blend=blend)
     if kind == "step":
@@ -232,7 +262,7 @@ def make_reference(
     if kind == "quintic":
         return Quintic(start, goal, duration=move_time, t_start=t_start)
     s = np.asarray(start, dtype=float)
-    f = as_positive("frequency", frequency)
+    f = frequency
     return Sinusoid(
         s, np.asarray(goal, dtype=float) - s, np.full(s.shape, f), -2 * np.pi * f * t_start
     )

@@ -17,10 +17,21 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._types import Array
-from .._validation import as_int, as_positive, as_vector
+from .._validation import (
+    as_flag,
+    as_int,
+    as_positive,
+    as_vector,
+    check_type,
+    format_bytes,
+    format_seconds,
+    one_of,
+    whole_samples,
+)
 from ..controllers.compiled import CompiledController, batch_parameters
 from ..disturbances import BandLimitedNoise, ConstantDisturbance, Disturbance, SensorNoise
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, InvalidTypeError
+from ..models import Manipulator
 from ..models.kernels import ChainDynamics
 from ..references import Reference
 from . import engine
@@ -43,6 +54,29 @@ ONLINE_METRICS = (
 
 #: Bytes per float.
 _F8 = 8
+
+#: The most memory one call of :func:`~armcontrol.simulation.simulate` or
+#: :func:`simulate_batch` may allocate for its arrays, bytes: the reference on the sample grid,
+#: the logs of every member and the noise tables of one chunk of members. Checked, with the
+#: estimate in the message, before any of it is allocated; ``simulate_batch(max_log_bytes=)``
+#: sets another limit for one call.
+MAX_RUN_BYTES = 4 * 2**30
+
+#: The most RK4 steps (samples × sub-steps × members) one call may take: about 2.5 h of one
+#: core at the 3-joint PUMA's ~9 µs per step. Checked, with the time estimate, before any work.
+MAX_RUN_STEPS = 10**9
+
+#: Default ``limit_margin`` of :func:`~armcontrol.simulation.simulate` and
+#: :func:`simulate_batch`, (position, velocity): a run fails at the first sample where a joint
+#: leaves its position range widened to (1 + 0.25) times its width about its middle (an eighth
+#: of the width past either end) or exceeds (1 + 1.0) times its velocity limit (see
+#: :func:`joint_bounds`). No closed-loop run of the test suite or of the paper's reproduction
+#: (tuning included) leaves a stated range at all, and none comes closer than 1.73 times a
+#: velocity limit (the PUMA 560's "typical" speeds are not hardware limits).
+LIMIT_MARGIN = (0.25, 1.0)
+
+#: What ``limit_margin`` may be: one margin for both, (position, velocity), or None (no check).
+Margin = float | tuple[float, float] | None
 
 
 @dataclass(frozen=True)
@@ -167,6 +201,9 @@ class _Prepared:
     hold: int
     qb: float
     vb: float
+    margin: tuple[float, float] | None
+    bounds: Array  # (B, 3, n), see joint_bounds()
+    move_end: float | None  # reference.end_time
 
 
 def _broadcast(value: Any, b: int) -> list[Any]:
@@ -227,11 +264,147 @@ class RunGrid:
     dq0: Array
     position_bound: float
     velocity_bound: float
+    limit_margin: tuple[float, float] | None = None
+    bounds: Array = field(default_factory=lambda: np.zeros((0, 3, 0)))
 
     @property
     def h(self) -> float:
         """Integration step T_s / substeps, s."""
         return self.ts / self.substeps
+
+
+@dataclass(frozen=True)
+class RunSize:
+    """What a run will allocate besides its reference, for the estimate of :func:`check_run`.
+
+    Attributes
+    ----------
+    members : int -- closed loops whose logs are kept.
+    log_every : int -- every how many samples a state is logged (0: no logs).
+    n_signals : int -- floats of the controller's signals per logged sample.
+    chunk : int -- members whose noise tables exist at once.
+    copies : int -- how many times the logs are held (the Python loop copies them into its
+        result).
+    step_seconds : float -- rough cost of one RK4 step with the law, s (for the time estimate).
+    """
+
+    members: int = 1
+    log_every: int = 1
+    n_signals: int = 0
+    chunk: int = 1
+    copies: int = 1
+    step_seconds: float = 10e-6
+
+
+def run_bytes(
+    n_steps: int,
+    n: int,
+    size: RunSize,
+    *,
+    noise_rows: int = 0,
+    sensor_noise: bool = False,
+) -> int:
+    """Bytes the arrays of a run take: the reference on the grid of ``n_steps`` + 1 samples of
+    ``n`` joints (and its copy on the log grid in the result), the logs of
+    :attr:`RunSize.members` members and the noise tables of one chunk (``noise_rows`` held
+    disturbance values per member, sensor noise at every sample; each drawn, then gathered
+    into the chunk's table)."""
+    samples = n_steps + 1
+    rows = n_steps // size.log_every + 1 if size.log_every > 0 else 0
+    reference = (samples + rows) * (1 + 3 * n)
+    logs = size.copies * size.members * rows * (4 * n + size.n_signals + 1)
+    noise = 2 * size.chunk * (noise_rows * n + (2 * n * n_steps if sensor_noise else 0))
+    return _F8 * (reference + logs + noise)
+
+
+def check_margin(limit_margin: Any) -> tuple[float, float] | None:
+    """``limit_margin`` as (position, velocity) margins, each a finite number >= 0, or None."""
+    if limit_margin is None:
+        return None
+    if isinstance(limit_margin, (tuple, list)):
+        if len(limit_margin) != 2:
+            raise InvalidParameterError(
+                f"limit_margin must be a number, a (position, velocity) pair or None, got "
+                f"{len(limit_margin)} values"
+            )
+        pos, vel = limit_margin
+    else:
+        pos = vel = limit_margin
+    return (
+        as_positive("limit_margin (position)", pos, allow_zero=True),
+        as_positive("limit_margin (velocity)", vel, allow_zero=True),
+    )
+
+
+def joint_bounds(plants: Sequence[Any], n: int, margin: tuple[float, float] | None) -> Array:
+    """The limits a run checks at every sample, shape (P, 3, n): lowest q, highest q and
+    largest |q̇| of each of the ``plants`` of ``n`` joints (inf where there is none).
+
+    A plant with a :class:`~armcontrol.models.Manipulator` ``model`` states each joint's range
+    [lo, hi] (:attr:`~armcontrol.models.Manipulator.joint_limits`, a URDF's ``<limit lower
+    upper>``) and speed v (:attr:`~armcontrol.models.Manipulator.velocity_limits`, ``<limit
+    velocity>``). With ``margin`` (m_q, m_v) the run may reach the range widened to
+    (1 + m_q) times its width about its middle, [lo − m_q (hi − lo)/2, hi + m_q (hi − lo)/2],
+    and |q̇| <= (1 + m_v) v; ``margin=None`` (or a plant without a model) checks nothing here.
+    """
+    out = np.full((len(plants), 3, n), np.inf)
+    out[:, 0] = -np.inf
+    if margin is None:
+        return out
+    m_q, m_v = margin
+    for i, plant in enumerate(plants):
+        model = getattr(plant, "model", None)
+        if not isinstance(model, Manipulator) or model.n_joints != n:
+            continue
+        lo, hi = model.joint_limits[:, 0], model.joint_limits[:, 1]
+        half = 0.5 * (hi - lo)
+        out[i, 0] = lo - m_q * half
+        out[i, 1] = hi + m_q * half
+        speed = np.abs(model.velocity_limits)
+        out[i, 2] = np.where(speed > 0, (1.0 + m_v) * speed, np.inf)
+    return out
+
+
+def describe_fault(
+    reason: int,
+    joint: int,
+    q: Array,
+    dq: Array,
+    bound: tuple[float, float],
+    limits: Array,
+    margin: tuple[float, float] | None,
+) -> str:
+    """The words of a failure ``reason`` (an :data:`~armcontrol.simulation.engine.REASONS`
+    code) at ``joint`` (0-based) with the state ``q``, ``dq`` where the run stopped, its
+    absolute ``bound`` (position, velocity) and its ``limits`` (3, n) (see
+    :func:`joint_bounds`) for ``margin``."""
+    j = joint
+    if reason == engine.TAU_NOT_FINITE:
+        return f"the controller returned a non-finite torque on joint {j + 1}"
+    if reason in (engine.Q_NOT_FINITE, engine.DQ_NOT_FINITE):
+        name, x = ("q", q[j]) if reason == engine.Q_NOT_FINITE else ("dq", dq[j])
+        return f"joint {j + 1} {name} = {x:.6g} is not finite"
+    if reason == engine.Q_BOUND:
+        return f"joint {j + 1} q = {q[j]:.6g} exceeds the bound {bound[0]:g} rad"
+    if reason == engine.DQ_BOUND:
+        return f"joint {j + 1} dq = {dq[j]:.6g} exceeds the bound {bound[1]:g} rad/s"
+    m_q, m_v = (0.0, 0.0) if margin is None else margin
+    off = "pass limit_margin=None to check only position_bound and velocity_bound"
+    if reason == engine.Q_LIMIT:
+        a, b = limits[0, j], limits[1, j]
+        half = 0.5 * (b - a) / (1.0 + m_q)
+        mid = 0.5 * (a + b)
+        return (
+            f"joint {j + 1} q = {q[j]:.6g} rad left its range [{mid - half:.4g}, "
+            f"{mid + half:.4g}] rad widened by limit_margin = {m_q:g} to [{a:.4g}, {b:.4g}] "
+            f"rad (the loop diverged, or it drives the joint through its stops; {off})"
+        )
+    v = limits[2, j]
+    return (
+        f"joint {j + 1} dq = {dq[j]:.6g} rad/s exceeds its velocity limit "
+        f"{v / (1.0 + m_v):.4g} rad/s widened by limit_margin = {m_v:g} to {v:.4g} rad/s (the "
+        f"loop diverged, or it drives the joint far faster than the model states; {off})"
+    )
 
 
 def check_run(
@@ -250,14 +423,23 @@ def check_run(
     dq0: ArrayLike | None,
     position_bound: float,
     velocity_bound: float,
+    limit_margin: Margin = LIMIT_MARGIN,
+    size: RunSize | None = None,
+    max_bytes: float | None = None,
 ) -> RunGrid:
     """Check the settings of a run of ``n`` joints (both loops use this), before any work.
 
     ``n`` is the plants' joint count; the controller's (``controller_joints``) and the
-    reference's must match it.
+    reference's must match it. ``plants`` are the distinct plants of the run and ``seeds``,
+    ``disturbances`` one per member; the remaining settings are those of
+    :func:`~armcontrol.simulation.simulate`.
 
     ``substeps=None`` takes the fewest that every built-in :class:`Plant` among ``plants``
-    needs (:func:`stable_substeps`; 1 for other plants); fewer than that raise.
+    needs (:func:`stable_substeps`; 1 for other plants); fewer than that raise. The arrays the
+    run will allocate (``size``, see :func:`run_bytes`) must fit in ``max_bytes`` (default
+    :data:`MAX_RUN_BYTES`) and its RK4 steps in :data:`MAX_RUN_STEPS`; both are checked before
+    the reference is sampled. The returned grid holds :func:`joint_bounds` of ``plants`` for
+    ``limit_margin``.
     """
     if controller_joints != n or reference.n_joints != n:
         raise InvalidParameterError(
@@ -265,36 +447,31 @@ def check_run(
             f"reference {reference.n_joints}"
         )
     ts = as_positive("sample_time", sample_time)
-    as_positive("duration", duration)
+    n_steps = whole_samples(duration, ts)
     for s in seeds:
-        if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0:
+        if isinstance(s, (bool, np.bool_)) or not isinstance(s, (int, np.integer)):
+            raise InvalidTypeError(f"seed must be an integer >= 0, got {s!r}")
+        if s < 0:
             raise InvalidParameterError(f"seed must be an integer >= 0, got {s!r}")
-    n_steps = int(round(duration / ts))
-    if n_steps < 1 or abs(n_steps * ts - duration) > 1e-9 * max(1.0, duration):
-        raise InvalidParameterError(
-            f"duration must be a whole number (>= 1) of sample_time = {ts:g} s, got {duration:g} s"
-        )
     qb = as_positive("position_bound", position_bound)
     vb = as_positive("velocity_bound", velocity_bound)
+    margin = check_margin(limit_margin)
     for d in disturbances:
         if d is not None and not isinstance(d, (BandLimitedNoise, ConstantDisturbance)):
-            raise InvalidParameterError(
+            raise InvalidTypeError(
                 f"disturbance must be a BandLimitedNoise or ConstantDisturbance, "
                 f"got {type(d).__name__}"
             )
         if d is not None and d.n_joints != n:
             raise InvalidParameterError(f"disturbance has {d.n_joints} joints, plant has {n}")
-    if sensor_noise is not None and not isinstance(sensor_noise, SensorNoise):
-        raise InvalidParameterError(
-            f"sensor_noise must be a SensorNoise, got {type(sensor_noise).__name__}"
-        )
-    t_grid: Array = np.arange(n_steps + 1, dtype=float) * ts
-    q_ref, dq_ref, ddq_ref = reference.evaluate(t_grid)
-    # Default start: where the reference starts (for a step at t = 0, before the step).
-    start = as_vector("q0", reference.start if q0 is None else q0, n).copy()
-    vel = as_vector("dq0", dq_ref[0] if dq0 is None else dq0, n).copy()
+    if sensor_noise is not None:
+        check_type("sensor_noise", sensor_noise, SensorNoise, "a SensorNoise")
+        sensor_noise.arrays(n)
+    start = None if q0 is None else as_vector("q0", q0, n)
+    vel = None if dq0 is None else as_vector("dq0", dq0, n)
     # the sub-steps the stiffest plant needs, checked on configurations along the reference
-    probe = q_ref[:: max(1, n_steps // 20)]
+    stride = max(1, n_steps // 20)
+    probe, _, _ = reference.evaluate(np.arange(0, n_steps + 1, stride, dtype=float) * ts)
     need = max([stable_substeps(p, ts, probe) for p in plants if isinstance(p, Plant)] + [1])
     if substeps is None:
         m_sub = need
@@ -306,7 +483,55 @@ def check_run(
                 f"h = {ts / m_sub:g} s would be unstable (h·λ_max(M⁻¹B) > "
                 f"{RK4_VISCOUS_LIMIT}); use substeps >= {need} (or None to choose it)"
             )
-    return RunGrid(ts, n_steps, m_sub, t_grid, q_ref, dq_ref, ddq_ref, start, vel, qb, vb)
+    _check_size(n, n_steps, m_sub, ts, size or RunSize(), disturbances, sensor_noise, max_bytes)
+    t_grid: Array = np.arange(n_steps + 1, dtype=float) * ts
+    q_ref, dq_ref, ddq_ref = reference.evaluate(t_grid)
+    # Default start: where the reference starts (for a step at t = 0, before the step).
+    start = as_vector("q0", reference.start, n).copy() if start is None else start.copy()
+    vel = dq_ref[0].copy() if vel is None else vel.copy()
+    bounds = joint_bounds(plants, n, margin)
+    return RunGrid(
+        ts, n_steps, m_sub, t_grid, q_ref, dq_ref, ddq_ref, start, vel, qb, vb, margin, bounds
+    )
+
+
+def _check_size(
+    n: int,
+    n_steps: int,
+    m_sub: int,
+    ts: float,
+    size: RunSize,
+    disturbances: Sequence[Disturbance | None],
+    sensor_noise: SensorNoise | None,
+    max_bytes: float | None,
+) -> None:
+    """Refuse a run whose arrays or RK4 steps exceed the limits, with the estimate."""
+    horizon = f"{n_steps:,} samples of {ts:g} s"
+    steps = n_steps * m_sub * size.members
+    if steps > MAX_RUN_STEPS:
+        raise InvalidParameterError(
+            f"duration: {horizon} × {m_sub} RK4 sub-steps × {size.members} member(s) = "
+            f"{steps:.3g} RK4 steps exceeds MAX_RUN_STEPS = {MAX_RUN_STEPS:.3g}: about "
+            f"{format_seconds(steps * size.step_seconds)} of compute at "
+            f"{size.step_seconds * 1e6:.3g} µs per step; shorten the horizon or use fewer "
+            f"members (a stiff plant needs many sub-steps: check its friction and masses)"
+        )
+    rows = 0
+    for d in disturbances:
+        if isinstance(d, BandLimitedNoise):
+            rows = max(rows, math.ceil(n_steps * ts / d.correlation_time - 1e-9) + 1)
+        elif d is not None:
+            rows = max(rows, 1)
+    need = run_bytes(n_steps, n, size, noise_rows=rows, sensor_noise=sensor_noise is not None)
+    limit = MAX_RUN_BYTES if max_bytes is None else max_bytes
+    if need > limit:
+        raise InvalidParameterError(
+            f"duration: {horizon} of {n} joints would take {format_bytes(need)} of arrays "
+            f"(reference, logs of {size.members} member(s), noise) > the limit "
+            f"{format_bytes(limit)} (MAX_RUN_BYTES, or max_log_bytes): shorten the horizon, or "
+            f"in simulate_batch use log='decimated' with a larger log_every, log='metrics', "
+            f"log_signals=False, a smaller chunk_size or fewer members"
+        )
 
 
 def prepare(
@@ -324,28 +549,31 @@ def prepare(
     dq0: ArrayLike | None,
     position_bound: float,
     velocity_bound: float,
+    limit_margin: Margin = LIMIT_MARGIN,
+    log_every: int = 1,
+    log_signals: bool = True,
+    chunk: int = 256,
+    max_bytes: float | None = None,
 ) -> _Prepared:
-    """Check every argument and build what the members share, before any work."""
+    """Check every argument and build what the members share, before any work.
+
+    ``log_every`` (0: no logs), ``log_signals`` and ``chunk`` say what the run will log, for
+    the memory check against ``max_bytes`` (default :data:`MAX_RUN_BYTES`).
+    """
     b = _members(plants=plants, controllers=controllers, seeds=seeds, disturbance=disturbance)
     plant_list = _broadcast(plants, b)
     ctrl_list = _broadcast(controllers, b)
     seed_list = _broadcast(seeds, b)
     dist_list = _broadcast(disturbance, b)
     for p in plant_list:
-        if not isinstance(p, Plant):
-            raise InvalidParameterError(
-                f"plants must be Plant objects (the built-in plant), got {type(p).__name__}"
-            )
+        check_type("plants", p, Plant, "Plant objects (the built-in plant)")
     for c in ctrl_list:
         if not isinstance(c, CompiledController):
-            raise InvalidParameterError(
+            raise InvalidTypeError(
                 f"controller must be a compiled controller ({', '.join(_compiled_names())}), "
                 f"got {type(c).__name__}; run other controllers with simulate()"
             )
-    if not isinstance(reference, Reference):
-        raise InvalidParameterError(
-            f"reference must be a Reference, got {type(reference).__name__}"
-        )
+    check_type("reference", reference, Reference, "a Reference")
     n = plant_list[0].n_joints
     for p in plant_list:
         if p.n_joints != n:
@@ -365,6 +593,15 @@ def prepare(
         dq0=dq0,
         position_bound=position_bound,
         velocity_bound=velocity_bound,
+        limit_margin=limit_margin,
+        size=RunSize(
+            members=b,
+            log_every=log_every,
+            n_signals=ctrl_list[0].signal_layout.size if log_signals else 0,
+            chunk=min(b, chunk),
+            step_seconds=type(ctrl_list[0]).estimated_step_seconds(ctrl_list[0].parameters()),
+        ),
+        max_bytes=max_bytes,
     )
     holds = {d.hold_steps(run.h) for d in dist_list if d is not None}
     if len(holds) > 1:
@@ -393,7 +630,19 @@ def prepare(
         hold,
         run.position_bound,
         run.velocity_bound,
+        run.limit_margin,
+        joint_bounds(plant_list, n, run.limit_margin),
+        reference.end_time,
     )
+
+
+def move_info(end_time: float | None, horizon: float) -> dict[str, Any]:
+    """What a run's ``info`` states about its move: ``move_end_time`` (the reference's
+    :attr:`~armcontrol.references.Reference.end_time`, s, or None) and ``move_finished``
+    (False when the ``horizon`` (s) ends before the move does: metrics such as the settling
+    time are then those of an unfinished move)."""
+    finished = end_time is None or end_time <= horizon * (1 + 1e-12)
+    return {"move_end_time": end_time, "move_finished": bool(finished)}
 
 
 def _distinct(items: list[Any]) -> list[Any]:
@@ -435,14 +684,6 @@ def _noise(prep: _Prepared, members: range) -> tuple[Array, Array]:
     if prep.sensor_noise is None:
         return dist, np.zeros((len(held), 0, 2, n))
     return dist, np.stack(meas)
-
-
-def log_bytes(n_members: int, n_steps: int, n: int, n_signals: int, log_every: int) -> int:
-    """Bytes of the logs of a batch (states, torques, disturbances, signals)."""
-    if log_every <= 0:
-        return 0
-    rows = n_steps // log_every + 1
-    return n_members * rows * (4 * n + n_signals) * _F8
 
 
 def run_prepared(
@@ -519,6 +760,7 @@ def run_prepared(
         meas,
         prep.qb,
         prep.vb,
+        np.ascontiguousarray(prep.bounds[members.start : members.stop]),
         target,
         direction,
         max(log_every, 1),
@@ -611,11 +853,12 @@ def simulate_batch(
     dq0: ArrayLike | None = None,
     position_bound: float = 100.0,
     velocity_bound: float = 1000.0,
+    limit_margin: Margin = LIMIT_MARGIN,
     log: str = "full",
     log_every: int = 10,
     log_signals: bool = True,
     chunk_size: int = 256,
-    max_log_bytes: int = 4 * 2**30,
+    max_log_bytes: float | None = None,
 ) -> BatchResult:
     """Run B closed loops in one compiled call (in chunks of members) and return them all.
 
@@ -631,6 +874,9 @@ def simulate_batch(
         Shared by all members.
     duration, sample_time, disturbance, sensor_noise, q0, dq0, position_bound, velocity_bound
         As in :func:`~armcontrol.simulation.simulate`; ``disturbance`` may be one per member.
+    limit_margin : float, (float, float) or None
+        As in :func:`~armcontrol.simulation.simulate` (default :data:`LIMIT_MARGIN`): a member
+        that leaves its plant's joint limits widened by this margin is marked failed there.
     substeps : int, optional
         RK4 steps per sample; default the fewest that keep the plants' viscous friction
         stable (see :func:`stable_substeps`). Too few for a plant raises.
@@ -646,8 +892,10 @@ def simulate_batch(
     chunk_size : int
         Members per compiled call; the noise of one chunk is drawn at a time. Results do not
         depend on it.
-    max_log_bytes : int
-        Refuse, before any work, a run whose logs would exceed this (default 4 GiB).
+    max_log_bytes : float, optional
+        Refuse, before any work, a run whose arrays (reference, logs, the noise of one chunk)
+        would exceed this many bytes (default :data:`MAX_RUN_BYTES`, 4 GiB); the RK4 steps
+        are bounded by :data:`MAX_RUN_STEPS`.
 
     Returns
     -------
@@ -655,10 +903,12 @@ def simulate_batch(
         Nothing raises for a member that fails: it is marked (time, joint, reason) and its
         logs end there.
     """
-    if log not in LOG_MODES:
-        raise InvalidParameterError(f"log must be one of {list(LOG_MODES)}, got {log!r}")
+    one_of("log", log, LOG_MODES)
     every = {"full": 1, "decimated": as_int("log_every", log_every), "metrics": 0}[log]
     chunk = as_int("chunk_size", chunk_size)
+    log_signals = as_flag("log_signals", log_signals)
+    if max_log_bytes is not None:
+        as_positive("max_log_bytes", max_log_bytes)
     prep = prepare(
         plants,
         controller,
@@ -673,17 +923,13 @@ def simulate_batch(
         dq0=dq0,
         position_bound=position_bound,
         velocity_bound=velocity_bound,
+        limit_margin=limit_margin,
+        log_every=every,
+        log_signals=log_signals,
+        chunk=chunk,
+        max_bytes=max_log_bytes,
     )
-    b, n = len(prep.plants), prep.q0.shape[0]
-    ctrl0 = prep.controllers[0]
-    n_sig = ctrl0.signal_layout.size if log_signals else 0
-    need = log_bytes(b, prep.n_steps, n, n_sig, every)
-    if need > max_log_bytes:
-        raise InvalidParameterError(
-            f"the logs of this batch would take {need / 2**30:.2f} GiB (> max_log_bytes = "
-            f"{max_log_bytes / 2**30:.2f} GiB): use log='decimated' with a larger log_every, "
-            f"log='metrics', log_signals=False or fewer members"
-        )
+    b = len(prep.plants)
     parts = [
         run_prepared(prep, range(i, min(b, i + chunk)), log_every=every, log_signals=log_signals)
         for i in range(0, b, chunk)
@@ -748,5 +994,7 @@ def assemble(
             "seeds": prep.seeds,
             "position_bound": prep.qb,
             "velocity_bound": prep.vb,
+            "limit_margin": None if prep.margin is None else list(prep.margin),
+            **move_info(prep.move_end, float(prep.t_grid[-1])),
         },
     )

@@ -10,10 +10,12 @@ returns τ_k, held over [t_k, t_{k+1}) while the plant
 is integrated by ``substeps`` classical RK4 steps (the disturbance is constant within a step).
 Members are independent — their own plant parameters, friction, noise, gains and state — and
 run in parallel over the available cores (``numba.prange``); nothing couples them, so a
-member's numbers do not depend on the batch it runs in. A member whose state leaves the bounds
-or becomes non-finite, or whose torque is non-finite, stops there: its status row records the
-step, the reason, the time and the joint, its logs keep every completed interval (NaN after)
-and the other members go on.
+member's numbers do not depend on the batch it runs in. A member whose state becomes
+non-finite, leaves the absolute bounds or leaves its joint's position range or velocity limit
+(each widened by the caller's margin, see :func:`armcontrol.simulation.batch.joint_bounds`), or
+whose torque is non-finite, stops at that sample: its status row records the step, the reason,
+the time and the joint, its logs keep every completed interval (NaN after) and the other
+members go on.
 
 Logging is chosen by the caller: every ``log_every``-th sample (1 = full logs) or none (logs
 of length 0), and metrics accumulated online in any case.
@@ -30,7 +32,7 @@ from ..models.kernels import WORK_COLS
 from .integrators import rk4_plant_step
 
 #: Failure reasons in a status row (column 1).
-OK, Q_NOT_FINITE, Q_BOUND, DQ_NOT_FINITE, DQ_BOUND, TAU_NOT_FINITE = 0, 1, 2, 3, 4, 5
+OK, Q_NOT_FINITE, Q_BOUND, DQ_NOT_FINITE, DQ_BOUND, TAU_NOT_FINITE, Q_LIMIT, DQ_LIMIT = range(8)
 REASONS = {
     OK: "",
     Q_NOT_FINITE: "q is not finite",
@@ -38,6 +40,8 @@ REASONS = {
     DQ_NOT_FINITE: "dq is not finite",
     DQ_BOUND: "dq exceeds the velocity bound",
     TAU_NOT_FINITE: "the controller returned a non-finite torque",
+    Q_LIMIT: "q left the joint's position range (widened by limit_margin)",
+    DQ_LIMIT: "dq exceeds the joint's velocity limit (widened by limit_margin)",
 }
 
 #: Columns of the online metric accumulators, shape (B, n, N_ACC).
@@ -46,8 +50,10 @@ N_ACC = 8
 
 
 @numba.njit(cache=True)
-def _state_fault(q, dq, qb, vb):
-    """(reason, joint) of the first joint whose state is non-finite or out of bounds."""
+def _state_fault(q, dq, qb, vb, lim):
+    """(reason, joint) of the first fault of the state: a non-finite value or one out of the
+    absolute bounds (q before q̇, joint by joint), else the first joint out of its limits
+    ``lim`` (3, n): lowest q, highest q, largest |q̇| (inf: none)."""
     n = q.shape[0]
     for j in range(n):
         if not np.isfinite(q[j]):
@@ -59,6 +65,12 @@ def _state_fault(q, dq, qb, vb):
             return DQ_NOT_FINITE, j
         if abs(dq[j]) > vb:
             return DQ_BOUND, j
+    for j in range(n):
+        if q[j] < lim[0, j] or q[j] > lim[1, j]:
+            return Q_LIMIT, j
+    for j in range(n):
+        if abs(dq[j]) > lim[2, j]:
+            return DQ_LIMIT, j
     return OK, -1
 
 
@@ -81,7 +93,7 @@ def _accumulate_error(acc, e_prev, e, t_prev, t, t0, first):
 def run_member(
     kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref, q0, dq0,
     p, aux, s0, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
-    dist, hold, meas, qb, vb, target, direction,
+    dist, hold, meas, qb, vb, lim, target, direction,
     log_every, log_sig, cwork_size,
     q_log, dq_log, tau_log, dist_log, sig_log, acc_out, s_out, q_out, dq_out, status_out,
 ):  # fmt: skip
@@ -110,7 +122,7 @@ def run_member(
     _member_loop(
         kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref,
         p, aux, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
-        dist, hold, meas, qb, vb, target, direction, log_every, log_sig,
+        dist, hold, meas, qb, vb, lim, target, direction, log_every, log_sig,
         q_log, dq_log, tau_log, dist_log, sig_log,
         acc, status, q, dq, s, s_next, vec, sig, w, dwork, cwork,
     )  # fmt: skip
@@ -125,7 +137,7 @@ def run_member(
 def _member_loop(
     kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref,
     p, aux, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
-    dist, hold, meas, qb, vb, target, direction, log_every, log_sig,
+    dist, hold, meas, qb, vb, lim, target, direction, log_every, log_sig,
     q_log, dq_log, tau_log, dist_log, sig_log,
     acc, status, q, dq, s, s_next, vec, sig, w, dwork, cwork,
 ):  # fmt: skip
@@ -134,7 +146,7 @@ def _member_loop(
     p, aux, kin, nom_inert, g = borrow(p), borrow(aux), borrow(kin), borrow(nom_inert), borrow(g)
     plant_inert, visc = borrow(plant_inert), borrow(visc)
     c_odd, c_even, dist, meas = borrow(c_odd), borrow(c_even), borrow(dist), borrow(meas)
-    target, direction = borrow(target), borrow(direction)
+    target, direction, lim = borrow(target), borrow(direction), borrow(lim)
     q_log, dq_log, tau_log = borrow(q_log), borrow(dq_log), borrow(tau_log)
     dist_log, sig_log = borrow(dist_log), borrow(sig_log)
     acc, status, q, dq = borrow(acc), borrow(status), borrow(q), borrow(dq)
@@ -224,7 +236,7 @@ def _member_loop(
         if logging and (k + 1) % log_every == 0:
             q_log[(k + 1) // log_every] = q
             dq_log[(k + 1) // log_every] = dq
-        reason, joint = _state_fault(q, dq, qb, vb)
+        reason, joint = _state_fault(q, dq, qb, vb, lim)
         if reason != OK:
             # the interval and the state that left the bounds are logged, as in simulate()
             status[0], status[1], status[2], status[3] = k + 1, reason, t1, joint
@@ -243,13 +255,14 @@ def _member_loop(
 def run_batch(
     kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref, q0, dq0,
     p, aux, s0, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
-    dist, hold, meas, qb, vb, target, direction,
+    dist, hold, meas, qb, vb, lim, target, direction,
     log_every, log_sig, cwork_size,
     q_log, dq_log, tau_log, dist_log, sig_log, acc, s_out, q_out, dq_out, status,
 ):  # fmt: skip
     """:func:`run_member` for every member b in parallel; per-member arrays have a leading B.
 
-    ``p`` has one row (shared gains) or B rows; ``meas`` is (B, N, 2, n) or (B, 0, 2, n).
+    ``p`` has one row (shared gains) or B rows; ``meas`` is (B, N, 2, n) or (B, 0, 2, n);
+    ``lim`` (B, 3, n) holds each member's lowest q, highest q and largest |q̇| (inf: none).
     """
     b_total = q0.shape[0]
     shared = p.shape[0] == 1
@@ -258,8 +271,8 @@ def run_batch(
         run_member(
             kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref, q0[b], dq0[b],
             p[row], aux, s0[b], kin, nom_inert, g, plant_inert[b],
-            visc[b], c_odd[b], c_even[b], dist[b], hold, meas[b], qb, vb, target, direction,
-            log_every, log_sig, cwork_size,
+            visc[b], c_odd[b], c_even[b], dist[b], hold, meas[b], qb, vb, lim[b],
+            target, direction, log_every, log_sig, cwork_size,
             q_log[b], dq_log[b], tau_log[b], dist_log[b], sig_log[b], acc[b],
             s_out[b], q_out[b], dq_out[b], status[b],
         )  # fmt: skip

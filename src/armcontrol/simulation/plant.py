@@ -8,8 +8,14 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .._types import Array
+from .._validation import as_positive, check_numbers, check_type, one_of
 from ..errors import InvalidParameterError
 from ..models import JointFriction, Manipulator
+
+#: The heaviest payload :func:`make_plant` accepts, as a multiple of the arm's own mass (the
+#: sum of its link masses): beyond it the "arm" is a counterweight and the run says nothing
+#: about the controller.
+MAX_PAYLOAD_RATIO = 10.0
 
 
 @runtime_checkable
@@ -52,8 +58,9 @@ class Plant:
     friction: JointFriction | None = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.model, Manipulator):
-            raise InvalidParameterError(f"model must be a Manipulator, got {type(self.model)}")
+        check_type("model", self.model, Manipulator, "a Manipulator")
+        if self.friction is not None:
+            check_type("friction", self.friction, JointFriction, "a JointFriction or None")
         if self.friction is not None and self.friction.n_joints != self.model.n_joints:
             raise InvalidParameterError(
                 f"friction has {self.friction.n_joints} joints, model has {self.model.n_joints}"
@@ -104,7 +111,7 @@ def make_plant(
     mass_scale, inertia_scale : float or (n,) array
         Factors on each link's mass and rotational inertia.
     payload_mass : float
-        Point mass at the tool frame, kg.
+        Point mass at the tool frame, kg; at most :data:`MAX_PAYLOAD_RATIO` times the arm's mass.
     friction_scale : float
         Factor on the PUMA 560's published friction (only for the PUMA 560 models).
     engine : {"builtin", "mujoco"}
@@ -115,10 +122,20 @@ def make_plant(
     """
     from ..models import puma560_friction
 
-    if engine not in ("builtin", "mujoco"):
-        raise InvalidParameterError(f"engine must be 'builtin' or 'mujoco', got {engine!r}")
-    if not friction_scale >= 0:
-        raise InvalidParameterError(f"friction_scale must be >= 0, got {friction_scale!r}")
+    check_type("nominal", nominal, Manipulator, "a Manipulator")
+    one_of("engine", engine, ("builtin", "mujoco"))
+    check_numbers("mass_scale", mass_scale)
+    check_numbers("inertia_scale", inertia_scale)
+    friction_scale = as_positive("friction_scale", friction_scale, allow_zero=True)
+    payload_mass = as_positive("payload_mass", payload_mass, allow_zero=True)
+    arm = float(np.sum(nominal.link_masses()))
+    if payload_mass > MAX_PAYLOAD_RATIO * arm:
+        raise InvalidParameterError(
+            f"payload_mass = {payload_mass:g} kg exceeds MAX_PAYLOAD_RATIO × the arm's mass = "
+            f"{MAX_PAYLOAD_RATIO:g} × {arm:.4g} kg = {MAX_PAYLOAD_RATIO * arm:.4g} kg"
+        )
+    if name is not None:
+        check_type("name", name, str, "a string or None")
     n = nominal.n_joints
     friction = None
     if friction_scale > 0:

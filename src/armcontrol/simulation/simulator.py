@@ -20,19 +20,29 @@ Python.
 from __future__ import annotations
 
 import time
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
+from .._validation import as_flag, check_type
 from ..controllers.base import Controller
 from ..controllers.compiled import CompiledController
 from ..disturbances import Disturbance, SensorNoise
 from ..errors import InvalidParameterError, SimulationError
 from ..references import Reference
 from . import engine
-from .batch import assemble, check_run, prepare, run_prepared
+from .batch import (
+    LIMIT_MARGIN,
+    Margin,
+    RunSize,
+    assemble,
+    check_run,
+    describe_fault,
+    move_info,
+    prepare,
+    run_prepared,
+)
 from .plant import Plant, PlantLike
 from .result import SimulationResult
 
@@ -52,6 +62,7 @@ def simulate(
     dq0: ArrayLike | None = None,
     position_bound: float = 100.0,
     velocity_bound: float = 1000.0,
+    limit_margin: Margin = LIMIT_MARGIN,
     log_signals: bool = True,
     progress: bool = False,
 ) -> SimulationResult:
@@ -67,7 +78,11 @@ def simulate(
     reference : Reference
         q_d, q̇_d, q̈_d; sampled at the control instants.
     duration : float, s
-        A whole number N of samples.
+        A whole number N of samples (never rounded). The arrays of the run must fit in
+        :data:`~armcontrol.simulation.batch.MAX_RUN_BYTES` and its RK4 steps in
+        :data:`~armcontrol.simulation.batch.MAX_RUN_STEPS` (checked before any work). A
+        horizon that ends before the reference's move is run, and stated in the result's
+        ``info`` (``move_end_time``, ``move_finished``).
     sample_time : float, s
         Control period T_s (default 1 ms).
     substeps : int, optional
@@ -88,6 +103,15 @@ def simulate(
     position_bound, velocity_bound : float
         The run stops with :class:`SimulationError` when a joint's |q| (rad) or |q̇| (rad/s)
         exceeds these, or the state becomes NaN/Inf.
+    limit_margin : float, (float, float) or None
+        The run also stops, at the first sample, where a joint leaves the plant model's
+        stated limits (:attr:`~armcontrol.models.Manipulator.joint_limits`,
+        :attr:`~armcontrol.models.Manipulator.velocity_limits`, a URDF's ``<limit>``) widened
+        by the (position, velocity) margins (m_q, m_v): its range to (1 + m_q) times its width
+        about its middle, its speed to (1 + m_v) times the limit; one number sets both.
+        Default :data:`~armcontrol.simulation.batch.LIMIT_MARGIN` = (0.25, 1.0). None checks
+        only the bounds above (e.g. for free motion through the range); a plant without a
+        ``model`` is checked only against them.
     log_signals : bool
         Ask the controller to log its internal signals (θ, S, V, ...).
     progress : bool
@@ -97,19 +121,11 @@ def simulate(
     -------
     SimulationResult
     """
-    if not isinstance(plant, PlantLike):
-        raise InvalidParameterError(
-            f"plant must be a Plant (or provide n_joints and make_integrator()), "
-            f"got {type(plant).__name__}"
-        )
-    if not isinstance(controller, Controller):
-        raise InvalidParameterError(
-            f"controller must be a Controller, got {type(controller).__name__}"
-        )
-    if not isinstance(reference, Reference):
-        raise InvalidParameterError(
-            f"reference must be a Reference, got {type(reference).__name__}"
-        )
+    check_type("plant", plant, PlantLike, "a Plant (or provide n_joints and make_integrator())")
+    check_type("controller", controller, Controller, "a Controller")
+    check_type("reference", reference, Reference, "a Reference")
+    log_signals = as_flag("log_signals", log_signals)
+    progress = as_flag("progress", progress)
     if isinstance(plant, Plant) and isinstance(controller, CompiledController):
         return _simulate_compiled(
             plant,
@@ -125,6 +141,7 @@ def simulate(
             dq0=dq0,
             position_bound=position_bound,
             velocity_bound=velocity_bound,
+            limit_margin=limit_margin,
             log_signals=log_signals,
         )
     n = plant.n_joints
@@ -143,11 +160,23 @@ def simulate(
         dq0=dq0,
         position_bound=position_bound,
         velocity_bound=velocity_bound,
+        limit_margin=limit_margin,
+        # the logs are copied into the result; the signals are not known before the first
+        # call, so n floats per sample stand for them
+        size=RunSize(
+            n_signals=n if log_signals else 0,
+            copies=2,
+            step_seconds=type(controller).estimated_step_seconds(controller.parameters()),
+        ),
     )
     ts, n_steps, m, t_grid = run.ts, run.n_steps, run.substeps, run.t_grid
     q_ref, dq_ref, ddq_ref = run.q_ref, run.dq_ref, run.ddq_ref
     q, dq = run.q0, run.dq0
     qb, vb = run.position_bound, run.velocity_bound
+    limits = np.ascontiguousarray(run.bounds[0])
+    # the compiled loop's own test of the state (non-finite, bounds, limits): one call per
+    # sample, cheaper from Python than two NumPy reductions
+    fault = engine._state_fault
     noise_rng, sensor_rng = (
         np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)
     )
@@ -172,7 +201,6 @@ def simulate(
     signals: dict[str, Array] = {}
     q_log[0], dq_log[0] = q, dq
     rk4 = plant.make_integrator().step
-    qb2, vb2 = qb * qb, vb * vb
     step = controller.step
     perf = time.perf_counter
     bar = _progress(n_steps, progress)
@@ -197,6 +225,8 @@ def simulate(
                 "controller": controller.name,
                 "controller_parameters": controller.parameters(),
                 "substeps": m,
+                "limit_margin": None if run.limit_margin is None else list(run.limit_margin),
+                **move_info(reference.end_time, float(t_grid[-1])),
             },
             controller_state=controller.unpack_state(state),
         )
@@ -248,10 +278,16 @@ def simulate(
             q_log[k + 1] = q
             dq_log[k + 1] = dq
             filled = k + 1
-            # One dot product each catches NaN/Inf and, by the 2-norm, most bound violations;
-            # only then is the per-joint test run.
-            if not (q @ q <= qb2 and dq @ dq <= vb2):
-                _check_state(q, dq, qb, vb, t_grid[k + 1])
+            reason, joint = fault(q, dq, qb, vb, limits)
+            if reason != engine.OK:
+                words = describe_fault(reason, joint, q, dq, (qb, vb), limits, run.limit_margin)
+                t1 = float(t_grid[k + 1])
+                raise SimulationError(
+                    f"simulation failed at t = {t1:.6g} s: {words}",
+                    time=t1,
+                    joint=joint,
+                    result=None,
+                )
             if bar is not None and k % 100 == 0:
                 bar.update(min(100, n_steps - k))
     except SimulationError as exc:
@@ -278,6 +314,7 @@ def _simulate_compiled(
     dq0: ArrayLike | None,
     position_bound: float,
     velocity_bound: float,
+    limit_margin: Margin,
     log_signals: bool,
 ) -> SimulationResult:
     """simulate() as a batch of one in the compiled loop."""
@@ -295,10 +332,13 @@ def _simulate_compiled(
         dq0=dq0,
         position_bound=position_bound,
         velocity_bound=velocity_bound,
+        limit_margin=limit_margin,
+        log_every=1,
+        log_signals=log_signals,
+        chunk=1,
     )
-    batch = assemble(
-        prep, [run_prepared(prep, range(1), log_every=1, log_signals=log_signals)], 1, log_signals
-    )
+    part = run_prepared(prep, range(1), log_every=1, log_signals=log_signals)
+    batch = assemble(prep, [part], 1, log_signals)
     steps = int(batch.steps_completed[0])
     per_call = law_seconds_per_call(controller, prep.ts, prep.q0, prep.dq0, reference)
     result = SimulationResult(
@@ -320,29 +360,22 @@ def _simulate_compiled(
     if not result.completed:
         t_fail = float(batch.failure_time[0])
         joint = int(batch.failure_joint[0])
+        words = describe_fault(
+            int(part["status"][0, 1]),
+            joint,
+            batch.q_final[0],
+            batch.dq_final[0],
+            (prep.qb, prep.vb),
+            prep.bounds[0],
+            prep.margin,
+        )
         raise SimulationError(
-            f"simulation failed at t = {t_fail:.6g} s: {_describe(batch, joint)}",
+            f"simulation failed at t = {t_fail:.6g} s: {words}",
             time=t_fail,
             joint=joint,
             result=result,
         )
     return result
-
-
-def _describe(batch: Any, joint: int) -> str:
-    """The failure of member 0 in the words of :func:`_check_state`."""
-    reason = batch.failure_reason[0]
-    q, dq = batch.q_final[0], batch.dq_final[0]
-    j = joint
-    if "torque" in reason:
-        return f"the controller returned a non-finite torque on joint {j + 1}"
-    name, x, unit, bound = (
-        ("q", q[j], "rad", batch.info["position_bound"])
-        if reason.endswith(("q is not finite", "position bound")) and "dq" not in reason
-        else ("dq", dq[j], "rad/s", batch.info["velocity_bound"])
-    )
-    what = "is not finite" if not np.isfinite(x) else f"exceeds the bound {bound:g} {unit}"
-    return f"joint {j + 1} {name} = {x:.6g} {what}"
 
 
 def law_seconds_per_call(
@@ -394,22 +427,6 @@ def _check_torque(tau: object, n: int, t: float) -> Array:
             f"controller returned torque of shape {arr.shape} at t = {t:.6g} s, expected ({n},)"
         )
     return arr
-
-
-def _check_state(q: Array, dq: Array, qb: float, vb: float, t: float) -> None:
-    for name, x, bound, unit in (("q", q, qb, "rad"), ("dq", dq, vb, "rad/s")):
-        bad = ~np.isfinite(x) | (np.abs(x) > bound)
-        if np.any(bad):
-            j = int(np.argmax(bad))
-            what = (
-                "is not finite" if not np.isfinite(x[j]) else f"exceeds the bound {bound:g} {unit}"
-            )
-            raise SimulationError(
-                f"simulation failed at t = {t:.6g} s: joint {j + 1} {name} = {x[j]:.6g} {what}",
-                time=t,
-                joint=j,
-                result=None,
-            )
 
 
 def _progress(total: int, enabled: bool):  # type: ignore[no-untyped-def]
