@@ -25,10 +25,19 @@ from typing import Any
 
 import numpy as np
 
+from .._validation import format_bytes, format_seconds
 from ..controllers import CONTROLLERS, FuzzyNonlinearEstimator
-from ..errors import ArmControlError, DependencyNotInstalled, ExperimentFileError
+from ..disturbances import MAX_DISTURBANCE_LEVEL
+from ..errors import (
+    ArmControlError,
+    DependencyNotInstalled,
+    ExperimentFileError,
+    ExperimentFileTypeError,
+)
 from ..models import ROBOTS, Manipulator, load_robot
 from ..references import REFERENCES
+from ..simulation.batch import MAX_RUN_BYTES, MAX_RUN_STEPS, RunSize, run_bytes
+from ..simulation.plant import MAX_PAYLOAD_RATIO
 
 __all__ = [
     "BaseStudySpec",
@@ -70,6 +79,15 @@ SWEEP_PARAMETERS = (
 #: Controller parameters whose value may be the string "auto" (rule ranges laid over the
 #: working range of the trajectory, see [fuzzy_ranges]).
 AUTO_RANGE_PARAMETERS = ("q_range", "dq_range")
+
+#: The most points the tuning may try per controller (``tuning.evaluations``); each is one run
+#: of the tuning scenario, so the paper's 12 take seconds and this many take hours.
+MAX_TUNING_EVALUATIONS = 10_000
+
+#: The highest ``report.dpi``: a figure of the report is held as RGBA pixels while it is drawn,
+#: 4 bytes × (width × dpi) × (height × dpi); at 600 dpi the largest (the 3-joint tracking
+#: figure, 8 × 7.2 in) takes 83 MB.
+MAX_DPI = 600
 
 _MISSING: Any = object()
 
@@ -354,18 +372,23 @@ class _Table:
         self.path = path
         self.source = source
         if not isinstance(data, Mapping):
-            raise self.error_at(path, f"must be a table, got {type(data).__name__}")
+            raise self.error_at(
+                path, f"must be a table, got {type(data).__name__}", wrong_type=True
+            )
         self.data: dict[str, Any] = dict(data)
         self._used: set[str] = set()
 
     def key(self, name: str) -> str:
         return f"{self.path}.{name}" if self.path else name
 
-    def error_at(self, dotted: str, message: str) -> ExperimentFileError:
-        return ExperimentFileError(f"{self.source}: key '{dotted}': {message}")
+    def error_at(
+        self, dotted: str, message: str, *, wrong_type: bool = False
+    ) -> ExperimentFileError:
+        cls = ExperimentFileTypeError if wrong_type else ExperimentFileError
+        return cls(f"{self.source}: key '{dotted}': {message}")
 
-    def error(self, name: str, message: str) -> ExperimentFileError:
-        return self.error_at(self.key(name), message)
+    def error(self, name: str, message: str, *, wrong_type: bool = False) -> ExperimentFileError:
+        return self.error_at(self.key(name), message, wrong_type=wrong_type)
 
     def has(self, name: str) -> bool:
         return name in self.data
@@ -381,7 +404,7 @@ class _Table:
         except ExperimentFileError:
             raise
         except (TypeError, ValueError) as exc:
-            raise self.error(name, str(exc)) from None
+            raise self.error(name, str(exc), wrong_type=isinstance(exc, TypeError)) from None
 
     def _misspelt(self, name: str) -> str:
         """A hint naming a present key that looks like a misspelling of ``name``."""
@@ -403,7 +426,11 @@ class _Table:
         self._used.add(name)
         raw = self.data.get(name)
         if not isinstance(raw, list) or not raw:
-            raise self.error(name, "is required (an array of tables, [[" + self.key(name) + "]])")
+            raise self.error(
+                name,
+                "is required (an array of tables, [[" + self.key(name) + "]])",
+                wrong_type=name in self.data and not isinstance(raw, list),
+            )
         return [_Table(item, f"{self.key(name)}[{i}]", self.source) for i, item in enumerate(raw)]
 
     def raw(self, name: str, default: Any = _MISSING) -> Any:
@@ -817,7 +844,7 @@ def parse_experiment(
     rep_t.finish()
     top.finish()
 
-    return ExperimentDefinition(
+    defn = ExperimentDefinition(
         name=name,
         description=description,
         robot=robot,
@@ -842,6 +869,135 @@ def parse_experiment(
         source=source,
         text=text,
     )
+    _check_sizes(defn)
+    return defn
+
+
+def _move_end(ref: ReferenceSpec) -> float | None:
+    """When the reference reaches its goal, s (None for a sinusoid, which never does)."""
+    if ref.type == "sinusoid":
+        return None
+    return ref.t_start + (0.0 if ref.type == "step" else ref.move_time)
+
+
+def _check_sizes(defn: ExperimentDefinition) -> None:
+    """The checks of a parsed file that need several of its keys: every horizon is whole
+    samples, holds its move and fits :data:`~armcontrol.simulation.batch.MAX_RUN_BYTES` and
+    :data:`~armcontrol.simulation.batch.MAX_RUN_STEPS`; the noise's correlation time is whole
+    RK4 steps; the tuning budget, the noise level and the dpi are within their limits. Each
+    error names the key and says what the value would cost."""
+    src = defn.source
+
+    def err(key: str, message: str) -> ExperimentFileError:
+        return ExperimentFileError(f"{src}: key '{key}': {message}")
+
+    ts, n = defn.sample_time, len(defn.reference.start_deg)
+
+    def samples(key: str, value: float, what: str = "a horizon") -> int:
+        steps = round(value / ts)
+        if steps < 1 or abs(steps * ts - value) > 1e-9 * max(1.0, value):
+            raise err(
+                key,
+                f"{what} must be a whole number of experiment.sample_time = {ts:g} s, got "
+                f"{value:.12g} s (nearest: {max(1, steps) * ts:.12g} s); nothing is rounded",
+            )
+        return int(steps)
+
+    def horizon(key: str, value: float, ref: ReferenceSpec, ref_key: str) -> int:
+        steps = samples(key, value)
+        end = _move_end(ref)
+        if end is not None and end > value * (1 + 1e-12):
+            raise err(
+                key,
+                f"the horizon of {value:g} s ends before the move of '{ref_key}' does "
+                f"(t_start + move_time = {end:g} s): its metrics and the claims would be "
+                f"those of an unfinished move; lengthen the horizon or shorten the move",
+            )
+        work = steps * defn.substeps
+        if work > MAX_RUN_STEPS:
+            raise err(
+                key,
+                f"{value:g} s is {steps:,} samples × {defn.substeps} RK4 sub-steps = "
+                f"{work:.3g} RK4 steps per run (> MAX_RUN_STEPS = {MAX_RUN_STEPS:.3g}): about "
+                f"{format_seconds(work * 10e-6)} per run at ~10 µs per step",
+            )
+        need = run_bytes(steps, n, RunSize())
+        if need > MAX_RUN_BYTES:
+            raise err(
+                key,
+                f"{value:g} s is {steps:,} samples: the reference and the logs of one run take "
+                f"at least {format_bytes(need)} (> MAX_RUN_BYTES = {format_bytes(MAX_RUN_BYTES)})",
+            )
+        return steps
+
+    horizon("experiment.duration", defn.duration, defn.reference, "reference")
+    for i, sc in enumerate(defn.scenarios):
+        key = f"scenarios[{i}].duration" if sc.duration is not None else "experiment.duration"
+        ref_key = f"scenarios[{i}].reference" if sc.reference is not None else "reference"
+        horizon(key, sc.duration or defn.duration, sc.reference or defn.reference, ref_key)
+    tsc = defn.tuning.scenario
+    tune_steps = horizon(
+        "tuning.scenario.duration" if tsc.duration is not None else "experiment.duration",
+        tsc.duration or defn.duration,
+        tsc.reference or defn.reference,
+        "tuning.scenario.reference" if tsc.reference is not None else "reference",
+    )
+    if defn.sensitivity is not None:
+        horizon("sensitivity.duration", defn.sensitivity.duration, defn.reference, "reference")
+    if defn.drift is not None:
+        horizon("drift.duration", defn.drift.duration, defn.reference, "reference")
+        samples("drift.trace_step", defn.drift.trace_step, "the trace step")
+
+    h = ts / defn.substeps
+    ratio = defn.disturbance.correlation_time / h
+    if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-6:
+        raise err(
+            "disturbance.correlation_time",
+            f"must be a whole number of RK4 steps h = sample_time / substeps = {h:g} s, "
+            f"got {defn.disturbance.correlation_time:g} s",
+        )
+    levels = [("disturbance.level", defn.disturbance.level)]
+    if defn.sensitivity is not None:
+        levels += [
+            (f"sensitivity.sweeps[{i}].values", v)
+            for i, sw in enumerate(defn.sensitivity.sweeps)
+            if sw.parameter == "disturbance_level"
+            for v in sw.values
+        ]
+    for key, level in levels:
+        if level > MAX_DISTURBANCE_LEVEL:
+            raise err(
+                key,
+                f"noise level {level:g} exceeds MAX_DISTURBANCE_LEVEL = "
+                f"{MAX_DISTURBANCE_LEVEL:g}: its std would be {level:g} times the RMS of the "
+                f"torque the move needs (the paper's is 0.4)",
+            )
+
+    evals = defn.tuning.evaluations
+    if evals > MAX_TUNING_EVALUATIONS:
+        per_eval = sum(
+            tune_steps * defn.substeps * CONTROLLERS[c.type].estimated_step_seconds({**c.params})
+            for c in defn.controllers.values()
+            if c.tune
+        )
+        raise err(
+            "tuning.evaluations",
+            f"{evals:,} exceeds MAX_TUNING_EVALUATIONS = {MAX_TUNING_EVALUATIONS:,}: one run "
+            f"of the tuning scenario per point and tuned controller, about "
+            f"{format_seconds(evals * per_eval)} of compute",
+        )
+
+    dpi = defn.report.dpi
+    if dpi > MAX_DPI:
+        sweeps = len(defn.sensitivity.sweeps) if defn.sensitivity is not None else 0
+        sizes = [(8.0, 2.2 * n + 0.6), (4.2 * sweeps, 3.6), (8.0, 5.4)]
+        w, hgt = max(sizes, key=lambda wh: wh[0] * wh[1])
+        raise err(
+            "report.dpi",
+            f"{dpi} exceeds MAX_DPI = {MAX_DPI}: the largest figure ({w:g} × {hgt:g} in) "
+            f"would be {w * dpi:,.0f} × {hgt * dpi:,.0f} px, "
+            f"{format_bytes(4 * w * hgt * dpi * dpi)} of RGBA while it is drawn",
+        )
 
 
 # ------------------------------------------------------------------------------------------
@@ -868,7 +1024,8 @@ def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
     exists; friction is only asked of the PUMA 560; every controller parameter (fixed, tuned,
     drift override, ``estimator_options``) is a parameter of its constructor (by
     :func:`inspect.signature`) and not also set by the shared gains; and every controller can be
-    built with the nominal model at its fixed parameters and at both ends of its search space.
+    built with the nominal model at its fixed parameters, at both ends of each range of its
+    search space and at each of its choices.
 
     Raises
     ------
@@ -933,6 +1090,24 @@ def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
             f"got kp = {list(defn.kp)}, kv = {list(defn.kv)}",
         )
     is_puma = defn.robot.startswith("puma")
+    heaviest = MAX_PAYLOAD_RATIO * float(np.sum(robot.link_masses()))
+    payloads = [
+        (f"plants.{pname}.payload_mass", p.payload_mass) for pname, p in defn.plants.items()
+    ]
+    if defn.sensitivity is not None:
+        payloads += [
+            (f"sensitivity.sweeps[{i}].values", v)
+            for i, sw in enumerate(defn.sensitivity.sweeps)
+            if sw.parameter == "payload_mass"
+            for v in sw.values
+        ]
+    for key, mass in payloads:
+        if mass > heaviest:
+            raise err(
+                key,
+                f"payload {mass:g} kg exceeds MAX_PAYLOAD_RATIO × the mass of {defn.robot} = "
+                f"{heaviest:.4g} kg",
+            )
     for pname, p in defn.plants.items():
         if p.friction_scale > 0 and not is_puma:
             raise err(
@@ -1069,7 +1244,10 @@ def _try_build(
     try:
         CONTROLLERS[c.type](robot, **params)
     except (ArmControlError, TypeError, ValueError) as exc:
-        raise err(key, f"controller {c.type!r} rejects these values: {exc}") from None
+        message = f"controller {c.type!r} rejects these values: {exc}"
+        if isinstance(exc, TypeError):
+            raise _type_error(err(key, message)) from None
+        raise err(key, message) from None
 
 
 def _check_controller(
@@ -1098,11 +1276,11 @@ def _check_controller(
         raise err(f"{key}.tune.{both[0]}", "is also fixed in params; keep one of the two")
     for pk, v in c.params.items():
         if v == "auto" and pk not in AUTO_RANGE_PARAMETERS:
-            raise err(f"{key}.params.{pk}", "only q_range and dq_range may be 'auto'")
+            raise _type_error(err(f"{key}.params.{pk}", "only q_range and dq_range may be 'auto'"))
     est = c.params.get("estimator_options")
     if est is not None:
         if not isinstance(est, dict):
-            raise err(f"{key}.params.estimator_options", "must be a table")
+            raise _type_error(err(f"{key}.params.estimator_options", "must be a table"))
         eallowed = constructor_parameters(FuzzyNonlinearEstimator)
         for ek in est:
             if ek not in eallowed:
@@ -1143,9 +1321,15 @@ def _check_controller(
     mid = {d.name: middle(d) for d in c.tune}
     _try_build(c, {**base, **mid}, robot, err, f"{key}.params")
     for d in c.tune:
-        ends = [d.choices[0], d.choices[-1]] if d.choices is not None else [d.low, d.high]
+        # every choice (the search may draw any), or both ends of a range
+        ends = list(d.choices) if d.choices is not None else [d.low, d.high]
         for v in ends:
             _try_build(c, {**base, **mid, d.name: v}, robot, err, f"{key}.tune.{d.name}")
+
+
+def _type_error(exc: ExperimentFileError) -> ExperimentFileTypeError:
+    """The same error, as the subclass that is also a TypeError."""
+    return ExperimentFileTypeError(str(exc))
 
 
 # ------------------------------------------------------------------------------------------
@@ -1172,7 +1356,7 @@ def _read(path: Path) -> tuple[dict[str, Any], str]:
         except yaml.YAMLError as exc:
             raise ExperimentFileError(f"{path}: not valid YAML: {exc}") from None
         if not isinstance(data, dict):
-            raise ExperimentFileError(f"{path}: the top level must be a mapping")
+            raise ExperimentFileTypeError(f"{path}: the top level must be a mapping")
         return data, text
     if suffix != ".toml":
         raise ExperimentFileError(f"{path}: experiment files are .toml (or .yaml with PyYAML)")
