@@ -26,8 +26,15 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
-from .._validation import as_fraction, as_gain, as_int, as_positive, one_of
-from ..errors import InvalidParameterError, SizeLimitError
+from .._validation import (
+    as_fraction,
+    as_gain,
+    as_int,
+    as_positive,
+    check_numbers,
+    one_of,
+)
+from ..errors import InvalidParameterError, InvalidTypeError, SizeLimitError
 from ..fuzzy import (
     AdditiveRuleBase,
     FitSize,
@@ -56,6 +63,8 @@ _SPARSE_ENTRY = 12  # bytes of one CSR entry (float64 value, int32 column index)
 
 
 def _ranges(name: str, value: ArrayLike | None, default: Array, n: int) -> Array:
+    if value is not None:
+        check_numbers(name, value)
     arr = default if value is None else np.array(value, dtype=float)
     if arr.shape != (n, 2) or not np.all(np.isfinite(arr)) or not np.all(arr[:, 0] < arr[:, 1]):
         raise InvalidParameterError(
@@ -650,7 +659,7 @@ class FuzzyInverseDynamicControl(CompiledController):
                 )
             estimator = built
         elif not isinstance(estimator, (FuzzyNonlinearEstimator, DecomposedNonlinearEstimator)):
-            raise InvalidParameterError(
+            raise InvalidTypeError(
                 "estimator must be 'grid', 'decomposed', a FuzzyNonlinearEstimator or a "
                 f"DecomposedNonlinearEstimator, got {estimator!r}"
             )

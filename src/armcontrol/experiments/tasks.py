@@ -54,7 +54,8 @@ from types import TracebackType
 from typing import Any
 
 from .. import _lifeline
-from ..errors import ArmControlError, InvalidParameterError
+from .._validation import as_int
+from ..errors import ArmControlError
 
 __all__ = [
     "Task",
@@ -237,8 +238,7 @@ Workers = WorkerPool | _Inline
 
 def worker_count(jobs: int) -> int:
     """The number of workers for ``jobs`` (0 = every core), checked."""
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 0:
-        raise InvalidParameterError(f"jobs must be an integer >= 0 (0 = all cores), got {jobs!r}")
+    jobs = as_int("jobs", jobs, minimum=0)  # 0: every core
     return jobs or os.cpu_count() or 1
 
 

@@ -61,8 +61,13 @@ def load_robot(
         Shipped robots are serial chains and take none.
     """
     from .._names import did_you_mean
-    from ..errors import InvalidParameterError, JointLockError
+    from ..errors import InvalidParameterError, InvalidTypeError, JointLockError
 
+    if not isinstance(name, str):
+        raise InvalidTypeError(
+            f"robot must be a name {sorted(ROBOTS)} or a path to a .urdf file, "
+            f"got {type(name).__name__}"
+        )
     if name.lower().endswith(".urdf"):
         from .urdf import from_urdf
 
