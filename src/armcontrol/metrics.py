@@ -134,8 +134,8 @@ def _time(t: ArrayLike, name: str = "t") -> Array:
     if not np.all(np.diff(arr) > 0):
         k = int(np.argmax(np.diff(arr) <= 0))
         raise InvalidParameterError(
-            f"{name} must be strictly increasing, but {name}[{k + 1}] = {arr[k + 1]!r} "
-            f"<= {name}[{k}] = {arr[k]!r}"
+            f"{name} must be strictly increasing, but {name}[{k + 1}] = {float(arr[k + 1])!r} "
+            f"<= {name}[{k}] = {float(arr[k])!r}"
         )
     return arr
 
