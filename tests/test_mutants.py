@@ -516,7 +516,7 @@ def test_a_single_joint_result_is_measured() -> None:
 
 
 def test_metrics_arrays_are_float_copies() -> None:
-    ints = dict.fromkeys(JOINT_METRICS, [1, 2])
+    ints = {key: [1, 2] for key in JOINT_METRICS}
     m = _metrics(**ints)
     for name in JOINT_METRICS:
         assert m.joint(name).dtype == np.float64
