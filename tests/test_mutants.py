@@ -580,6 +580,9 @@ def test_metrics_table_layout() -> None:
     assert "iae [rad·s]               1.235  20   21.23" in lines
     assert "overshoot [%]                 1   2       3" in lines
     assert lines[-1] == "controller_time_max [s]       -   -  0.0002"
+    # precision 1 is allowed: 1.23456 → "1", 20 and 21.23456 → "2e+01"
+    row = next(r for r in m.table(legend=False, precision=1).splitlines() if r.startswith("iae"))
+    assert row.split()[2:] == ["1", "2e+01", "2e+01"]
     legend = m.table().splitlines()
     key_width = max(len(k) for k in METRIC_DEFINITIONS)
     assert legend[len(lines)] == ""

@@ -19,7 +19,9 @@ of functions that changed; ``--fresh`` starts over.
 
 Score = detected / (detected + survived + no tests), where detected counts mutants that made a
 test fail, time out or crash; "no tests" (no selected test reaches the function) counts as a
-survivor. Mutants mutmut did not check are reported, not scored.
+survivor. Mutants mutmut did not check, and "suspicious" ones (an unexpected exit code,
+such as -15 when a loaded machine ends the test process), are reported, not scored; the next
+run re-tests them together with the survivors.
 """
 
 from __future__ import annotations
@@ -38,8 +40,10 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 WORK = ROOT / ".mutation"
 
-DETECTED = {"killed", "timeout", "segfault", "caught by type check", "suspicious"}
+DETECTED = {"killed", "timeout", "segfault", "caught by type check"}
 MISSED = {"survived", "no tests"}
+# an unexpected exit (e.g. -15, SIGTERM, seen under heavy load): no verdict, re-tested next run
+UNSURE = {"suspicious"}
 
 # mutmut's exit codes (mutmut.stats.status_by_exit_code, mutmut 3.8); anything else is
 # "suspicious" there
@@ -139,7 +143,11 @@ def retest_survivors(ws: Path) -> int:
     for meta_path in _meta_files(ws):
         meta = json.loads(meta_path.read_text("utf-8"))
         codes = meta["exit_code_by_key"]
-        reset = [k for k, c in codes.items() if STATUS_BY_EXIT_CODE.get(c) in MISSED]
+        reset = [
+            k
+            for k, c in codes.items()
+            if STATUS_BY_EXIT_CODE.get(c, "suspicious") in MISSED | UNSURE
+        ]
         for key in reset:
             codes[key] = None
         if reset:
