@@ -31,6 +31,12 @@ from armcontrol.simulation import Plant, simulate, simulate_batch
 from armcontrol.simulation.batch import ONLINE_METRICS
 
 COMPILED = sorted(k for k, v in CONTROLLERS.items() if issubclass(v, CompiledController))
+#: The compiled laws and the variants of a law with another layout of its tables: FIDLC with
+#: the decomposed estimator (a sum of triangular rule bases instead of one Gaussian grid).
+VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    "fidlc-decomposed": ("fidlc", {"estimator": "decomposed", "sets_per_input": 3}),
+}
+LAWS = COMPILED + sorted(VARIANTS)
 DURATION = 0.6
 
 
@@ -44,7 +50,7 @@ def reference() -> Ramp:
 
 
 def controller(name: str, **extra: Any) -> CompiledController:
-    kwargs: dict[str, Any] = {"fidlc": {"sets_per_input": 3}}.get(name, {})
+    name, kwargs = VARIANTS.get(name, (name, {"fidlc": {"sets_per_input": 3}}.get(name, {})))
     ctrl = make_controller(name, nominal(), **kwargs, **extra)
     assert isinstance(ctrl, CompiledController)
     return ctrl
@@ -71,7 +77,7 @@ def noise() -> BandLimitedNoise:
 SENSOR = SensorNoise(q_std=1e-4, dq_std=1e-3)
 
 
-@pytest.mark.parametrize("name", COMPILED)
+@pytest.mark.parametrize("name", LAWS)
 def test_batch_member_equals_simulate_bit_for_bit(name: str) -> None:
     members = plants(3)
     seeds = [3, 11, 5]
@@ -145,8 +151,9 @@ def test_batch_result_does_not_depend_on_size_or_split() -> None:
 
 
 def test_diverging_member_is_marked_and_frozen_while_the_others_finish() -> None:
-    """Member 1's plant is 50× lighter than the model: IDC's torque throws it out of the
-    position bound; members 0 and 2 are unaffected and nothing raises."""
+    """Member 1's plant is 50× lighter than the model: IDC's torque throws it past its joint's
+    velocity limit (2 rad/s, widened by the default margin to 4 rad/s); members 0 and 2 are
+    unaffected and nothing raises."""
     good = plants(2)
     light = Plant(nominal().perturbed(mass_scale=0.02, inertia_scale=0.02))
     batch = simulate_batch(
@@ -165,7 +172,7 @@ def test_diverging_member_is_marked_and_frozen_while_the_others_finish() -> None
     steps = int(batch.steps_completed[1])
     assert 0 < steps < int(round(DURATION / 1e-3))
     assert batch.failure_time[1] == pytest.approx(steps * 1e-3)
-    assert "bound" in fail[0]["reason"] or "finite" in fail[0]["reason"]
+    assert "velocity limit" in fail[0]["reason"]
     assert 1 <= fail[0]["joint"] <= 3
     # logs are finite up to and including the state that failed, NaN after
     assert np.all(np.isfinite(batch.tau[1, :steps])) and np.all(np.isnan(batch.tau[1, steps:]))
@@ -280,7 +287,7 @@ def test_stiff_six_joint_puma_with_friction_gets_the_substeps_it_needs() -> None
 # -------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", COMPILED)
+@pytest.mark.parametrize("name", LAWS)
 def test_object_api_in_a_hand_written_loop_equals_simulate(name: str) -> None:
     """The same law, held by the object and called from a user's loop with the built-in
     integrator, gives simulate()'s numbers bit for bit."""
@@ -301,7 +308,7 @@ def test_object_api_in_a_hand_written_loop_equals_simulate(name: str) -> None:
         np.testing.assert_array_equal(ctrl.state[key], value)
 
 
-@pytest.mark.parametrize("name", COMPILED)
+@pytest.mark.parametrize("name", LAWS)
 def test_step_carries_a_batch_axis(name: str) -> None:
     ctrl = controller(name)
     rng = np.random.default_rng(0)

@@ -84,3 +84,54 @@ class OutputError(ArmControlError, OSError):
         super().__init__(message)
         self.path = path
         self.before_work = before_work
+
+
+class JointLockError(InvalidParameterError):
+    """A joint lock or a tip link that does not fit the robot description.
+
+    Attributes
+    ----------
+    argument : str
+        ``"lock_joints"`` or ``"tip_link"``: which argument is wrong.
+    joint : str or None
+        The entry of ``lock_joints`` concerned, if one is.
+    """
+
+    def __init__(self, message: str, *, argument: str, joint: str | None = None) -> None:
+        super().__init__(message)
+        self.argument = argument
+        self.joint = joint
+
+
+class ModelWarning(UserWarning):
+    """A robot description holds something armcontrol ignores (meshes, joint damping, ...).
+
+    Issued once per file, in one line that says what was ignored and why.
+    """
+
+
+class SizeLimitError(InvalidParameterError):
+    """A requested table or fit would exceed a stated size limit.
+
+    Raised before the work starts; the message gives the size (e.g. rules and bytes), the
+    limit and the keyword that raises it, and what to change instead.
+    """
+
+
+class InvalidTypeError(ArmControlError, TypeError):
+    """An argument has the wrong type: a bool or a string where a number is expected, None
+    or another object where a model, plant, controller or reference is expected.
+
+    A wrong value of the right type (a negative gain, a wrong shape) is an
+    :class:`InvalidParameterError` (a ValueError); a wrong type is this (a TypeError), as
+    Python's own ``float(None)`` is. The message names the argument and the expected type.
+    """
+
+
+class ExperimentFileTypeError(ExperimentFileError, TypeError):
+    """A key of an experiment file has a value of the wrong type (a string or a boolean where a
+    number is expected, a number where a table is expected).
+
+    Still an :class:`ExperimentFileError` (so everything wrong in a file is caught by one
+    ``except``), and a TypeError as well; names the key and the file.
+    """

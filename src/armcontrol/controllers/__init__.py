@@ -14,12 +14,15 @@ from __future__ import annotations
 
 from typing import Any
 
-from .._names import did_you_mean
-from ..errors import InvalidParameterError
+from .._validation import one_of
 from ..models import Manipulator
 from .aidlc import AdaptiveFuzzySlidingControl
 from .base import Controller, ControllerFacts
-from .fidlc import FuzzyInverseDynamicControl, FuzzyNonlinearEstimator
+from .fidlc import (
+    DecomposedNonlinearEstimator,
+    FuzzyInverseDynamicControl,
+    FuzzyNonlinearEstimator,
+)
 from .idc import InverseDynamicControl
 from .smc import SlidingModeControl
 
@@ -34,13 +37,11 @@ CONTROLLERS: dict[str, type[Controller]] = {
 
 def make_controller(name: str, model: Manipulator, **params: Any) -> Controller:
     """Build a registered controller by ``name`` with the nominal ``model`` and its ``params``
-    (keyword arguments of its constructor)."""
-    if name not in CONTROLLERS:
-        raise InvalidParameterError(
-            f"controller must be one of {sorted(CONTROLLERS)}, got {name!r}"
-            f"{did_you_mean(name, CONTROLLERS)}"
-        )
-    return CONTROLLERS[name](model, **params)
+    (keyword arguments of its constructor; an unknown one raises
+    :class:`~armcontrol.errors.UnknownParameterError`, a TypeError as Python's own, naming the
+    valid ones)."""
+    cls = CONTROLLERS[one_of("controller", name, sorted(CONTROLLERS))]
+    return cls(model, **params)
 
 
 __all__ = [
@@ -48,6 +49,7 @@ __all__ = [
     "AdaptiveFuzzySlidingControl",
     "Controller",
     "ControllerFacts",
+    "DecomposedNonlinearEstimator",
     "FuzzyInverseDynamicControl",
     "FuzzyNonlinearEstimator",
     "InverseDynamicControl",
