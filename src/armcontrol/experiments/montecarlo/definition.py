@@ -33,10 +33,9 @@ from ..definition import (
     _Table,
     constructor_parameters,
 )
-from .sampling import CHANGE_QUANTITIES, DISTRIBUTIONS, QUANTITIES, Distribution, check_support
+from .sampling import DISTRIBUTIONS, QUANTITIES, Distribution, check_support
 
 __all__ = [
-    "ChangeSpec",
     "ComparisonSpec",
     "MonteCarloDefinition",
     "RunSpec",
@@ -85,18 +84,6 @@ class RunSpec:
 
 
 @dataclass(frozen=True)
-class ChangeSpec:
-    """Every plant changes during the run: from ``start`` (s) over ``ramp`` (s; 0 = a step)
-    its quantities in ``distributions`` move to values drawn for each plant (a payload picked
-    up or dropped, masses that drift, friction that steps; see
-    :class:`armcontrol.simulation.PlantChange`)."""
-
-    start: float
-    ramp: float
-    distributions: Mapping[str, Distribution]
-
-
-@dataclass(frozen=True)
 class MonteCarloDefinition:
     """A parsed and checked Monte Carlo study (plain, picklable data)."""
 
@@ -111,7 +98,6 @@ class MonteCarloDefinition:
     distributions: Mapping[str, Distribution]
     controllers: Mapping[str, McControllerSpec]
     comparison: ComparisonSpec
-    change: ChangeSpec | None
     run: RunSpec
     dpi: int
     source: str
@@ -214,33 +200,6 @@ def parse_montecarlo(
         if sub is not None:
             distributions[qname] = _distribution(qname, sub)
     plants.finish()
-    change = None
-    change_t = top.table("change", required=False)
-    if change_t is not None:
-        start = change_t.get("start", _nonneg)
-        ramp = change_t.get("ramp", _nonneg, 0.0)
-        after: dict[str, Distribution] = {}
-        for qname in CHANGE_QUANTITIES:
-            sub = change_t.table(qname, required=False)
-            if sub is not None:
-                after[qname] = _distribution(qname, sub)
-        change_t.finish()
-        if not after:
-            raise change_t.error_at(
-                "change", f"must set at least one of {', '.join(CHANGE_QUANTITIES)}"
-            )
-        for key, value in (("start", start), ("ramp", ramp)):
-            k = value / sample_time
-            if abs(k - round(k)) > 1e-9 * max(1.0, k):
-                raise change_t.error(
-                    key, f"must be whole samples of {sample_time:g} s, got {value:g}"
-                )
-        if start + ramp >= duration:
-            raise change_t.error(
-                "start",
-                f"the change ends at {start + ramp:g} s, not before the horizon {duration:g} s",
-            )
-        change = ChangeSpec(start, ramp, after)
     ctrl_t = top.table("controllers")
     assert ctrl_t is not None
     if not ctrl_t.data:
@@ -284,7 +243,6 @@ def parse_montecarlo(
         distributions=distributions,
         controllers=controllers,
         comparison=comparison,
-        change=change,
         run=run,
         dpi=dpi,
         source=source,

@@ -278,8 +278,7 @@ def _worst_runs(res: StudyResult) -> dict[str, tuple[int, Any]]:
     out: dict[str, tuple[int, Any]] = {}
     for key, spec in d.controllers.items():
         i = int(np.argmax(res.metrics[key][d.comparison.metric]))
-        change = None if d.change is None else (d.change.start, d.change.ramp)
-        (plant,) = build_plants(nominal, res.samples.rows(i, i + 1), change)
+        (plant,) = build_plants(nominal, res.samples.rows(i, i + 1))
         ctrl = CONTROLLERS[spec.type](nominal, **_arrays(spec.params))
         dist = None
         if res.noise_std is not None and d.disturbance is not None:
@@ -346,17 +345,6 @@ def markdown(
             or "the nominal plant only"
         )
         + ".",
-        (
-            f"- The plants change during the run: from t = {d.change.start:g} s over "
-            f"{d.change.ramp:g} s, "
-            + "; ".join(
-                f"{name} → {dist.kind} {dict(dist.parameters)}"
-                for name, dist in d.change.distributions.items()
-            )
-            + "."
-            if d.change is not None
-            else "- The plants do not change during the run."
-        ),
         f"- Verdicts: paired on {m.upper()}; a winner only when the {conf} Wilson interval of "
         f"P(A beats B) excludes 1/2 and the {conf} bootstrap interval of the median paired ratio "
         f"lies beyond a {100 * d.comparison.margin:g} % margin.",

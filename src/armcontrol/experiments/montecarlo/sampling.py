@@ -23,14 +23,7 @@ from numpy.typing import NDArray
 from ..._types import Array
 from ...errors import InvalidParameterError
 
-__all__ = [
-    "CHANGE_QUANTITIES",
-    "DISTRIBUTIONS",
-    "QUANTITIES",
-    "Distribution",
-    "PlantSamples",
-    "draw_plants",
-]
+__all__ = ["DISTRIBUTIONS", "QUANTITIES", "Distribution", "PlantSamples", "draw_plants"]
 
 #: Distribution kinds and their parameters.
 DISTRIBUTIONS: dict[str, tuple[str, ...]] = {
@@ -50,10 +43,6 @@ QUANTITIES: dict[str, tuple[str, str, float, bool]] = {
     "payload_offset": ("m", "axis", -np.inf, False),
     "friction_scale": ("", "scalar", 0.0, False),
 }
-
-#: Quantities a change during the run may take to new values (those of
-#: :class:`armcontrol.simulation.PlantChange`); drawn as ``after_<name>``.
-CHANGE_QUANTITIES = ("mass_scale", "inertia_scale", "payload_mass", "friction_scale")
 
 #: Default value of a quantity with no distribution in the file.
 DEFAULTS = {
@@ -154,7 +143,7 @@ class PlantSamples:
         """Flat named columns (e.g. ``mass_scale_1``, ``payload_offset_x``) for tables."""
         out: dict[str, Array] = {}
         for name, v in self.values.items():
-            kind = QUANTITIES[name.removeprefix("after_")][1]
+            kind = QUANTITIES[name][1]
             if kind == "scalar":
                 out[name] = v[:, 0]
             else:
@@ -177,29 +166,8 @@ class PlantSamples:
         }
 
 
-def _draw(
-    name: str, dist: Distribution, count: int, n_links: int, ss: np.random.SeedSequence
-) -> Array:
-    kind = QUANTITIES[name][1]
-    width = {"link": n_links, "axis": 3, "scalar": 1}[kind]
-    check_support(name, dist)
-    rng = np.random.default_rng(ss)
-    if dist.independent or width == 1:
-        v = dist.sample(rng, (count, width))
-    else:
-        v = np.repeat(dist.sample(rng, (count, 1)), width, axis=1)
-    _, _, bound, strict = QUANTITIES[name]
-    if np.any(v <= bound if strict else v < bound):
-        raise InvalidParameterError(f"{name}: a draw left the range ({bound:g}, ...)")
-    return v
-
-
 def draw_plants(
-    count: int,
-    n_links: int,
-    distributions: Mapping[str, Distribution],
-    seed: int,
-    change: Mapping[str, Distribution] | None = None,
+    count: int, n_links: int, distributions: Mapping[str, Distribution], seed: int
 ) -> PlantSamples:
     """Draw ``count`` plants.
 
@@ -213,11 +181,8 @@ def draw_plants(
         Quantities of :data:`QUANTITIES`; the others keep :data:`DEFAULTS`.
     seed : int
         The study's seed: stream i of ``SeedSequence(seed)`` draws quantity i of
-        :data:`QUANTITIES`, the next stream the noise seeds, the streams after it the values
-        after a change (:data:`CHANGE_QUANTITIES`). Each stream draws plant after plant, so
-        plant i does not depend on ``count``.
-    change : mapping of quantity name to Distribution, optional
-        Values after a change during the run, drawn as ``after_<name>``.
+        :data:`QUANTITIES`, the last stream the noise seeds. Each stream draws plant after
+        plant, so plant i does not depend on ``count``.
 
     Returns
     -------
@@ -230,25 +195,24 @@ def draw_plants(
         raise InvalidParameterError(
             f"unknown uncertain quantity {unknown[0]!r}; known: {', '.join(QUANTITIES)}"
         )
-    change = {} if change is None else change
-    bad = sorted(set(change) - set(CHANGE_QUANTITIES))
-    if bad:
-        raise InvalidParameterError(
-            f"a change during the run cannot set {bad[0]!r}; it sets {', '.join(CHANGE_QUANTITIES)}"
-        )
-    # spawned children do not depend on how many are spawned: old streams keep their draws
-    streams = np.random.SeedSequence(seed).spawn(len(QUANTITIES) + 1 + len(CHANGE_QUANTITIES))
+    streams = np.random.SeedSequence(seed).spawn(len(QUANTITIES) + 1)
     values: dict[str, Array] = {}
     for (name, (_, kind, _, _)), ss in zip(QUANTITIES.items(), streams, strict=False):
+        width = {"link": n_links, "axis": 3, "scalar": 1}[kind]
         dist = distributions.get(name)
         if dist is None:
-            width = {"link": n_links, "axis": 3, "scalar": 1}[kind]
             values[name] = np.full((count, width), DEFAULTS[name])
+            continue
+        check_support(name, dist)
+        rng = np.random.default_rng(ss)
+        if dist.independent or width == 1:
+            v = dist.sample(rng, (count, width))
         else:
-            values[name] = _draw(name, dist, count, n_links, ss)
-    noise = np.random.default_rng(streams[len(QUANTITIES)])
+            v = np.repeat(dist.sample(rng, (count, 1)), width, axis=1)
+        _, _, bound, strict = QUANTITIES[name]
+        if np.any(v <= bound if strict else v < bound):
+            raise InvalidParameterError(f"{name}: a draw left the range ({bound:g}, ...)")
+        values[name] = v
+    noise = np.random.default_rng(streams[-1])
     seeds = noise.integers(0, 2**31 - 1, size=count, dtype=np.int64)
-    for name, ss in zip(CHANGE_QUANTITIES, streams[len(QUANTITIES) + 1 :], strict=True):
-        if name in change:
-            values[f"after_{name}"] = _draw(name, change[name], count, n_links, ss)
     return PlantSamples(values, seeds)

@@ -72,7 +72,6 @@ class Chunk:
     start: int
     stop: int
     samples: dict[str, Any]  # PlantSamples.as_dict() of these plants
-    change: tuple[float, float] | None = None  # (start, ramp) of a change during the run
 
     @property
     def key(self) -> str:
@@ -148,28 +147,12 @@ def _robot(name: str) -> Manipulator:
     return load_robot(name)
 
 
-def build_plants(
-    nominal: Manipulator, samples: PlantSamples, change: tuple[float, float] | None = None
-) -> list[Any]:
-    """The plants of drawn parameters (through :func:`armcontrol.simulation.make_plant`);
-    with ``change = (start, ramp)``, plants that move to their ``after_*`` values then."""
-    from ...simulation import PlantChange, make_plant
+def build_plants(nominal: Manipulator, samples: PlantSamples) -> list[Any]:
+    """The plants of drawn parameters (through :func:`armcontrol.simulation.make_plant`)."""
+    from ...simulation import make_plant
 
     tool = np.array(nominal.tool_placement.translation)
     v = samples.values
-
-    def after(i: int) -> PlantChange | None:
-        if change is None:
-            return None
-        new: dict[str, Any] = {}
-        for name in ("mass_scale", "inertia_scale"):
-            if f"after_{name}" in v:
-                new[name] = v[f"after_{name}"][i]
-        for name in ("payload_mass", "friction_scale"):
-            if f"after_{name}" in v:
-                new[name] = float(v[f"after_{name}"][i, 0])
-        return PlantChange(change[0], change[1], **new)
-
     return [
         make_plant(
             nominal,
@@ -179,7 +162,6 @@ def build_plants(
             payload_com=tool + v["payload_offset"][i],
             friction_scale=float(v["friction_scale"][i, 0]),
             name=f"{nominal.name} (plant {i})",
-            change=after(i),
         )
         for i in range(samples.count)
     ]
@@ -199,7 +181,7 @@ def run_chunk(chunk: Chunk) -> ChunkResult:
         {k: np.array(x, dtype=float) for k, x in raw["values"].items()},
         np.array(raw["seeds"], dtype=np.int64),
     )
-    plants = build_plants(nominal, samples, chunk.change)
+    plants = build_plants(nominal, samples)
     controller = CONTROLLERS[chunk.controller_type](nominal, **_arrays(chunk.params))
     if not isinstance(controller, CompiledController):
         raise InvalidParameterError(
@@ -287,7 +269,6 @@ def plan_chunks(
                     start=start,
                     stop=stop,
                     samples=samples.rows(start, stop).as_dict(),
-                    change=None if defn.change is None else (defn.change.start, defn.change.ramp),
                 )
             )
     return out
@@ -455,13 +436,7 @@ def run_study(
     out = Path(out)
     nominal = _robot(defn.robot)
     # plant i does not depend on the count: a smaller run is a prefix of a larger one
-    samples = draw_plants(
-        n_plants,
-        nominal.n_joints,
-        defn.distributions,
-        defn.seed,
-        change=None if defn.change is None else defn.change.distributions,
-    )
+    samples = draw_plants(n_plants, nominal.n_joints, defn.distributions, defn.seed)
     noise = noise_std_of(defn, nominal)
     chunks = plan_chunks(defn, samples, noise, size)
     fp = fingerprint(defn)
