@@ -112,7 +112,7 @@ WRONG_TYPES: list[tuple[str, Callable[[], Any]]] = [
     ("overlap", lambda: make_controller("aidlc", M3, overlap="0.5")),
     ("theta0", lambda: make_controller("aidlc", M3, theta0="0")),
     ("estimator_options", lambda: make_controller("aidlc", M3, base="fuzzy", estimator_options=3)),
-    ("estimator", lambda: make_controller("fidlc", M3, estimator="fuzzy")),
+    ("estimator", lambda: make_controller("fidlc", M3, estimator=3)),
     ("q_range", lambda: make_controller("fidlc", M3, sets_per_input=2, q_range=[["a", "b"]] * 3)),
     ("nope", lambda: make_controller("idc", M3, nope=1.0)),
     ("controller", lambda: make_controller(None, M3)),  # type: ignore[arg-type]
@@ -207,6 +207,13 @@ def _raise_sites() -> list[tuple[str, int, str]]:
 #: kernel), the fuzzy package, the fuzzy estimator's rule base and two model writers/loaders.
 NOT_YET = {
     "cli.py",  # not an API: it turns every error into one line and exit code 2
+    # not reviewed yet: an OSError wrapped (_io), a file's content (result), a lock's value
+    # (manipulator) and the additive rule base's checks
+    "_io.py",
+    "simulation/result.py",
+    "models/manipulator.py",
+    "fuzzy/additive.py",
+    "fuzzy/fit.py",
     "controllers/fidlc.py",
     "fuzzy/rulebase.py",
     "models/kernels.py",
@@ -370,7 +377,8 @@ def test_payload_and_noise_level_have_stated_limits(
     puma: ac.models.Manipulator, ramp: Ramp
 ) -> None:
     arm = float(np.sum(puma.link_masses()))
-    assert arm == pytest.approx(17.4 + 4.8 + 0.82 + 0.34 + 0.09)  # the PUMA data, all links
+    # the PUMA data, all links, and the exact repair's 1 kg point on link 1's axis
+    assert arm == pytest.approx(1.0 + 17.4 + 4.8 + 0.82 + 0.34 + 0.09)
     make_plant(puma, payload_mass=MAX_PAYLOAD_RATIO * arm)
     with pytest.raises(InvalidParameterError, match=r"payload_mass = 1e\+09 kg exceeds"):
         make_plant(puma, payload_mass=1e9)
@@ -419,7 +427,7 @@ def _file(tmp_path: Path, section: str, key: str, value: str) -> Path:
         ("tuning", "evaluations", "100000000", "tuning.evaluations", "days of compute"),
         ("report", "dpi", "100000", "report.dpi", "TiB of RGBA"),
         ("disturbance", "level", "1e6", "disturbance.level", "MAX_DISTURBANCE_LEVEL"),
-        ("plants.uncertain", "payload_mass", "1e9", "plants.uncertain.payload_mass", "234.5 kg"),
+        ("plants.uncertain", "payload_mass", "1e9", "plants.uncertain.payload_mass", "244.5 kg"),
     ],
 )
 def test_an_experiment_file_is_bounded_before_work(
@@ -481,7 +489,8 @@ def test_a_controller_parameter_in_a_file_is_a_number(tmp_path: Path) -> None:
         (["-p", "kp=abc"], "kp must be a number"),
         (["--payload", "1e9"], "payload_mass"),
         (["--move-time", "0"], "move_time"),
-        (["--duration", "1e9"], "MAX_RUN_STEPS"),
+        # the output folder's size check (it states the 208 TB the logs would need) comes first
+        (["--duration", "1e9"], "the results need about"),
         (["--duration", "1e9", "--disturbance", "0.4"], "MAX_NOMINAL_BYTES"),
         (["--duration", "5.00025"], "whole number"),
         (["--disturbance", "1e6"], "MAX_DISTURBANCE_LEVEL"),

@@ -285,7 +285,7 @@ BAD_TYPES = [
     ("smc", "switching", None),
     ("fidlc", "sets_per_input", 2.5),
     ("fidlc", "sets_per_input", True),
-    ("fidlc", "estimator", "fuzzy"),
+    ("fidlc", "estimator", 3),
     ("aidlc", "n_sets", 7.0),
     ("aidlc", "adaptation_rate", [50.0, "50"]),
 ]

@@ -35,7 +35,16 @@ from armcontrol._io import (
 )
 from armcontrol.errors import ArmControlError, OutputError
 
-SIMULATE = ["simulate", "--robot", "two-link", "--duration", "0.2", "--no-progress"]
+SIMULATE = [
+    "simulate",
+    "--robot",
+    "two-link",
+    "--duration",
+    "0.2",
+    "--move-time",
+    "0.1",
+    "--no-progress",
+]
 
 
 def _run_cli(args: list[str], **kwargs: object) -> subprocess.CompletedProcess[str]:

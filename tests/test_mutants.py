@@ -20,7 +20,7 @@ from armcontrol.disturbances import (
     SensorNoise,
     nominal_torque_rms,
 )
-from armcontrol.errors import InvalidParameterError
+from armcontrol.errors import InvalidParameterError, InvalidTypeError
 from armcontrol.experiments.tuning import Evaluation, select_best, within_budget
 from armcontrol.metrics import (
     JOINT_METRICS,
@@ -485,8 +485,14 @@ def _totals_message() -> str:
             f"name must be one of {list(JOINT_METRICS)}, got 'iea'",
         ),
         (lambda: _metrics().table(precision=0), "precision must be an integer >= 1, got 0"),
-        (lambda: _metrics().table(precision=True), "precision must be an integer >= 1, got True"),
-        (lambda: _metrics().table(precision=2.0), "precision must be an integer >= 1, got 2.0"),
+        (
+            lambda: _metrics().table(precision=True),
+            "precision must be an integer >= 1, got True of type bool",
+        ),
+        (
+            lambda: _metrics().table(precision=2.0),
+            "precision must be an integer >= 1, got 2.0 of type float",
+        ),
         (
             lambda: _metrics().table(["a"]),
             "joint_names must have 2 entries (one per joint), got 1",
@@ -494,7 +500,7 @@ def _totals_message() -> str:
     ],
 )
 def test_metrics_errors_say_exactly_what_was_expected(call: object, message: str) -> None:
-    with pytest.raises(InvalidParameterError) as info:
+    with pytest.raises((InvalidParameterError, InvalidTypeError)) as info:
         call()  # type: ignore[operator]
     assert str(info.value) == message
 

@@ -172,8 +172,15 @@ def test_idc_tracks_a_move_in_closed_loop(arm: tuple[str, Manipulator]) -> None:
     lo, hi = robot.joint_limits.T
     mid = 0.5 * (lo + hi)
     reference = Quintic(mid, mid + 0.2 * (hi - mid), duration=0.6, t_start=0.1)
+    # The move is faster than some stated joint speeds (the Kinova's joint 1: 0.63 rad/s); this
+    # test checks tracking on the exact model, the limits are tested in test_bounds.py.
     result = simulate(
-        Plant(robot), InverseDynamicControl(robot), reference, duration=1.5, log_signals=False
+        Plant(robot),
+        InverseDynamicControl(robot),
+        reference,
+        duration=1.5,
+        log_signals=False,
+        limit_margin=None,
     )
     assert np.all(np.isfinite(result.q))
     # A perfect model: the error is the sampling's (torque held 1 ms while q̈_d moves), measured

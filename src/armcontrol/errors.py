@@ -53,13 +53,6 @@ class DependencyNotInstalled(ArmControlError, ImportError):
     """An optional dependency is missing; the message says which extra installs it."""
 
 
-class UnknownParameterError(ArmControlError, TypeError):
-    """A keyword argument that the callable does not take; names the valid ones and the closest.
-
-    A TypeError, like the one Python itself raises for an unexpected keyword argument.
-    """
-
-
 class ResultFileError(ArmControlError, ValueError):
     """A file that is not a saved :class:`~armcontrol.simulation.SimulationResult`; names the
     file and the missing or malformed key."""
@@ -125,6 +118,13 @@ class InvalidTypeError(ArmControlError, TypeError):
     A wrong value of the right type (a negative gain, a wrong shape) is an
     :class:`InvalidParameterError` (a ValueError); a wrong type is this (a TypeError), as
     Python's own ``float(None)`` is. The message names the argument and the expected type.
+    """
+
+
+class UnknownParameterError(InvalidTypeError):
+    """A keyword argument that the callable does not take; names the valid ones and the closest.
+
+    A TypeError, like the one Python itself raises for an unexpected keyword argument.
     """
 
 

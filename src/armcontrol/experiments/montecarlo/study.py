@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from ... import __version__
 from ..._io import MARKER, atomic_open, atomic_write, prepare_folder
 from ..._types import Array
-from ...errors import ArmControlError, InvalidParameterError
+from ...errors import ArmControlError, InvalidParameterError, InvalidTypeError
 from ...models import Manipulator, load_robot
 from .definition import MonteCarloDefinition, RunSpec
 from .sampling import PlantSamples, draw_plants
@@ -184,7 +184,7 @@ def run_chunk(chunk: Chunk) -> ChunkResult:
     plants = build_plants(nominal, samples)
     controller = CONTROLLERS[chunk.controller_type](nominal, **_arrays(chunk.params))
     if not isinstance(controller, CompiledController):
-        raise InvalidParameterError(
+        raise InvalidTypeError(
             f"controller {chunk.controller!r}: the Monte Carlo study runs compiled controllers "
             f"(the batch engine), got {type(controller).__name__}"
         )
