@@ -13,22 +13,32 @@ import numpy as np
 import pytest
 
 from armcontrol.cli import main as cli_main
-from armcontrol.controllers import AdaptiveFuzzySlidingControl
-from armcontrol.errors import DependencyNotInstalled, ExperimentFileError
+from armcontrol.controllers import AdaptiveFuzzySlidingControl, make_controller
+from armcontrol.disturbances import BandLimitedNoise
+from armcontrol.errors import DependencyNotInstalled, ExperimentFileError, InvalidParameterError
 from armcontrol.experiments import (
     load_experiment,
     paper_experiment_path,
     run_experiment,
     run_experiment_file,
 )
-from armcontrol.experiments.definition import ControllerSpec, ReferenceSpec, SearchDimension
+from armcontrol.experiments.definition import ReferenceSpec, SearchDimension
+from armcontrol.experiments.statistics import paired_comparison
 from armcontrol.experiments.tuning import (
+    Budget,
+    Evaluation,
     basis_energy,
     equivalent_pid,
-    latin_hypercube,
+    evaluate_points,
     match_sliding_gains,
+    point_params,
+    refine_box,
+    select_best,
+    space_design,
+    tune,
 )
-from armcontrol.models import puma560_3dof
+from armcontrol.metrics import compute_metrics
+from armcontrol.models import puma560_3dof, two_link_arm
 from armcontrol.references import REFERENCES, Quintic, Ramp, Sinusoid, Step
 from armcontrol.simulation import Plant, simulate
 
@@ -44,6 +54,7 @@ FIGURES = (
     "torque_disturbance",
     "aidlc_theta_lyapunov",
     "error_pid_comparison",
+    "tuning_tradeoff",
     "sensitivity",
     "drift_theta",
 )
@@ -56,6 +67,7 @@ TABLES = (
     "table3_overshoot_rise.csv",
     "claims.csv",
     "tuning.csv",
+    "seeds.csv",
     "sensitivity.csv",
     "drift.csv",
     "base_study.csv",
@@ -79,11 +91,20 @@ def test_shipped_definition_loads_and_validates() -> None:
     ]
     assert {c.type for c in d.controllers.values()} == {"idc", "fidlc", "smc", "aidlc"}
     assert d.disturbance.level == pytest.approx(0.4)
-    # every tuned controller has a search space; the budget is one number for all
-    assert all(
-        c.tune for k, c in d.controllers.items() if k in ("idc_pid", "fidlc", "smc", "aidlc")
-    )
+    # every compared controller has all of its gains searched; one count and budget for all
+    gains = {
+        "idc": {"kp", "kv"},
+        "idc_pid": {"kp", "kv", "ki"},
+        "fidlc": {"kp", "kv", "sets_per_input", "overlap"},
+        "smc": {"lam", "a", "k", "boundary_layer"},
+        "aidlc": {"lam", "a", "adaptation_rate", "s_range"},
+    }
+    for key, names in gains.items():
+        assert {dim.name for dim in d.controllers[key].tune} == names, key
+        assert d.controllers[key].shared == "none"
     assert d.tuning.evaluations >= 4
+    assert d.tuning.effort is not None and d.tuning.effort.peak_torque > 0
+    assert not d.kp  # no shared gains
     assert d.tuning.scenario.reference is not None
     assert d.tuning.scenario.reference != d.reference  # tuning is not on a test trajectory
     assert d.tuning.scenario.seed != d.seed
@@ -121,7 +142,30 @@ BAD_FILES = [
         "switching",
     ),
     (_replace("seed = 2011 ", 'seed = "2011" '), "experiment.seed", "integer"),
-    (_replace("kp = 400.0", "kp = -400.0"), "gains.kp", "> 0"),
+    (
+        _replace("peak_torque = 230.0", "peak_torque = -230.0"),
+        "tuning.effort.peak_torque",
+        "> 0",
+    ),
+    (
+        _replace("torque_variation = 7000.0", "torque_variaton = 7000.0"),
+        "tuning.effort.torque_variaton",
+        "torque_variation",
+    ),
+    (_replace("refine_width = 0.25", "refine_width = 1.5"), "tuning.refine_width", "(0, 1]"),
+    (
+        _replace('sampler = "latin-hypercube"', 'sampler = "sobol"').replace(
+            "evaluations = 32", "evaluations = 24"
+        ),
+        "tuning.evaluations",
+        "power of 2",
+    ),
+    (
+        _replace('label = "IDC"\n', 'label = "IDC"\nshared = "pd"\n'),
+        "controllers.idc.shared",
+        "[gains]",
+    ),
+    (_replace("margin = 0.05 ", "margin = 1.5 "), "claims.margin", "(0, 1)"),
     (
         _replace(
             'plant = "uncertain"\ndisturbance = false', 'plant = "uncertian"\ndisturbance = false'
@@ -155,13 +199,19 @@ BAD_FILES = [
         "report.figure_controllers",
         "fdlc",
     ),
-    (
-        _replace('[tuning.effort]\nreference = "idc"', '[tuning.effort]\nreference = "pid"'),
-        "tuning.effort.reference",
-        "pid",
-    ),
     (_replace("tie = 0.05", "tie = 0.05\nties = 1"), "base_study.ties", "unknown key"),
-    (_replace("kv = 40.0", "kv = 10.0"), "gains.kv", "kv²"),
+    (
+        _replace("[[scenarios]]", "[gains]\nkp = 400.0\nkv = 10.0\n\n[[scenarios]]")
+        .replace(
+            '[controllers.smc]\ntype = "smc"', '[controllers.smc]\ntype = "smc"\nshared = "sliding"'
+        )
+        .replace(
+            'lam = { low = 2.0, high = 300.0, scale = "log" }                    # λ, 1/s\na = { low = 2.0, high = 700.0, scale = "log", times_inertia = true }    # a/M̂_jj, 1/s -> N·m·s/rad\nk =',
+            "k =",
+        ),
+        "gains.kv",
+        "kv²",
+    ),
     (
         _replace(
             "start_deg = [0.0, 0.0, 0.0]\ngoal_deg = [45.0",
@@ -238,30 +288,157 @@ def test_matched_sliding_gains_reproduce_the_pd() -> None:
         match_sliding_gains([400.0] * 3, [10.0] * 3, inertia)
 
 
-def test_latin_hypercube_uses_every_stratum_once_and_is_seeded() -> None:
-    spec = ControllerSpec(
-        key="smc",
-        type="smc",
-        label="SMC",
-        tune=(
-            SearchDimension("k", 1.0, 1000.0, "log", times_inertia=True),
-            SearchDimension("boundary_layer", 0.01, 1.0, "linear"),
-            SearchDimension("switching", choices=("sat", "sgn")),
-        ),
-    )
+SPACE = (
+    SearchDimension("k", 1.0, 1000.0, "log", times_inertia=True),
+    SearchDimension("boundary_layer", 0.01, 1.0, "linear"),
+    SearchDimension("switching", choices=("sat", "sgn")),
+)
+
+
+@pytest.mark.parametrize("n", [7, 16])
+def test_latin_hypercube_design_uses_every_stratum_once_and_is_seeded(n: int) -> None:
+    u = space_design(3, n, seed=3)
+    assert u.shape == (n, 3)
+    for j in range(3):  # the defining property of a Latin hypercube
+        assert sorted(np.floor(u[:, j] * n).astype(int)) == list(range(n))
+    np.testing.assert_array_equal(space_design(3, n, seed=3), u)
+    assert not np.array_equal(space_design(3, n, seed=4), u)
+
+
+def test_sobol_design_is_balanced_and_needs_a_power_of_two() -> None:
+    u = space_design(2, 16, seed=1, sampler="sobol")
+    for j in range(2):  # a scrambled Sobol net: each half and quarter holds its share
+        assert np.bincount(np.floor(u[:, j] * 4).astype(int), minlength=4).tolist() == [4] * 4
+    with pytest.raises(InvalidParameterError, match="power of 2"):
+        space_design(2, 12, seed=1, sampler="sobol")
+    with pytest.raises(InvalidParameterError, match="sampler"):
+        space_design(2, 8, seed=1, sampler="grid")
+
+
+def test_point_params_map_the_unit_cube() -> None:
     inertia = np.array([2.0, 1.0, 0.5])
-    pts = latin_hypercube(spec, 8, 3, inertia)
-    assert len(pts) == 8
-    for name in ("k", "boundary_layer"):
-        strata = sorted(int(u[name] * 8) for _, u in pts)
-        assert strata == list(range(8))
-    for params, _ in pts:
-        k = np.array(params["k"])
-        np.testing.assert_allclose(k / inertia, k[0] / inertia[0], rtol=1e-3)
-        assert 0.01 <= params["boundary_layer"] <= 1.0
-        assert params["switching"] in ("sat", "sgn")
-    assert latin_hypercube(spec, 8, 3, inertia) == pts
-    assert latin_hypercube(spec, 8, 4, inertia) != pts
+    lo = point_params(SPACE, [0.0, 0.0, 0.0], inertia)
+    assert lo["k"] == [2.0, 1.0, 0.5] and lo["boundary_layer"] == 0.01
+    assert lo["switching"] == "sat"
+    mid = point_params(SPACE, [0.5, 0.5, 0.75], inertia)
+    np.testing.assert_allclose(mid["k"], math.sqrt(1000.0) * inertia, rtol=1e-3)  # log midpoint
+    assert mid["boundary_layer"] == pytest.approx(0.505)
+    assert mid["switching"] == "sgn"
+    with pytest.raises(InvalidParameterError, match="inertia"):
+        point_params(SPACE, [0.5, 0.5, 0.5])
+
+
+def test_refine_box_stays_in_the_cube_and_keeps_a_choice() -> None:
+    low, high = refine_box(SPACE, [0.95, 0.5, 0.8], 0.25)
+    np.testing.assert_allclose(low, [0.75, 0.375, 0.75])
+    np.testing.assert_allclose(high, [1.0, 0.625, 0.75])
+    assert point_params(SPACE, low, np.ones(3))["switching"] == "sgn"
+
+
+def _ev(i: int, objective: float, peak: float, tv: float, budget: Budget) -> Evaluation:
+    viol = budget.violations(peak, tv)
+    return Evaluation(i, {"x": i}, (0.5,), objective, True, not viol, peak, tv, viol)
+
+
+def test_select_best_takes_the_lowest_feasible_objective_and_reports_what_binds() -> None:
+    budget = Budget(peak_torque=100.0, torque_variation=1000.0)
+    evs = [
+        _ev(0, 5.0, 50.0, 500.0, budget),
+        _ev(1, 1.0, 150.0, 500.0, budget),  # better, but over the peak limit
+        _ev(2, 2.0, 90.0, 1500.0, budget),  # better, but over the variation limit
+        _ev(3, 3.0, 80.0, 900.0, budget),  # the best within the budget
+        _ev(4, 9.0, 20.0, 100.0, budget),
+    ]
+    r = select_best("c", evs, budget, space=(SearchDimension("x", 0.0, 1.0),))
+    assert r.best == 3 and r.best_objective == 3.0 and r.feasible_found
+    assert r.binding() == {"peak_torque": 1, "torque_variation": 1}
+    # the trade-off front of IAE against peak torque, in order of peak torque
+    assert r.pareto() == [4, 0, 3, 2, 1]
+    assert budget.violations(101.0, 1001.0) == ("peak_torque", "torque_variation")
+    assert budget.violations(math.nan, 0.0) == ("peak_torque",)
+    none = select_best("c", [_ev(0, 2.0, 500.0, 0.0, budget), _ev(1, 1.0, 600.0, 0.0, budget)])
+    assert not none.feasible_found and none.best == 1  # the best completed point, flagged
+    with pytest.raises(InvalidParameterError, match="peak_torque"):
+        Budget(peak_torque=0.0, torque_variation=1.0)
+
+
+def _two_link_case() -> tuple[Any, Any, Any, Any]:
+    nominal = two_link_arm()
+    plant = Plant(nominal.perturbed(mass_scale=1.3))
+    ref = Ramp(np.zeros(2), np.array([0.6, -0.4]), duration=0.3)
+    noise = BandLimitedNoise(np.array([0.5, 0.2]), 0.01)
+    return nominal, plant, ref, noise
+
+
+def test_batched_points_equal_their_single_runs() -> None:
+    """Every point's totals are those of simulate() + compute_metrics() of the same
+    controller, whether it shares a batch (IDC gain sets, FIDLC points of one rule base) or
+    not (another rule base); a point the controller rejects is a failed run."""
+    nominal, plant, ref, noise = _two_link_case()
+    opts = dict(duration=0.4, disturbance=noise, seed=5)
+    cases = {
+        "idc": [{"kp": 100.0, "kv": 20.0}, {"kp": 900.0, "kv": 60.0, "ki": 50.0}],
+        "fidlc": [
+            {"kp": 100.0, "kv": 20.0, "sets_per_input": 2},
+            {"kp": 400.0, "kv": 40.0, "sets_per_input": 3},
+            {"kp": 900.0, "kv": 40.0, "sets_per_input": 2},
+        ],
+    }
+    for ctype, points in cases.items():
+        runs = evaluate_points(ctype, nominal, points, plant, ref, **opts)
+        for p, run in zip(points, runs, strict=True):
+            single = simulate(
+                plant, make_controller(ctype, nominal, **p), ref, log_signals=False, **opts
+            )
+            want = compute_metrics(single).totals
+            assert run.completed
+            for name in ("iae", "peak_torque", "torque_variation", "rms_error"):
+                assert run.totals[name] == pytest.approx(want[name], rel=1e-12, abs=0), name
+    bad = evaluate_points("smc", nominal, [{"a": 1e6}], plant, ref, **opts)
+    assert not bad[0].completed and "rejected" in (bad[0].message or "")
+
+
+def test_tune_takes_the_best_point_within_the_budget() -> None:
+    """On a small IDC search the winner is, by independent runs of every point, the point
+    with the lowest IAE among those within the budget; a budget that binds on peak torque (or
+    on the variation) moves the winner away from the unconstrained best."""
+    nominal, plant, ref, noise = _two_link_case()
+    space = (SearchDimension("kp", 10.0, 1e4, "log"), SearchDimension("kv", 2.0, 200.0, "log"))
+    opts = dict(duration=0.4, evaluations=10, seed=2, disturbance=noise, noise_seed=5)
+    free = tune("idc", nominal, space, None, plant, ref, **opts)
+    evs = free.evaluations
+    iae = []
+    for e in evs:  # every point again, one simulate() at a time
+        r = simulate(
+            plant,
+            make_controller("idc", nominal, **e.params),
+            ref,
+            duration=0.4,
+            disturbance=noise,
+            seed=5,
+            log_signals=False,
+        )
+        m = compute_metrics(r).totals
+        iae.append(m["iae"])
+        assert e.peak_torque == pytest.approx(m["peak_torque"], rel=1e-12)
+    assert free.best == int(np.argmin(iae))  # the minimum, not the maximum
+    best = evs[free.best]
+    for limit, name in (
+        (0.9 * best.peak_torque, "peak_torque"),
+        (0.9 * best.torque_variation, "torque_variation"),
+    ):
+        budget = Budget(
+            peak_torque=limit if name == "peak_torque" else math.inf,
+            torque_variation=limit if name == "torque_variation" else math.inf,
+        )
+        r = tune("idc", nominal, space, budget, plant, ref, **opts)
+        ok = [i for i, e in enumerate(evs) if getattr(e, name) <= limit]
+        assert r.best == min(ok, key=lambda i: iae[i]), name
+        assert getattr(r.best_evaluation, name) <= limit
+        assert r.binding()[name] >= 1
+    refined = tune("idc", nominal, space, None, plant, ref, refine_evaluations=4, **opts)
+    assert [e.stage for e in refined.evaluations] == [1] * 10 + [2] * 4
+    assert refined.best_objective <= free.best_objective
 
 
 def test_adaptive_law_near_zero_is_the_integral_of_s() -> None:
@@ -341,8 +518,24 @@ def test_reproduction_writes_every_figure_and_table(quick_runs: tuple[Path, Path
     assert res["duration_scale"] == QUICK
     assert set(res["main"]) == {"nominal", "nominal+noise", "uncertain", "uncertain+noise"}
     assert all(len(runs) == 6 for runs in res["main"].values())
-    budgets = {t["budget"] for t in res["tuning"].values()}
-    assert budgets == {load_experiment().tuning.evaluations}  # one budget for every controller
+    tun = load_experiment().tuning
+    budgets = {tuple(t["stages"]) for t in res["tuning"].values()}
+    assert budgets == {(tun.evaluations, tun.refine_evaluations)}  # one count for all
+    for t in res["tuning"].values():  # the winner is the best point within the budget
+        ok = [e for e in t["evaluations"] if e["feasible"]]
+        assert t["best_objective"] == min(e["objective"] for e in ok)
+        assert t["best_peak_torque"] <= t["limits"]["peak_torque"]
+        assert t["best_torque_variation"] <= t["limits"]["torque_variation"]
+    # every noisy scenario over its seeds; the first seed's run is the scenario's one run
+    n_seeds = load_experiment().claims.noise_seeds
+    assert set(res["seeds"]) == {"nominal+noise", "uncertain+noise"}
+    for s, row in res["seeds"].items():
+        for k, b in row.items():
+            assert b["seeds"] == [res["experiment"]["seed"] + i for i in range(n_seeds)]
+            one = res["main"][s][k]["total"]
+            for m in ("iae", "rms_error", "overshoot", "peak_torque"):
+                assert b["total"][m][0] == pytest.approx(one[m], rel=1e-12, abs=0), (s, k, m)
+            assert len(set(b["total"]["iae"])) == n_seeds  # each seed its own noise
     # the paper's numbers are printed beside the measured ones
     t2 = (out / "table2_iae.csv").read_text()
     assert "490.1" in t2 and "411" in t2 and "202" in t2
@@ -370,46 +563,84 @@ def test_same_seed_same_numbers_with_one_or_two_workers(quick_runs: tuple[Path, 
 # -- the claims, recomputed from the numbers -------------------------------------------------
 
 
+def _values(res: dict[str, Any], s: str, who: str, m: str) -> np.ndarray:
+    """A metric over the noise seeds of a noisy scenario, else its one run (+inf: failed)."""
+    key = res["roles"][who]
+    batch = res["seeds"].get(s, {}).get(key)
+    if batch is not None:
+        return np.array(
+            [
+                x if ok else math.inf
+                for x, ok in zip(batch["total"][m], batch["completed"], strict=True)
+            ],
+            dtype=float,
+        )
+    run = res["main"][s][key]
+    if not run["completed"]:
+        return np.array([math.inf])
+    x = run["total"].get(m)
+    return np.array([math.nan if x is None else float(x)])
+
+
+def _lower(a: np.ndarray, b: np.ndarray, st: dict[str, Any]) -> bool:
+    """A lower than B: by the margin in one run (no spread), by the paired comparison over
+    seeds (beyond the noise and the margin)."""
+    if np.isnan(a).any() or np.isnan(b).any():
+        return False
+    if a.size == 1:
+        if math.isinf(a[0]) and math.isinf(b[0]):
+            return False
+        ratio = a[0] / b[0] if b[0] > 0 else (math.inf if a[0] > 0 else 1.0)
+        return bool(ratio < 1 / (1 + st["margin"]))
+    pc = paired_comparison(a, b, confidence=st["confidence"], margin=st["margin"])
+    return pc.verdict == "A lower"
+
+
+def _matches(a: np.ndarray, b: np.ndarray, paper: float, st: dict[str, Any]) -> bool:
+    """A/B within the factor of the paper's ratio (over seeds: the median ratio's interval)."""
+    f = st["ratio_factor"]
+    if np.isnan(a).any() or np.isnan(b).any():
+        return False
+    if a.size == 1:
+        return bool(paper / f <= a[0] / b[0] <= paper * f)
+    mr = paired_comparison(a, b, confidence=st["confidence"], margin=st["margin"]).median_ratio
+    return bool(paper / f <= mr.low and mr.high <= paper * f)
+
+
 def _recompute_claims(res: dict[str, Any]) -> dict[str, bool]:
     """The report's claim rules, written again from the paper and the JSON numbers."""
     st = res["claim_settings"]
-    f, tol, zero = st["ratio_factor"], st["rise_time_tolerance"], st["zero_overshoot"]
-    role = res["roles"]
+    tol, zero = st["rise_time_tolerance"], st["zero_overshoot"]
 
-    def v(s: str, who: str, m: str) -> float:
-        run = res["main"][s][role[who]]
-        x = run["total"].get(m) if run["completed"] else None
-        return math.nan if x is None else float(x)
-
-    def within(r: float, paper: float) -> bool:
-        return paper / f <= r <= paper * f
+    def v(s: str, who: str, m: str) -> np.ndarray:
+        return _values(res, s, who, m)
 
     out: dict[str, bool] = {}
     for plant, c, n in res["pairs"]:
-        oi_c, oa_c, oi_n, oa_n = (
-            v(c, "idc", "overshoot"),
-            v(c, "aidlc", "overshoot"),
-            v(n, "idc", "overshoot"),
-            v(n, "aidlc", "overshoot"),
+        for cond, s in (("clean", c), ("noise", n)):
+            out[f"overshoot_{cond}@{plant}"] = _lower(
+                v(s, "aidlc", "overshoot"), v(s, "idc", "overshoot"), st
+            )
+        oa_c, oa_n = v(c, "aidlc", "overshoot"), v(n, "aidlc", "overshoot")
+        out[f"aidlc_no_overshoot@{plant}"] = bool((oa_c <= zero).all() and (oa_n <= zero).all())
+        oi_n = v(n, "idc", "overshoot")
+        out[f"idc_overshoot_grows@{plant}"] = _lower(
+            np.full(oi_n.shape, v(c, "idc", "overshoot")[0]), oi_n, st
         )
-        out[f"overshoot_clean@{plant}"] = oi_c > oa_c
-        out[f"overshoot_noise@{plant}"] = oi_n > oa_n
-        out[f"aidlc_no_overshoot@{plant}"] = oa_c <= zero and oa_n <= zero
-        out[f"idc_overshoot_grows@{plant}"] = oi_n > oi_c
-        ri, ra = v(c, "idc", "rise_time"), v(c, "aidlc", "rise_time")
-        out[f"same_rise_time@{plant}"] = abs(ra - ri) <= tol * ri
+        ri, ra = v(c, "idc", "rise_time")[0], v(c, "aidlc", "rise_time")[0]
+        out[f"same_rise_time@{plant}"] = bool(abs(ra - ri) <= tol * ri)
         for cond, s, paper in (("clean", c, 1e-4 / 1.8e-3), ("noise", n, 1.3e-4 / 0.012)):
             ei, ea = v(s, "idc", "rms_error"), v(s, "aidlc", "rms_error")
-            out[f"rms_{cond}@{plant}"] = ea < ei
-            out[f"rms_ratio_{cond}@{plant}"] = within(ea / ei, paper)
-        out[f"noise_hurts_idc_more@{plant}"] = v(n, "idc", "rms_error") / v(
-            c, "idc", "rms_error"
-        ) > v(n, "aidlc", "rms_error") / v(c, "aidlc", "rms_error")
+            out[f"rms_{cond}@{plant}"] = _lower(ea, ei, st)
+            out[f"rms_ratio_{cond}@{plant}"] = _matches(ea, ei, paper, st)
+        gi = v(n, "idc", "rms_error") / v(c, "idc", "rms_error")[0]
+        ga = v(n, "aidlc", "rms_error") / v(c, "aidlc", "rms_error")[0]
+        out[f"noise_hurts_idc_more@{plant}"] = _lower(ga, gi, st)
         for cond, s in (("clean", c), ("noise", n)):
             ii, iff, ia = v(s, "idc", "iae"), v(s, "fidlc", "iae"), v(s, "aidlc", "iae")
-            out[f"iae_order_{cond}@{plant}"] = ia < iff < ii
-            out[f"iae_ratio_aidlc_{cond}@{plant}"] = within(ia / ii, 202 / 490.1)
-            out[f"iae_ratio_fidlc_{cond}@{plant}"] = within(iff / ii, 411 / 490.1)
+            out[f"iae_order_{cond}@{plant}"] = _lower(ia, iff, st) and _lower(iff, ii, st)
+            out[f"iae_ratio_aidlc_{cond}@{plant}"] = _matches(ia, ii, 202 / 490.1, st)
+            out[f"iae_ratio_fidlc_{cond}@{plant}"] = _matches(iff, ii, 411 / 490.1, st)
     return out
 
 
@@ -445,14 +676,12 @@ def test_claims_follow_from_the_numbers(quick_runs: tuple[Path, Path]) -> None:
 def test_findings_and_base_choice_follow_from_the_numbers(quick_runs: tuple[Path, Path]) -> None:
     out, _ = quick_runs
     res = json.loads((out / "results.json").read_text())
-    adv = res["claim_settings"]["advantage"]
-    role = res["roles"]
+    st = res["claim_settings"]
     for f in res["findings"]:
         other = f["id"].split("@")[0].removeprefix("aidlc_beats_")
         s = f["group"]
-        ia = res["main"][s][role["aidlc"]]["total"]["iae"]
-        io = res["main"][s][role[other]]["total"]["iae"]
-        assert f["holds"] == (ia is not None and io is not None and ia <= (1 - adv) * io)
+        want = _lower(_values(res, s, "aidlc", "iae"), _values(res, s, other, "iae"), st)
+        assert f["holds"] == want, f["id"]
     bs = res["base_study"]
     sums = {r["base"]: r["iae_sum"] for r in bs["rows"]}
     lowest = min(sums.values())
@@ -467,7 +696,12 @@ def test_a_copied_and_trimmed_definition_runs(tmp_path: Path) -> None:
     """A user's copy without the optional studies, with a smaller budget, runs end to end."""
     start = PAPER_TEXT.index("# AIDLC's inverse-dynamic-like part")
     end = PAPER_TEXT.index("# How the paper's claims are judged")
-    text = (PAPER_TEXT[:start] + PAPER_TEXT[end:]).replace("evaluations = 12", "evaluations = 2")
+    text = (
+        (PAPER_TEXT[:start] + PAPER_TEXT[end:])
+        .replace("evaluations = 32", "evaluations = 2")
+        .replace("refine_evaluations = 16", "refine_evaluations = 1")
+        .replace("noise_seeds = 20", "noise_seeds = 3")
+    )
     path = _write(tmp_path, text, name="mine.toml")
     d = load_experiment(path)
     assert d.base_study is None and d.sensitivity is None and d.drift is None
@@ -475,7 +709,8 @@ def test_a_copied_and_trimmed_definition_runs(tmp_path: Path) -> None:
     repro = run_experiment_file(path, out=out, jobs=1, duration_scale=0.02, progress=False)
     res = json.loads((out / "results.json").read_text())
     assert res["sensitivity"] is None and res["drift"] is None and res["base_study"] is None
-    assert {t["budget"] for t in res["tuning"].values()} == {2}
+    assert {t["budget"] for t in res["tuning"].values()} == {3}
+    assert {len(b["seeds"]) for row in res["seeds"].values() for b in row.values()} == {3}
     assert (out / "fig8_error_disturbance.png").is_file()
     assert not (out / "drift_theta.png").exists()
     assert (out / "experiment.toml").read_text() == text
@@ -492,7 +727,12 @@ def test_a_urdf_robot_in_an_experiment_file(tmp_path: Path) -> None:
     shutil.copy(shipped_urdf("puma560_3dof"), tmp_path / "arm.urdf")
     start = PAPER_TEXT.index("# AIDLC's inverse-dynamic-like part")
     end = PAPER_TEXT.index("# How the paper's claims are judged")
-    trimmed = (PAPER_TEXT[:start] + PAPER_TEXT[end:]).replace("evaluations = 12", "evaluations = 4")
+    trimmed = (
+        (PAPER_TEXT[:start] + PAPER_TEXT[end:])
+        .replace("evaluations = 32", "evaluations = 4")
+        .replace("refine_evaluations = 16", "refine_evaluations = 0")
+        .replace("noise_seeds = 20", "noise_seeds = 2")
+    )
     # URDF models carry no PUMA friction data: the plants must be friction-free.
     trimmed = trimmed.replace("friction_scale = 0.5", "friction_scale = 0.0")
     by_name = _write(tmp_path, trimmed, name="by_name.toml")

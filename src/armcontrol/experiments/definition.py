@@ -211,22 +211,23 @@ class FuzzyRangeSpec:
 
 @dataclass(frozen=True)
 class EffortSpec:
-    """The control-effort budget of the tuning, the same for every controller: a candidate is
-    feasible if its peak |τ| is at most ``peak_torque_factor`` times, and its torque total
-    variation (chattering) at most ``torque_variation_factor`` times, those of the
-    ``reference`` controller on the tuning scenario."""
+    """The control-effort budget of the tuning, the same absolute limits for every
+    controller: a candidate is feasible if its peak |τ| (largest over joints and samples) is
+    at most ``peak_torque`` N·m and its torque total variation Σ|Δτ| (summed over the
+    joints; chattering) at most ``torque_variation`` N·m."""
 
-    reference: str
-    peak_torque_factor: float
-    torque_variation_factor: float
+    peak_torque: float
+    torque_variation: float
 
 
 @dataclass(frozen=True)
 class TuningSpec:
-    """The tuning procedure: ``evaluations`` points of a Latin-hypercube random search per
-    controller (the same budget for every controller), minimising the ``objective`` (total
-    IAE) on a tuning ``scenario`` that differs from the test scenarios, within the ``effort``
-    budget."""
+    """The tuning procedure, the same for every controller with a search space:
+    ``evaluations`` points of a seeded, scrambled space-filling design (``sampler``: Latin
+    hypercube or Sobol, one ``seed`` for all), then ``refine_evaluations`` points of the same
+    design in a box ``refine_width`` wide (unit coordinates) around the first stage's winner,
+    minimising the ``objective`` (total IAE) on a tuning ``scenario`` that differs from the
+    test scenarios, within the ``effort`` budget."""
 
     evaluations: int
     seed: int
@@ -234,6 +235,8 @@ class TuningSpec:
     objective: str = "iae"
     sampler: str = "latin-hypercube"
     effort: EffortSpec | None = None
+    refine_evaluations: int = 0
+    refine_width: float = 0.25
 
 
 @dataclass(frozen=True)
@@ -288,13 +291,21 @@ class ClaimSettings:
     ``ratio_factor``: a measured ratio "matches" the paper's if within this factor of it;
     ``rise_time_tolerance``: "about the same rise time" means within this fraction;
     ``zero_overshoot``: an overshoot (%) at most this counts as the paper's "0 %";
-    ``advantage``: a controller "beats" another if its IAE is at most (1 − this) times.
+    ``margin``: the practical margin of an ordering: A is lower than B only if A/B is below
+    1/(1 + margin) (in every noise-free run; over the seeds of a noisy scenario, the
+    median paired ratio's interval, and P(A beats B) beyond ½ — see
+    :func:`armcontrol.experiments.statistics.paired_comparison`);
+    ``confidence``: the level of those intervals;
+    ``noise_seeds``: how many noise seeds each noisy scenario runs (the scenario's seed and
+    the ones after it).
     """
 
     ratio_factor: float = 1.5
     rise_time_tolerance: float = 0.2
     zero_overshoot: float = 0.5
-    advantage: float = 0.1
+    margin: float = 0.05
+    confidence: float = 0.95
+    noise_seeds: int = 20
 
 
 @dataclass(frozen=True)
@@ -482,6 +493,13 @@ def _string(value: Any) -> str:
     if not isinstance(value, str) or not value:
         raise TypeError(f"must be a non-empty string, got {value!r}")
     return value
+
+
+def _unit_width(value: Any) -> float:
+    x = _number(value)
+    if not 0 < x <= 1:
+        raise ValueError(f"must lie in (0, 1], got {value!r}")
+    return x
 
 
 def _one_of(choices: Sequence[str]) -> Callable[[Any], str]:
@@ -703,11 +721,14 @@ def parse_experiment(
 
     scenarios = tuple(_scenario(s) for s in top.tables("scenarios"))
 
-    gains_t = top.table("gains")
-    assert gains_t is not None
-    kp = gains_t.get("kp", _gain_vector)
-    kv = gains_t.get("kv", _gain_vector)
-    gains_t.finish()
+    # [gains] is needed only by controllers that take shared gains (shared = "pd"/"sliding")
+    gains_t = top.table("gains", required=False)
+    kp: tuple[float, ...] = ()
+    kv: tuple[float, ...] = ()
+    if gains_t is not None:
+        kp = gains_t.get("kp", _gain_vector)
+        kv = gains_t.get("kv", _gain_vector)
+        gains_t.finish()
 
     ctrl_t = top.table("controllers")
     assert ctrl_t is not None
@@ -736,20 +757,27 @@ def parse_experiment(
     effort = None
     if eff_t is not None:
         effort = EffortSpec(
-            reference=eff_t.get("reference", _string),
-            peak_torque_factor=eff_t.get("peak_torque_factor", _positive),
-            torque_variation_factor=eff_t.get("torque_variation_factor", _positive),
+            peak_torque=eff_t.get("peak_torque", _positive),
+            torque_variation=eff_t.get("torque_variation", _positive),
         )
         eff_t.finish()
     tuning = TuningSpec(
         evaluations=tun_t.get("evaluations", _integer(1)),
         seed=tun_t.get("seed", _integer(0)),
         objective=tun_t.get("objective", _one_of(("iae", "ise", "itae")), "iae"),
-        sampler=tun_t.get("sampler", _one_of(("latin-hypercube",)), "latin-hypercube"),
+        sampler=tun_t.get("sampler", _one_of(("latin-hypercube", "sobol")), "latin-hypercube"),
         scenario=_scenario(tscen_t, default_name="tuning"),
         effort=effort,
+        refine_evaluations=tun_t.get("refine_evaluations", _integer(0), 0),
+        refine_width=tun_t.get("refine_width", _unit_width, 0.25),
     )
     tun_t.finish()
+    for key, count in (
+        ("evaluations", tuning.evaluations),
+        ("refine_evaluations", tuning.refine_evaluations),
+    ):
+        if tuning.sampler == "sobol" and count & (count - 1):
+            raise tun_t.error(key, f"must be a power of 2 with sampler = 'sobol', got {count}")
 
     bs_t = top.table("base_study", required=False)
     base_study = None
@@ -801,7 +829,9 @@ def parse_experiment(
             ratio_factor=cl_t.get("ratio_factor", _positive, 1.5),
             rise_time_tolerance=cl_t.get("rise_time_tolerance", _positive, 0.2),
             zero_overshoot=cl_t.get("zero_overshoot", _nonneg, 0.5),
-            advantage=cl_t.get("advantage", _fraction, 0.1),
+            margin=cl_t.get("margin", _fraction, 0.05),
+            confidence=cl_t.get("confidence", _fraction, 0.95),
+            noise_seeds=cl_t.get("noise_seeds", _integer(1), 20),
         )
         if claims.ratio_factor < 1:
             raise cl_t.error("ratio_factor", f"must be >= 1, got {claims.ratio_factor:g}")
@@ -918,12 +948,18 @@ def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
             if sw.parameter == "amplitude":
                 amps.extend(sw.values)
     check_reference(defn.reference, "reference", amps)
+    sharing = [k for k, c in defn.controllers.items() if c.shared != "none"]
+    if sharing and not defn.kp:
+        raise err(
+            f"controllers.{sharing[0]}.shared",
+            "takes the shared gains of [gains], but the file has no [gains] table",
+        )
     for gname, g in (("kp", defn.kp), ("kv", defn.kv)):
-        if len(g) not in (1, n):
+        if len(g) not in (0, 1, n):
             raise err(f"gains.{gname}", f"must be a number or a list of {n}, got {len(g)} values")
 
-    kp_v = np.broadcast_to(np.array(defn.kp), (n,))
-    kv_v = np.broadcast_to(np.array(defn.kv), (n,))
+    kp_v = np.broadcast_to(np.array(defn.kp or (1.0,)), (n,))
+    kv_v = np.broadcast_to(np.array(defn.kv or (2.0,)), (n,))
     if any(c.shared == "sliding" for c in defn.controllers.values()) and np.any(
         kv_v**2 < 4 * kp_v - 1e-12
     ):
@@ -969,8 +1005,13 @@ def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
                 key, f"controller {name!r} must be of type {ctype!r}, is {ctrls[name].type!r}"
             )
 
-    if not any(c.type == "idc" and not c.tune and c.equivalent_of is None for c in ctrls.values()):
-        raise err("controllers", "the comparison needs a plain IDC (type 'idc', nothing tuned)")
+    def integral(c: ControllerSpec) -> bool:
+        return "ki" in c.params or any(d.name == "ki" for d in c.tune)
+
+    if not any(
+        c.type == "idc" and not integral(c) and c.equivalent_of is None for c in ctrls.values()
+    ):
+        raise err("controllers", "the comparison needs a plain IDC (type 'idc', no ki)")
     if not any(c.type == "aidlc" for c in ctrls.values()):
         raise err("controllers", "the comparison needs a controller of type 'aidlc'")
 
@@ -985,12 +1026,6 @@ def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
             "report.figures_plant",
             f"needs a scenario on plant {rep.figures_plant!r} without and one with disturbance",
         )
-
-    eff = defn.tuning.effort
-    if eff is not None:
-        check_ctrl(eff.reference, "tuning.effort.reference")
-        if defn.controllers[eff.reference].tune or defn.controllers[eff.reference].equivalent_of:
-            raise err("tuning.effort.reference", "must be a controller with nothing tuned")
 
     if defn.base_study is not None:
         bs = defn.base_study
@@ -1127,8 +1162,14 @@ def _check_controller(
                 "an equivalent PID takes kp, kv, ki from the adaptive "
                 "law: no tune, shared = 'none', no kp/kv/ki in params",
             )
-    elif c.type == "idc" and c.shared != "pd" and not {"kp", "kv"} <= set(c.params):
-        raise err(f"{key}.shared", "an IDC needs kp and kv: use shared = 'pd'")
+    elif (
+        c.type == "idc"
+        and c.shared != "pd"
+        and not {"kp", "kv"} <= set(c.params) | {d.name for d in c.tune}
+    ):
+        raise err(
+            f"{key}.shared", "an IDC needs kp and kv: tune them, fix them or use shared = 'pd'"
+        )
 
     base = _fixed_params(c, robot)
     if c.equivalent_of is not None:

@@ -3,9 +3,14 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .records import FigureTask
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["render_figure"]
 
@@ -43,6 +48,8 @@ def render_figure(task: FigureTask) -> None:
         grid[0].set_ylabel("total IAE [rad·s]")
         grid[0].legend(fontsize=8)
         fig.suptitle(task.title)
+    elif task.kind == "tradeoff":
+        fig = _tradeoff(task)
     elif task.kind == "drift":
         fig = Figure(figsize=(8, 3.6), constrained_layout=True)
         ax = fig.subplots()
@@ -57,3 +64,43 @@ def render_figure(task: FigureTask) -> None:
     else:
         raise ValueError(f"unknown figure kind {task.kind!r}")
     fig.savefig(task.path, dpi=task.dpi)
+
+
+def _tradeoff(task: FigureTask) -> Figure:
+    """Each controller's tuning: every evaluated point (objective against peak torque; hollow
+    if outside the budget), its trade-off front as a step line, its winner as a star, and the
+    peak-torque limit as a vertical line."""
+    from matplotlib.figure import Figure
+
+    fig: Figure = Figure(figsize=(8, 4.8), constrained_layout=True)
+    ax = fig.subplots()
+    colors = [f"C{i}" for i in range(10)]
+    for i, c in enumerate(task.data["controllers"]):
+        color = colors[i % len(colors)]
+        peak = np.asarray(c["peak_torque"], dtype=float)
+        obj = np.asarray(c["objective"], dtype=float)
+        feas = np.asarray(c["feasible"], dtype=bool)
+        ok = np.isfinite(obj) & np.isfinite(peak)
+        ax.scatter(peak[ok & feas], obj[ok & feas], s=12, color=color, alpha=0.45, lw=0)
+        ax.scatter(
+            peak[ok & ~feas], obj[ok & ~feas], s=12, facecolors="none", edgecolors=color, alpha=0.45
+        )
+        front = list(c["front"])
+        if front:
+            ax.step(peak[front], obj[front], where="post", color=color, lw=1.4, label=c["label"])
+        b = c["best"]
+        ax.scatter([peak[b]], [obj[b]], marker="*", s=140, color=color, edgecolors="k", zorder=5)
+    limit = task.data.get("peak_limit")
+    ax.set_xscale("log")
+    if limit is not None:
+        ax.axvline(limit, color="k", ls="--", lw=1.0, label=f"budget: peak |τ| ≤ {limit:g} N·m")
+        # the trade-off near the budget is what matters; far beyond it only the tail
+        ax.set_xlim(right=min(ax.get_xlim()[1], 20 * limit))
+    ax.set_yscale("log")
+    ax.set_xlabel("peak |τ| on the tuning scenario [N·m]")
+    ax.set_ylabel(f"total {task.data.get('objective', 'IAE')} [rad·s]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title("filled: within the budget; hollow: outside it; ★: the winner", fontsize=9)
+    fig.suptitle(task.title)
+    return fig

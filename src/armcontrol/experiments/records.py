@@ -1,5 +1,5 @@
-"""The plain data an experiment passes around: run and figure tasks, run outputs, the design of
-shared gains, and the whole reproduction (what the report is written from)."""
+"""The plain data an experiment passes around: run, tuning and figure tasks, run outputs, the
+design (inertias, shared gains), and the whole reproduction (what the report is written from)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,18 @@ from pathlib import Path
 from typing import Any
 
 from .._types import Array
-from .definition import ExperimentDefinition, PlantSpec, ReferenceSpec
+from .definition import EffortSpec, ExperimentDefinition, PlantSpec, ReferenceSpec, SearchDimension
 from .tuning import EquivalentPID, TuningResult
 
-__all__ = ["Design", "FigureTask", "Reproduction", "RunOutput", "RunTask"]
+__all__ = [
+    "BatchOutput",
+    "Design",
+    "FigureTask",
+    "Reproduction",
+    "RunOutput",
+    "RunTask",
+    "TuneTask",
+]
 
 
 @dataclass(frozen=True)
@@ -21,6 +29,8 @@ class RunTask:
 
     ``keep``: "none" (metrics only), "full" (the whole :class:`SimulationResult` with the
     controller's signals) or "theta" (metrics plus the trace of max |θ| every ``trace_step``).
+    ``seeds``: if given, the run is repeated with each of these noise seeds as one batch
+    (metrics only, ``seed`` and ``keep`` unused) and returns a :class:`BatchOutput`.
     """
 
     key: str
@@ -38,6 +48,53 @@ class RunTask:
     seed: int
     keep: str = "none"
     trace_step: float = 0.05
+    seeds: tuple[int, ...] = ()
+
+
+@dataclass
+class BatchOutput:
+    """What a run over many noise seeds returns: per seed, whether it completed (else why
+    not) and its total metrics (``totals[name][i]`` for ``seeds[i]``; those of the online
+    metrics of :func:`~armcontrol.simulation.simulate_batch`)."""
+
+    key: str
+    label: str
+    seeds: list[int]
+    completed: list[bool]
+    messages: list[str | None]
+    totals: dict[str, list[float]]
+    wall_time: float
+
+
+@dataclass(frozen=True)
+class TuneTask:
+    """The tuning of one controller, as plain data (run by
+    :func:`~armcontrol.experiments.tuning.tune` in a worker): the controller's type, fixed
+    parameters and search space, the budget, the tuning scenario and the procedure's
+    settings."""
+
+    key: str
+    controller_type: str
+    label: str
+    fixed: Mapping[str, Any]
+    space: tuple[SearchDimension, ...]
+    inertia: tuple[float, ...]
+    budget: EffortSpec | None
+    robot: str
+    plant: PlantSpec
+    reference: ReferenceSpec
+    duration: float
+    sample_time: float
+    substeps: int
+    noise_std: tuple[float, ...] | None
+    correlation_time: float
+    noise_seed: int
+    evaluations: int
+    refine_evaluations: int
+    refine_width: float
+    seed: int
+    sampler: str
+    objective: str
 
 
 @dataclass
@@ -71,11 +128,13 @@ class FigureTask:
 
 @dataclass(frozen=True)
 class Design:
-    """Gains shared by the structures (acceleration units) and their torque-unit matches.
+    """The nominal inertias of the design, and the shared gains if the file has any.
 
-    ``inertia``: each joint's nominal M̂_jj averaged along the main trajectory (kg·m²).
+    ``inertia``: each joint's nominal M̂_jj averaged along the main trajectory (kg·m²); it
+    scales the search dimensions with ``times_inertia``.
+    ``kp``, ``kv``: the shared gains of [gains] (acceleration units; empty without [gains]).
     ``lam``, ``a``: Λ and A of SMC/AIDLC matched to (kp, kv), see
-    :func:`~armcontrol.experiments.tuning.match_sliding_gains`.
+    :func:`~armcontrol.experiments.tuning.match_sliding_gains` (empty without [gains]).
     ``coupling``: (M̂⁻¹)_jj·M̂_jj along the trajectory (1 = an uncoupled joint).
     """
 
@@ -96,8 +155,9 @@ class Reproduction:
     """Everything a reproduction produced: the definition, the design, tuning, every run.
 
     ``runs`` maps a task key (``main/<scenario>/<controller>``, ``base/<scenario>/<base>``,
-    ``sweep/<sweep>/<i>/<controller>``, ``drift/<variant>``, ``tune/<controller>/<i>``) to its
-    :class:`RunOutput`; ``figures`` maps a figure name to its file.
+    ``sweep/<sweep>/<i>/<controller>``, ``drift/<variant>``, ``check/<controller>``) to its
+    :class:`RunOutput`; ``seeds`` maps ``<scenario>/<controller>`` of every noisy scenario to
+    its :class:`BatchOutput` over the noise seeds; ``figures`` maps a figure name to its file.
     """
 
     definition: ExperimentDefinition
@@ -105,6 +165,7 @@ class Reproduction:
     tuning: dict[str, TuningResult]
     equivalents: dict[str, EquivalentPID]
     runs: dict[str, RunOutput]
+    seeds: dict[str, BatchOutput]
     figures: dict[str, Path]
     noise_std: dict[str, list[float]]
     out: Path

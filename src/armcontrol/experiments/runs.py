@@ -1,7 +1,8 @@
 """One run of an experiment in a worker process: a :class:`~.records.RunTask` (plain data)
 becomes a plant, a controller, a reference and a noise, is simulated, and returns its metrics
-and the facts its controller declares (:func:`execute` is the workers' entry point; it also
-draws figures)."""
+and the facts its controller declares; a run over many noise seeds is one batch; a
+:class:`~.records.TuneTask` is one controller's tuning (:func:`execute` is the workers' entry
+point; it also draws figures)."""
 
 from __future__ import annotations
 
@@ -13,10 +14,12 @@ from typing import Any
 import numpy as np
 
 from ..controllers import CONTROLLERS
+from ..controllers.compiled import CompiledController
 from ..errors import InvalidParameterError, SimulationError
 from ..models import Manipulator, load_robot
 from .definition import PlantSpec
-from .records import FigureTask, RunOutput, RunTask
+from .records import BatchOutput, FigureTask, RunOutput, RunTask, TuneTask
+from .tuning import Budget, TuningResult
 
 __all__ = ["build_plant", "execute"]
 
@@ -54,8 +57,93 @@ def _arrays(params: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _run(task: RunTask) -> RunOutput:
+def _noise(std: tuple[float, ...] | None, correlation_time: float) -> Any:
     from ..disturbances import BandLimitedNoise
+
+    return None if std is None else BandLimitedNoise(np.array(std), correlation_time)
+
+
+def _seeds(task: RunTask) -> BatchOutput:
+    """The run repeated over ``task.seeds`` as one batch (the same plant and gains)."""
+    from ..simulation import simulate_batch
+
+    t0 = time.perf_counter()
+    nominal = _robot(task.robot)
+    n = len(task.seeds)
+    try:
+        controller = CONTROLLERS[task.controller_type](nominal, **_arrays(task.params))
+        controller.check_sample_time(task.sample_time)
+    except InvalidParameterError as exc:
+        return BatchOutput(
+            task.key,
+            task.label,
+            list(task.seeds),
+            [False] * n,
+            [f"rejected by the controller: {exc}"] * n,
+            {},
+            time.perf_counter() - t0,
+        )
+    if not isinstance(controller, CompiledController):
+        raise InvalidParameterError(
+            f"a run over many seeds needs a compiled controller, got {task.controller_type!r}"
+        )
+    batch = simulate_batch(
+        build_plant(task.robot, task.plant),
+        controller,
+        task.reference.build(),
+        duration=task.duration,
+        sample_time=task.sample_time,
+        substeps=task.substeps,
+        disturbance=_noise(task.noise_std, task.correlation_time),
+        seeds=list(task.seeds),
+        log="metrics",
+    )
+    done = [bool(x) for x in batch.completed]
+    return BatchOutput(
+        task.key,
+        task.label,
+        list(task.seeds),
+        done,
+        [None if ok else r for ok, r in zip(done, batch.failure_reason, strict=True)],
+        {k: [float(x) for x in v] for k, v in batch.metrics.totals.items()},
+        time.perf_counter() - t0,
+    )
+
+
+def _tune(task: TuneTask) -> TuningResult:
+    """One controller's tuning on its scenario (see :func:`.tuning.tune`)."""
+    from .tuning import tune
+
+    budget = (
+        None
+        if task.budget is None
+        else Budget(task.budget.peak_torque, task.budget.torque_variation)
+    )
+    return tune(
+        task.controller_type,
+        _robot(task.robot),
+        task.space,
+        budget,
+        build_plant(task.robot, task.plant),
+        task.reference.build(),
+        duration=task.duration,
+        evaluations=task.evaluations,
+        seed=task.seed,
+        fixed=_arrays(task.fixed),
+        disturbance=_noise(task.noise_std, task.correlation_time),
+        noise_seed=task.noise_seed,
+        sample_time=task.sample_time,
+        substeps=task.substeps,
+        objective=task.objective,
+        inertia=np.array(task.inertia),
+        refine_evaluations=task.refine_evaluations,
+        refine_width=task.refine_width,
+        sampler=task.sampler,
+        name=task.key,
+    )
+
+
+def _run(task: RunTask) -> RunOutput:
     from ..metrics import compute_metrics
     from ..simulation import simulate
 
@@ -77,9 +165,7 @@ def _run(task: RunTask) -> RunOutput:
             {},
             time.perf_counter() - t0,
         )
-    disturbance = None
-    if task.noise_std is not None:
-        disturbance = BandLimitedNoise(np.array(task.noise_std), task.correlation_time)
+    disturbance = _noise(task.noise_std, task.correlation_time)
     info: dict[str, Any] = {}
     facts = controller.facts()
     if facts.n_rules is not None:
@@ -132,11 +218,18 @@ def _run(task: RunTask) -> RunOutput:
     )
 
 
-def execute(task: RunTask | FigureTask) -> RunOutput | str:
-    """Worker entry point: run a simulation, or draw and save a figure (returns its path)."""
+def execute(
+    task: RunTask | TuneTask | FigureTask,
+) -> RunOutput | BatchOutput | TuningResult | str:
+    """Worker entry point: run a simulation (one seed, or a batch over ``task.seeds``), tune a
+    controller, or draw and save a figure (returns its path)."""
     if isinstance(task, FigureTask):
         from .figures import render_figure
 
         render_figure(task)
         return task.path
+    if isinstance(task, TuneTask):
+        return _tune(task)
+    if task.seeds:
+        return _seeds(task)
     return _run(task)

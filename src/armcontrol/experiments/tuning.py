@@ -1,22 +1,40 @@
-"""The fair tuning procedure: shared gains, their matching across structures, one search.
+"""The tuning procedure: one space-filling search under one effort budget, for any controller.
 
-Three rules make the comparison fair (docs/reproduction.md, "Gains"):
+:func:`tune` takes a controller type, its nominal model, a search space over *all* of its
+gains, an effort budget, a plant, a reference and a disturbance, and returns every evaluation
+and the winner (a :class:`TuningResult`). The procedure is the same for every controller:
 
-1. **Shared gains are shared.** IDC, IDC-PID and FIDLC use the same K_p, K_v. SMC and AIDLC
-   use the same Λ and A, *matched* to that PD: near S = 0 their linear part
-   τ ≈ M̂(q̈_d + λė) + A(ė + λe) divided by a representative inertia M̂_jj is
-   v = q̈_d + (λ + a/M̂_jj) ė + (λ a/M̂_jj) e, so :func:`match_sliding_gains` solves
-   k_v = λ + a/M̂_jj, k_p = λ a/M̂_jj (λ the slower root of x² − k_v x + k_p, a/M̂_jj the
-   faster; both equal √k_p for a critically damped PD).
-2. **Gains of a controller's own come from one procedure with one budget.** For every controller
-   with a search space, :func:`latin_hypercube` draws the same number N of points (a
-   Latin-hypercube random search, seeded per controller), each is run on the tuning scenario
-   (not a test scenario) and :func:`select_best` keeps the lowest total IAE.
-3. **What the adaptive law amounts to is shown, not assumed.** :func:`equivalent_pid` gives the
-   PID gains of the AIDLC law linearised at S = 0, and the comparison runs an IDC-PID with them.
+1. **One design.** :func:`space_design` draws ``evaluations`` points of a scrambled Latin
+   hypercube (:class:`scipy.stats.qmc.LatinHypercube`, or a scrambled Sobol sequence) in the
+   unit cube of the space, seeded by one seed shared by every controller, so two spaces with
+   the same number of dimensions get the same unit points. Each dimension is a linear or
+   logarithmic range or a list of choices (:func:`point_params`). A space-filling design is
+   used rather than a sequential optimiser because an optimiser's refinement follows the
+   objective's conditioning: a smooth, well-scaled controller would get more useful
+   evaluations out of the same count than a chattering or nearly unstable one, and the
+   comparison would then measure the optimiser as much as the controllers.
+2. **An optional second stage with the same count for all.** ``refine_evaluations`` more
+   points of the same design in a box of ``refine_width`` (in unit coordinates) around the
+   first stage's winner (:func:`refine_box`; a list of choices keeps the winner's choice).
+3. **One batch per law.** The points of a controller run as one
+   :func:`~armcontrol.simulation.simulate_batch` call (``log="metrics"``) of B gain sets on
+   the same plant and noise; points whose laws differ in their tables (a fuzzy rule base) or
+   layout run as one batch per group (:func:`evaluate_points`). A point the controller rejects
+   (e.g. a gain the sample time cannot sustain) or a run that diverges is a failed evaluation
+   and uses up its share of the count.
+4. **One budget.** A completed point is feasible if its peak |τ| and its torque total
+   variation Σ|Δτ| are within the absolute limits of the :class:`Budget`; the feasible point
+   with the lowest objective wins (:func:`select_best`). :meth:`TuningResult.binding` says
+   which limits the points better than the winner violate (the limits that bind), and
+   :meth:`TuningResult.pareto` gives the trade-off of the objective against peak torque.
 
-Derivation checked for (3): with ζ_j(S_j) ≈ ζ_j(0) for |S_j| small against the set spacing,
-K_j = θ_jᵀζ_j and θ̇_j = γ_j S_j ζ_j give K̇_j = γ_j c_j S_j + θ_jᵀζ_j'(0) Ṡ_j with
+What the adaptive law amounts to is shown, not assumed: :func:`equivalent_pid` gives the PID
+gains of the AIDLC law linearised at S = 0. :func:`match_sliding_gains` gives the λ and A of a
+sliding law whose linear part near S = 0 equals a PD: near S = 0 its τ ≈ M̂(q̈_d + λė) + A(ė + λe)
+divided by a representative inertia M̂_jj is v = q̈_d + (λ + a/M̂_jj) ė + (λ a/M̂_jj) e.
+
+Derivation of the equivalent PID: with ζ_j(S_j) ≈ ζ_j(0) for |S_j| small against the set
+spacing, K_j = θ_jᵀζ_j and θ̇_j = γ_j S_j ζ_j give K̇_j = γ_j c_j S_j + θ_jᵀζ_j'(0) Ṡ_j with
 c_j = Σ_i ζ_ji(0)². The second term vanishes while θ_j is symmetric about the centre set
 (θ_j(0) = 0 and a symmetric ζ_j(0) keep it so to first order), so
 K_j ≈ γ_j c_j ∫S_j dt = γ_j c_j (e_j + λ_j ∫e_j dt) + const. With A S and M̂ q̈_r, dividing
@@ -31,31 +49,45 @@ joint j by M̂_jj:
 from __future__ import annotations
 
 import math
-import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._types import Array
+from ..errors import InvalidParameterError, SimulationError
 from ..fuzzy import evenly_spaced_gaussians, normalized_gaussian_basis
 from ..models import Manipulator
-from .definition import ControllerSpec, ReferenceSpec, SearchDimension
+from .definition import ReferenceSpec, SearchDimension
 
 __all__ = [
+    "OBJECTIVES",
+    "SAMPLERS",
+    "Budget",
     "EquivalentPID",
     "Evaluation",
+    "PointRun",
     "TuningResult",
     "basis_energy",
     "equivalent_pid",
+    "evaluate_points",
     "inertia_coupling",
-    "latin_hypercube",
     "match_sliding_gains",
+    "point_params",
+    "refine_box",
     "representative_inertia",
     "select_best",
-    "within_budget",
+    "space_design",
+    "tune",
 ]
+
+#: Space-filling designs :func:`space_design` draws.
+SAMPLERS = ("latin-hypercube", "sobol")
+
+#: Objectives a tuning may minimise (totals accumulated by the batch engine).
+OBJECTIVES = ("iae", "ise", "itae", "rms_error")
 
 
 def _mass_matrices_along(
@@ -204,7 +236,7 @@ def equivalent_pid(
 
 
 # ------------------------------------------------------------------------------------------
-# the search
+# the design
 # ------------------------------------------------------------------------------------------
 
 
@@ -215,10 +247,62 @@ def _round(x: float, digits: int = 4) -> float:
     return float(f"{x:.{digits}g}")
 
 
-def _value(dim: SearchDimension, u: float, inertia: Array) -> Any:
+def space_design(
+    n_dims: int, evaluations: int, seed: int, sampler: str = "latin-hypercube"
+) -> Array:
+    """``evaluations`` points of a scrambled space-filling design in the unit cube [0, 1)^d.
+
+    Parameters
+    ----------
+    n_dims : int, >= 1
+        Dimensions d of the space.
+    evaluations : int, >= 1
+        Points.
+    seed : int, >= 0
+        Seed of the scrambling (same seed, same points).
+    sampler : {"latin-hypercube", "sobol"}
+        :class:`scipy.stats.qmc.LatinHypercube` (every one-dimensional projection has one
+        point in each of ``evaluations`` equal strata, for any count) or
+        :class:`scipy.stats.qmc.Sobol` (balanced when ``evaluations`` is a power of 2, which is
+        then required).
+
+    Returns
+    -------
+    (evaluations, n_dims) array
+    """
+    from scipy.stats import qmc
+
+    d = _count("n_dims", n_dims)
+    n = _count("evaluations", evaluations)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InvalidParameterError(f"seed must be an integer >= 0, got {seed!r}")
+    rng = np.random.default_rng(int(seed))
+    if sampler == "latin-hypercube":
+        return np.asarray(qmc.LatinHypercube(d, scramble=True, rng=rng).random(n))
+    if sampler == "sobol":
+        if n & (n - 1):
+            raise InvalidParameterError(
+                f"a Sobol design needs a power of 2 of evaluations, got {n}"
+            )
+        return np.asarray(qmc.Sobol(d, scramble=True, rng=rng).random_base2(int(math.log2(n))))
+    raise InvalidParameterError(f"sampler must be one of {list(SAMPLERS)}, got {sampler!r}")
+
+
+def _count(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InvalidParameterError(f"{name} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+def _choice_index(dim: SearchDimension, u: float) -> int:
+    assert dim.choices is not None
+    return min(int(u * len(dim.choices)), len(dim.choices) - 1)
+
+
+def _value(dim: SearchDimension, u: float, inertia: Array | None) -> Any:
     """The parameter value at the unit coordinate u in [0, 1)."""
     if dim.choices is not None:
-        v: Any = dim.choices[min(int(u * len(dim.choices)), len(dim.choices) - 1)]
+        v: Any = dim.choices[_choice_index(dim, u)]
     else:
         assert dim.low is not None and dim.high is not None
         if dim.scale == "log":
@@ -227,52 +311,128 @@ def _value(dim: SearchDimension, u: float, inertia: Array) -> Any:
             v = dim.low + u * (dim.high - dim.low)
         v = _round(v)
     if dim.times_inertia:
+        if inertia is None:
+            raise InvalidParameterError(
+                f"search dimension {dim.name!r} has times_inertia: pass the inertia"
+            )
         return [_round(float(v) * float(m)) for m in inertia]
     return v
 
 
-def latin_hypercube(
-    spec: ControllerSpec, evaluations: int, seed: int, inertia: Array
-) -> list[tuple[dict[str, Any], dict[str, float]]]:
-    """``evaluations`` points of a Latin hypercube over the controller's search space.
+def point_params(
+    space: Sequence[SearchDimension], units: Sequence[float] | Array, inertia: Array | None = None
+) -> dict[str, Any]:
+    """The parameters at one point of the unit cube.
 
-    Each dimension is cut into ``evaluations`` equal strata of the unit interval (mapped
-    linearly, logarithmically or onto the list of choices); each stratum is used once, in an
-    independent random order per dimension, at a random place inside it. The generator is
-    seeded by (``seed``, controller key), so every controller has its own reproducible draw.
+    Parameters
+    ----------
+    space : sequence of SearchDimension
+        The search space.
+    units : (d,) array
+        Unit coordinates in [0, 1), one per dimension.
+    inertia : (n,) array, optional
+        Per-joint representative inertia M̂_jj (kg·m²) for dimensions with ``times_inertia``
+        (the value drawn in acceleration units times each joint's inertia).
 
     Returns
     -------
-    list of (params, units)
-        ``params``: parameter name -> value (a per-joint list where ``times_inertia``);
-        ``units``: parameter name -> its coordinate in [0, 1).
+    dict
+        Parameter name -> value (4 significant digits; a per-joint list with ``times_inertia``).
     """
-    ss = np.random.SeedSequence([seed, zlib.crc32(spec.key.encode())])
-    rng = np.random.default_rng(ss)
-    units = {
-        dim.name: (rng.permutation(evaluations) + rng.random(evaluations)) / evaluations
-        for dim in spec.tune
-    }
-    points = []
-    for i in range(evaluations):
-        u = {name: float(col[i]) for name, col in units.items()}
-        points.append(({dim.name: _value(dim, u[dim.name], inertia) for dim in spec.tune}, u))
-    return points
+    if len(units) != len(space):
+        raise InvalidParameterError(f"units must have {len(space)} entries, got {len(units)}")
+    return {dim.name: _value(dim, float(u), inertia) for dim, u in zip(space, units, strict=True)}
+
+
+def refine_box(
+    space: Sequence[SearchDimension], center: Sequence[float] | Array, width: float
+) -> tuple[Array, Array]:
+    """The box of the second stage in unit coordinates: ``width`` wide around ``center`` and
+    shifted to lie inside [0, 1] for a range; a list of choices keeps the centre's choice (its
+    low and high are that choice's mid-cell coordinate).
+
+    Parameters
+    ----------
+    space : sequence of SearchDimension
+        The search space.
+    center : (d,) array
+        Unit coordinates of the first stage's winner.
+    width : float in (0, 1]
+        Width of the box along each range.
+
+    Returns
+    -------
+    low, high : (d,) arrays
+    """
+    if not (isinstance(width, (int, float)) and 0 < width <= 1):
+        raise InvalidParameterError(f"width must lie in (0, 1], got {width!r}")
+    low, high = np.empty(len(space)), np.empty(len(space))
+    for j, (dim, c) in enumerate(zip(space, center, strict=True)):
+        if dim.choices is not None:
+            k = len(dim.choices)
+            low[j] = high[j] = (_choice_index(dim, float(c)) + 0.5) / k
+        else:
+            lo = min(max(float(c) - width / 2, 0.0), 1.0 - width)
+            low[j], high[j] = lo, lo + width
+    return low, high
+
+
+# ------------------------------------------------------------------------------------------
+# the budget, the evaluations, the result
+# ------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Budget:
+    """The control-effort budget of a tuning, in absolute numbers.
+
+    ``peak_torque``: the largest |τ_j| over joints and samples, N·m; ``torque_variation``: the
+    torque's total variation Σ_k |τ_{k+1} − τ_k| summed over the joints (chattering), N·m.
+    """
+
+    peak_torque: float
+    torque_variation: float
+
+    def __post_init__(self) -> None:
+        for name in ("peak_torque", "torque_variation"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (v > 0):
+                raise InvalidParameterError(f"{name} must be a number > 0 (N·m), got {v!r}")
+
+    def violations(self, peak_torque: float, torque_variation: float) -> tuple[str, ...]:
+        """Names of the limits a run's effort exceeds (an undefined effort exceeds both)."""
+        out = []
+        if not peak_torque <= self.peak_torque:
+            out.append("peak_torque")
+        if not torque_variation <= self.torque_variation:
+            out.append("torque_variation")
+        return tuple(out)
+
+    def admits(self, peak_torque: float, torque_variation: float) -> bool:
+        """Whether a run's effort is within both limits."""
+        return not self.violations(peak_torque, torque_variation)
+
+    def as_dict(self) -> dict[str, float]:
+        """Both limits (N·m)."""
+        return {"peak_torque": float(self.peak_torque), "torque_variation": self.torque_variation}
 
 
 @dataclass(frozen=True)
 class Evaluation:
-    """One point of the search: its parameters, unit coordinates, objective (inf if the run
-    failed) and control effort; ``feasible`` if it completed within the effort budget."""
+    """One point of the search: its parameters, unit coordinates, the stage that drew it (1 or
+    2), the objective (inf if the run failed), the control effort and the budget limits it
+    violates; ``feasible`` if it completed within the budget."""
 
     index: int
     params: Mapping[str, Any]
-    units: Mapping[str, float]
+    units: tuple[float, ...]
     objective: float
     completed: bool
     feasible: bool
     peak_torque: float = float("nan")
     torque_variation: float = float("nan")
+    violations: tuple[str, ...] = ()
+    stage: int = 1
     message: str | None = None
 
 
@@ -280,62 +440,119 @@ class Evaluation:
 class TuningResult:
     """The search of one controller: every evaluation and the best one.
 
-    ``limits``: the effort budget (``peak_torque``, ``torque_variation``, N·m) or empty;
-    ``feasible_found``: False if no point met it (then the best completed point is used).
+    ``budget``: the effort budget (None: none); ``feasible_found``: False if no point met it
+    (then the best completed point is used); ``space``: the search space; ``stage_sizes``:
+    the evaluations of each stage.
     """
 
     controller: str
     evaluations: tuple[Evaluation, ...]
     best: int
-    limits: Mapping[str, float]
+    budget: Budget | None
     feasible_found: bool
+    space: tuple[SearchDimension, ...] = ()
+    stage_sizes: tuple[int, ...] = ()
+    objective: str = "iae"
+
+    @property
+    def best_evaluation(self) -> Evaluation:
+        """The winning evaluation."""
+        return self.evaluations[self.best]
 
     @property
     def best_params(self) -> dict[str, Any]:
+        """The winner's parameters."""
         return dict(self.evaluations[self.best].params)
 
     @property
     def best_objective(self) -> float:
+        """The winner's objective."""
         return self.evaluations[self.best].objective
 
-    def at_edge(self, spec: ControllerSpec) -> list[str]:
-        """Tuned parameters whose best value is at the edge of the search: in the lowest or
-        highest stratum of a range, or the first or last of a list of choices (so the optimum
-        may lie outside what was searched)."""
-        n = len(self.evaluations)
+    def at_edge(self) -> list[str]:
+        """Tuned parameters whose best value is at the edge of the search: within the outer
+        1/N of a range (N the first stage's count), or the first or last of a list of choices
+        (so the optimum may lie outside what was searched)."""
+        n = self.stage_sizes[0] if self.stage_sizes else len(self.evaluations)
         best = self.evaluations[self.best]
         out = []
-        for dim in spec.tune:
+        for dim, u in zip(self.space, best.units, strict=True):
             if dim.choices is not None:
-                if best.params[dim.name] in (dim.choices[0], dim.choices[-1]):
+                if len(dim.choices) > 1 and best.params[dim.name] in (
+                    dim.choices[0],
+                    dim.choices[-1],
+                ):
                     out.append(dim.name)
-            elif best.units[dim.name] < 1 / n or best.units[dim.name] >= 1 - 1 / n:
+            elif u < 1 / n or u >= 1 - 1 / n:
                 out.append(dim.name)
         return out
 
+    def binding(self) -> dict[str, int]:
+        """For each budget limit, how many completed points with a lower objective than the
+        winner's exceed it: a limit with a count > 0 binds (without it a better point would
+        have won); all zeros means the winner is the best completed point."""
+        out = {"peak_torque": 0, "torque_variation": 0}
+        best = self.best_objective
+        for e in self.evaluations:
+            if e.completed and e.objective < best:
+                for v in e.violations:
+                    out[v] += 1
+        return out
 
-def within_budget(peak_torque: float, torque_variation: float, limits: Mapping[str, float]) -> bool:
-    """Whether a run's effort is within the budget (an empty budget admits everything)."""
-    if not limits:
-        return True
-    return bool(
-        peak_torque <= limits["peak_torque"] and torque_variation <= limits["torque_variation"]
-    )
+    def pareto(self) -> list[int]:
+        """Indices of the completed evaluations on the trade-off front of the objective
+        against peak torque: no other point has both a lower peak torque and a lower objective
+        (ordered by peak torque)."""
+        pts = sorted(
+            (e for e in self.evaluations if e.completed and math.isfinite(e.objective)),
+            key=lambda e: (e.peak_torque, e.objective, e.index),
+        )
+        front, low = [], math.inf
+        for e in pts:
+            if e.objective < low:
+                front.append(e.index)
+                low = e.objective
+        return front
 
 
 def select_best(
-    controller: str, evaluations: Sequence[Evaluation], limits: Mapping[str, float] | None = None
+    controller: str,
+    evaluations: Sequence[Evaluation],
+    budget: Budget | None = None,
+    *,
+    space: Sequence[SearchDimension] = (),
+    stage_sizes: Sequence[int] = (),
+    objective: str = "iae",
 ) -> TuningResult:
-    """The feasible evaluation with the lowest objective (the first one on a tie).
+    """The feasible evaluation with the lowest objective (the lowest index on a tie).
 
     If no evaluation is feasible, the completed one with the lowest objective is used and
     ``feasible_found`` is False (the report says so).
+
+    Parameters
+    ----------
+    controller : str
+        Name of the tuned controller.
+    evaluations : sequence of Evaluation
+        Every evaluation (``index`` is its position once sorted).
+    budget : Budget, optional
+        The effort budget the evaluations were judged against.
+    space : sequence of SearchDimension
+        The search space (for :meth:`TuningResult.at_edge`).
+    stage_sizes : sequence of int
+        Evaluations of each stage.
+    objective : str
+        Name of the minimised metric.
+
+    Returns
+    -------
+    TuningResult
     """
     evs = tuple(sorted(evaluations, key=lambda e: e.index))
     pool = [e for e in evs if e.feasible and math.isfinite(e.objective)]
     found = bool(pool)
     if not pool:
-        pool = [e for e in evs if math.isfinite(e.objective)]
+        pool = [e for e in evs if e.completed and math.isfinite(e.objective)]
     if not pool:
         raise RuntimeError(
             f"tuning of {controller!r}: every evaluation failed "
@@ -346,6 +563,303 @@ def select_best(
         controller=controller,
         evaluations=evs,
         best=evs.index(best),
-        limits=dict(limits or {}),
+        budget=budget,
         feasible_found=found,
+        space=tuple(space),
+        stage_sizes=tuple(stage_sizes) or (len(evs),),
+        objective=objective,
     )
+
+
+# ------------------------------------------------------------------------------------------
+# running the points
+# ------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PointRun:
+    """One point's closed-loop run: completed or not (with why) and its total metrics."""
+
+    completed: bool
+    totals: Mapping[str, float]
+    message: str | None = None
+
+
+def _batch_key(controller: Any) -> tuple[Any, ...]:
+    """Controllers with equal keys can share one batch (same law, tables and layout)."""
+    return (
+        type(controller).__name__,
+        controller.parameter_vector().shape,
+        controller.state_layout.fields,
+        controller.aux_data().tobytes(),
+    )
+
+
+def evaluate_points(
+    controller_type: str,
+    nominal: Manipulator,
+    points: Sequence[Mapping[str, Any]],
+    plant: Any,
+    reference: Any,
+    *,
+    duration: float,
+    fixed: Mapping[str, Any] | None = None,
+    disturbance: Any = None,
+    seed: int = 0,
+    sample_time: float = 1e-3,
+    substeps: int | None = None,
+) -> list[PointRun]:
+    """Run every point of one controller on one plant, reference and noise (metrics only).
+
+    The points' controllers are built first (a point the constructor or the sample time
+    rejects is a failed run); those that can share a batch (:func:`_batch_key`: the same
+    tables and layout, only the gains differ) run as one
+    :func:`~armcontrol.simulation.simulate_batch` call with ``log="metrics"``, whose numbers
+    equal :func:`~armcontrol.simulation.simulate`'s. A controller that is not compiled runs
+    with ``simulate``.
+
+    Parameters
+    ----------
+    controller_type : str
+        A name of :data:`armcontrol.controllers.CONTROLLERS`.
+    nominal : Manipulator
+        The controllers' model.
+    points : sequence of dict
+        Each point's parameters (on top of ``fixed``).
+    plant : Plant
+        The true plant.
+    reference : Reference
+        The trajectory.
+    duration : float, s
+        Horizon (a whole number of samples).
+    fixed : dict, optional
+        Parameters every point shares.
+    disturbance : Disturbance, optional
+        The torque noise; every point sees the same noise (``seed``).
+    seed : int
+        Noise seed.
+    sample_time : float, s
+        Control period.
+    substeps : int, optional
+        RK4 steps per sample (default: what the plant needs).
+
+    Returns
+    -------
+    list of PointRun
+        In the order of ``points``.
+    """
+    from ..controllers import CONTROLLERS
+    from ..controllers.compiled import CompiledController
+    from ..metrics import compute_metrics
+    from ..simulation import simulate, simulate_batch
+    from ..simulation.batch import ONLINE_METRICS
+
+    if controller_type not in CONTROLLERS:
+        raise InvalidParameterError(
+            f"controller_type must be one of {sorted(CONTROLLERS)}, got {controller_type!r}"
+        )
+    cls = CONTROLLERS[controller_type]
+    base = dict(fixed or {})
+    out: list[PointRun | None] = [None] * len(points)
+    groups: dict[tuple[Any, ...], list[tuple[int, Any]]] = {}
+    for i, p in enumerate(points):
+        try:
+            ctrl = cls(nominal, **{**base, **p})
+            ctrl.check_sample_time(sample_time)
+        except InvalidParameterError as exc:
+            out[i] = PointRun(False, {}, f"rejected by the controller: {exc}")
+            continue
+        if isinstance(ctrl, CompiledController):
+            groups.setdefault(_batch_key(ctrl), []).append((i, ctrl))
+        else:
+            groups.setdefault(("python", i), []).append((i, ctrl))
+    options: dict[str, Any] = dict(duration=duration, sample_time=sample_time, substeps=substeps)
+    for key, members in groups.items():
+        if key[0] == "python":
+            ((i, ctrl),) = members
+            try:
+                r = simulate(plant, ctrl, reference, disturbance=disturbance, seed=seed, **options)
+            except SimulationError as exc:  # a diverging run: its metrics up to the failure
+                res = exc.result
+                tot = compute_metrics(res).totals if res is not None and len(res.t) > 2 else {}
+                out[i] = PointRun(False, {k: float(v) for k, v in tot.items()}, str(exc))
+                continue
+            tot = compute_metrics(r).totals
+            out[i] = PointRun(True, {k: float(tot[k]) for k in ONLINE_METRICS if k in tot})
+            continue
+        batch = simulate_batch(
+            plant,
+            [c for _, c in members],
+            reference,
+            disturbance=disturbance,
+            seeds=seed,
+            log="metrics",
+            **options,
+        )
+        done = batch.completed
+        for k, (i, _) in enumerate(members):
+            totals = {name: float(v[k]) for name, v in batch.metrics.totals.items()}
+            reason = batch.failure_reason[k]
+            out[i] = PointRun(
+                bool(done[k]),
+                totals,
+                None if done[k] else f"failed at t = {batch.failure_time[k]:.3f} s: {reason}",
+            )
+    return [r for r in out if r is not None]
+
+
+def _evaluations(
+    runs: Sequence[PointRun],
+    points: Sequence[Mapping[str, Any]],
+    units: Array,
+    objective: str,
+    budget: Budget | None,
+    stage: int,
+    first_index: int,
+) -> list[Evaluation]:
+    evs = []
+    for k, (run, params, u) in enumerate(zip(runs, points, units, strict=True)):
+        obj = float(run.totals.get(objective, math.nan))
+        peak = float(run.totals.get("peak_torque", math.nan))
+        tv = float(run.totals.get("torque_variation", math.nan))
+        ok = run.completed and math.isfinite(obj)
+        viol = budget.violations(peak, tv) if budget is not None else ()
+        evs.append(
+            Evaluation(
+                index=first_index + k,
+                params=dict(params),
+                units=tuple(float(x) for x in u),
+                objective=obj if ok else math.inf,
+                completed=run.completed,
+                feasible=ok and not viol,
+                peak_torque=peak,
+                torque_variation=tv,
+                violations=viol,
+                stage=stage,
+                message=run.message,
+            )
+        )
+    return evs
+
+
+def tune(
+    controller_type: str,
+    nominal: Manipulator,
+    space: Sequence[SearchDimension],
+    budget: Budget | None,
+    plant: Any,
+    reference: Any,
+    *,
+    duration: float,
+    evaluations: int,
+    seed: int = 0,
+    fixed: Mapping[str, Any] | None = None,
+    disturbance: Any = None,
+    noise_seed: int = 0,
+    sample_time: float = 1e-3,
+    substeps: int | None = None,
+    objective: str = "iae",
+    inertia: ArrayLike | None = None,
+    refine_evaluations: int = 0,
+    refine_width: float = 0.25,
+    sampler: str = "latin-hypercube",
+    name: str | None = None,
+) -> TuningResult:
+    """Tune one controller: a space-filling design over its gains, judged on one scenario
+    within one effort budget (see the module docstring).
+
+    Parameters
+    ----------
+    controller_type : str
+        A name of :data:`armcontrol.controllers.CONTROLLERS`.
+    nominal : Manipulator
+        The controller's model.
+    space : sequence of SearchDimension
+        The search space (at least one dimension).
+    budget : Budget or None
+        The effort budget (None: every completed point is feasible).
+    plant : Plant
+        The true plant of the tuning scenario.
+    reference : Reference
+        Its trajectory.
+    duration : float, s
+        Its horizon.
+    evaluations : int, >= 1
+        Points of the first stage.
+    seed : int
+        Seed of the design (the same for every controller).
+    fixed : dict, optional
+        Parameters that are not searched.
+    disturbance : Disturbance, optional
+        Torque noise of the scenario (the same noise for every point).
+    noise_seed : int
+        Its seed.
+    sample_time : float, s
+        Control period.
+    substeps : int, optional
+        RK4 steps per sample.
+    objective : str
+        Total metric minimised (:data:`OBJECTIVES`).
+    inertia : (n,) array, optional
+        M̂_jj for dimensions with ``times_inertia``.
+    refine_evaluations : int, >= 0
+        Points of the second stage around the first stage's winner (0: no second stage).
+    refine_width : float in (0, 1]
+        Width of the second stage's box in unit coordinates.
+    sampler : str
+        :data:`SAMPLERS`.
+    name : str, optional
+        Name in messages and in the result (default ``controller_type``).
+
+    Returns
+    -------
+    TuningResult
+    """
+    dims = tuple(space)
+    if not dims or not all(isinstance(d, SearchDimension) for d in dims):
+        raise InvalidParameterError("space must be a non-empty sequence of SearchDimension")
+    n1 = _count("evaluations", evaluations)
+    if isinstance(refine_evaluations, bool) or not isinstance(refine_evaluations, int):
+        raise InvalidParameterError(
+            f"refine_evaluations must be an integer >= 0, got {refine_evaluations!r}"
+        )
+    if refine_evaluations < 0:
+        raise InvalidParameterError(
+            f"refine_evaluations must be an integer >= 0, got {refine_evaluations!r}"
+        )
+    if objective not in OBJECTIVES:
+        raise InvalidParameterError(
+            f"objective must be one of {list(OBJECTIVES)}, got {objective!r}"
+        )
+    if sampler not in SAMPLERS:
+        raise InvalidParameterError(f"sampler must be one of {list(SAMPLERS)}, got {sampler!r}")
+    inert = None if inertia is None else np.asarray(inertia, dtype=float)
+    label = name or controller_type
+    # both stages' designs are checked before any run
+    u1 = space_design(len(dims), n1, seed, sampler)
+    if refine_evaluations:
+        space_design(len(dims), refine_evaluations, seed + 1, sampler)
+        refine_box(dims, u1[0], refine_width)
+    run_options = dict(
+        duration=duration,
+        fixed=fixed,
+        disturbance=disturbance,
+        seed=noise_seed,
+        sample_time=sample_time,
+        substeps=substeps,
+    )
+
+    def stage(units: Array, number: int, first: int) -> list[Evaluation]:
+        points = [point_params(dims, u, inert) for u in units]
+        runs = evaluate_points(controller_type, nominal, points, plant, reference, **run_options)
+        return _evaluations(runs, points, units, objective, budget, number, first)
+
+    evs = stage(u1, 1, 0)
+    sizes = [n1]
+    if refine_evaluations:
+        first = select_best(label, evs, budget, space=dims, objective=objective)
+        low, high = refine_box(dims, first.best_evaluation.units, refine_width)
+        u2 = low + (high - low) * space_design(len(dims), refine_evaluations, seed + 1, sampler)
+        evs += stage(u2, 2, n1)
+        sizes.append(refine_evaluations)
+    return select_best(label, evs, budget, space=dims, stage_sizes=sizes, objective=objective)

@@ -3,10 +3,13 @@
 Every run is a pure function of (plant, controller, reference, disturbance, seed): the main
 process resolves the definition into :class:`~..records.RunTask` objects — plain data: the
 robot's name, the plant's numbers, the trajectory, the controller's type and parameters, the
-noise std and the seed — and a worker process builds the models from them and simulates
-(:func:`armcontrol.experiments.runs.execute`). Runs that need the result of others (a
-controller's test runs need its tuning; the figures need their runs) wait in the task graph
-of :mod:`armcontrol.experiments.tasks`, which runs them on worker processes, longest critical
+noise std and the seed (or the list of noise seeds of a noisy scenario, run as one batch) —
+and a worker process builds the models from them and simulates
+(:func:`armcontrol.experiments.runs.execute`). Each controller's tuning is one
+:class:`~..records.TuneTask` (:func:`armcontrol.experiments.tuning.tune`: every point of its
+design as one batch). Runs that need the result of others (a controller's test runs need its
+tuning; the figures need their runs) wait in the task graph of
+:mod:`armcontrol.experiments.tasks`, which runs them on worker processes, longest critical
 path first.
 The same seed gives the same numbers whatever the number of workers or the order of
 completion.
@@ -34,21 +37,17 @@ from ..definition import (
     ReferenceSpec,
     ScenarioSpec,
 )
-from ..records import Design, FigureTask, Reproduction, RunOutput, RunTask
+from ..records import BatchOutput, Design, FigureTask, Reproduction, RunOutput, RunTask, TuneTask
 from ..runs import execute
 from ..tasks import Task, Workers, run_tasks, start_workers, worker_count
 from ..tuning import (
     EquivalentPID,
-    Evaluation,
     TuningResult,
     basis_energy,
     equivalent_pid,
     inertia_coupling,
-    latin_hypercube,
     match_sliding_gains,
     representative_inertia,
-    select_best,
-    within_budget,
 )
 
 __all__ = ["make_design", "run_experiment"]
@@ -63,17 +62,20 @@ _FIGURE_COST = 0.7
 
 
 def make_design(defn: ExperimentDefinition, nominal: Manipulator) -> Design:
-    """Shared gains of the definition and λ, A matched to them (from the unscaled horizon)."""
+    """The nominal inertias along the trajectory, and the shared gains of the definition with
+    λ, A matched to them if it has any (from the unscaled horizon)."""
     n = nominal.n_joints
     inertia = representative_inertia(nominal, defn.reference, defn.duration)
-    kp = np.broadcast_to(np.array(defn.kp, dtype=float), (n,)).copy()
-    kv = np.broadcast_to(np.array(defn.kv, dtype=float), (n,)).copy()
-    try:
-        lam, a = match_sliding_gains(kp, kv, inertia)
-    except ValueError as exc:
-        from ...errors import ExperimentFileError
+    kp = kv = lam = a = np.zeros(0)
+    if defn.kp:
+        kp = np.broadcast_to(np.array(defn.kp, dtype=float), (n,)).copy()
+        kv = np.broadcast_to(np.array(defn.kv, dtype=float), (n,)).copy()
+        try:
+            lam, a = match_sliding_gains(kp, kv, inertia)
+        except ValueError as exc:
+            from ...errors import ExperimentFileError
 
-        raise ExperimentFileError(f"{defn.source}: key 'gains': {exc}") from None
+            raise ExperimentFileError(f"{defn.source}: key 'gains': {exc}") from None
     coupling = inertia_coupling(nominal, defn.reference, defn.duration)
     return Design(inertia=inertia, kp=kp, kv=kv, lam=lam, a=a, coupling=coupling)
 
@@ -237,6 +239,7 @@ class _Planner:
         overrides: Mapping[str, Any] | None = None,
         tuned: Mapping[str, Any] | None = None,
         seed: int | None = None,
+        seeds: tuple[int, ...] = (),
     ) -> RunTask:
         defn = self.defn
         ref = reference or scenario.reference or defn.reference
@@ -267,6 +270,7 @@ class _Planner:
             ),
             keep=keep,
             trace_step=defn.drift.trace_step if defn.drift else 0.05,
+            seeds=seeds,
         )
 
     def cost(self, ctrl: str, duration: float, overrides: Mapping[str, Any] | None = None) -> float:
@@ -327,63 +331,56 @@ class _Planner:
             )
 
         deps = self.controller_deps(ctrl, overrides)
-        if tuned is not None:  # a tuning evaluation: its own parameters are given
-            deps = tuple(d for d in deps if d != f"tuned/{ctrl}")
-        self.add(Task(key, deps, build, self.cost(ctrl, horizon, overrides)))
+        cost = self.cost(ctrl, horizon, overrides) * max(1, len(task_options.get("seeds", ())))
+        self.add(Task(key, deps, build, cost))
 
-    def select(
-        self, key: str, eval_keys: list[str], points: list[Any], values: Mapping[str, Any]
-    ) -> TuningResult:
-        """The tuning result of ``key`` from its finished evaluations."""
-        objective = self.defn.tuning.objective
-        limits = self.effort_limits(values)
-        evs = []
-        for i, (ek, (params, units)) in enumerate(zip(eval_keys, points, strict=True)):
-            o: RunOutput = values[ek]
-            obj = _total(o, objective)
-            peak, tv = _total(o, "peak_torque"), _total(o, "torque_variation")
-            ok = o.completed and np.isfinite(obj) and within_budget(peak, tv, limits)
-            evs.append(
-                Evaluation(
-                    index=i,
-                    params=params,
-                    units=units,
-                    objective=obj if np.isfinite(obj) else np.inf,
-                    completed=o.completed,
-                    feasible=bool(ok),
-                    peak_torque=peak,
-                    torque_variation=tv,
-                    message=o.message,
-                )
+    def add_tuning(self, key: str) -> None:
+        """Add the tuning of controller ``key``: one task, every point of its design."""
+        defn = self.defn
+        tun = defn.tuning
+        scen = tun.scenario
+        spec = defn.controllers[key]
+        horizon = scen.duration or defn.duration
+
+        def build(values: Mapping[str, Any]) -> TuneTask:
+            run = self.task(f"tuned/{key}", key, values, scen, tuned={})
+            return TuneTask(
+                key=key,
+                controller_type=spec.type,
+                label=spec.label,
+                fixed=run.params,
+                space=spec.tune,
+                inertia=tuple(float(x) for x in self.design.inertia),
+                budget=tun.effort,
+                robot=run.robot,
+                plant=run.plant,
+                reference=run.reference,
+                duration=run.duration,
+                sample_time=run.sample_time,
+                substeps=run.substeps,
+                noise_std=run.noise_std,
+                correlation_time=run.correlation_time,
+                noise_seed=run.seed,
+                evaluations=tun.evaluations,
+                refine_evaluations=tun.refine_evaluations,
+                refine_width=tun.refine_width,
+                seed=tun.seed,
+                sampler=tun.sampler,
+                objective=tun.objective,
             )
-        return select_best(key, evs, limits)
+
+        deps = tuple(d for d in self.controller_deps(key) if d != f"tuned/{key}")
+        count = tun.evaluations + tun.refine_evaluations
+        self.add(Task(f"tuned/{key}", deps, build, count * self.cost(key, horizon) / 2))
 
     def plan(self) -> None:
         """Add every node: tuning, test scenarios, base study, sweeps, drift, figures."""
         defn = self.defn
-        tun = defn.tuning
-        tscen = tun.scenario
-        # 1. tuning: the same budget for every controller with a search space, and the same
-        #    effort budget, measured with the reference controller on the tuning scenario
-        ref_deps: tuple[str, ...] = ()
-        if tun.effort is not None:
-            self.add_run("tune/effort-reference", tun.effort.reference, tscen)
-            ref_deps = ("tune/effort-reference",)
+        # 1. tuning: one procedure, one number of evaluations and one effort budget for every
+        #    controller with a search space
         for key, spec in defn.controllers.items():
-            if not spec.tune:
-                continue
-            points = latin_hypercube(spec, tun.evaluations, tun.seed, self.design.inertia)
-            eval_keys = [f"tune/{key}/{i:03d}" for i in range(len(points))]
-            for ek, (params, _units) in zip(eval_keys, points, strict=True):
-                self.add_run(ek, key, tscen, tuned=params)
-            self.add(
-                Task(
-                    f"tuned/{key}",
-                    tuple(eval_keys) + ref_deps,
-                    partial(self.select, key, eval_keys, points),
-                    local=True,
-                )
-            )
+            if spec.tune:
+                self.add_tuning(key)
 
         # the adaptive law's equivalent PID
         for key, spec in defn.controllers.items():
@@ -397,13 +394,22 @@ class _Planner:
                     )
                 )
 
-        # 2. the test scenarios
+        # an untuned controller (the adaptive law's PID equivalent) on the tuning scenario:
+        # whether it stays within the budget the tuned ones had to meet
+        for key, spec in defn.controllers.items():
+            if not spec.tune:
+                self.add_run(f"check/{key}", key, defn.tuning.scenario)
+
+        # 2. the test scenarios: one run each (the figures' logs), and a noisy scenario over
+        #    its noise seeds as one batch per controller (the claims' spread)
         fp = defn.report.figures_plant
         for s in defn.scenarios:
             for key in defn.controllers:
                 self.add_run(
                     f"main/{s.name}/{key}", key, s, keep="full" if s.plant == fp else "none"
                 )
+                if s.disturbance:
+                    self.add_run(f"seeds/{s.name}/{key}", key, s, seeds=self.noise_seeds(s))
 
         # 3. AIDLC's N̂_base
         if defn.base_study is not None:
@@ -468,23 +474,10 @@ class _Planner:
 
         self.plan_figures()
 
-    def effort_limits(self, values: Mapping[str, Any]) -> dict[str, float]:
-        """Peak-torque and torque-variation limits of the tuning (empty without a budget)."""
-        eff = self.defn.tuning.effort
-        if eff is None:
-            return {}
-        ref: RunOutput = values["tune/effort-reference"]
-        if not ref.completed:
-            raise RuntimeError(
-                f"the effort reference {eff.reference!r} failed on the tuning "
-                f"scenario: {ref.message}"
-            )
-        return {
-            "peak_torque": eff.peak_torque_factor * _total(ref, "peak_torque"),
-            "torque_variation": eff.torque_variation_factor * _total(ref, "torque_variation"),
-            "reference_peak_torque": _total(ref, "peak_torque"),
-            "reference_torque_variation": _total(ref, "torque_variation"),
-        }
+    def noise_seeds(self, scenario: ScenarioSpec) -> tuple[int, ...]:
+        """The noise seeds of a noisy test scenario: its seed and the ones after it."""
+        first = scenario.seed if scenario.seed is not None else self.defn.seed
+        return tuple(first + i for i in range(self.defn.claims.noise_seeds))
 
     def equivalent(self, key: str, values: Mapping[str, Any]) -> EquivalentPID:
         """Equivalent PID of AIDLC ``key`` at its (tuned) γ, with the matched λ and A."""
@@ -549,6 +542,39 @@ class _Planner:
             f"AIDLC against IDC, IDC-PID and its PID equivalent ({noisy.name})",
             runs(noisy, pid_keys),
         )
+        tuned = [k for k, c in defn.controllers.items() if c.tune]
+        if tuned:
+
+            def tradeoff_data(values: Mapping[str, Any]) -> dict[str, Any]:
+                out = []
+                for k in tuned:
+                    tr: TuningResult = values[f"tuned/{k}"]
+                    front = tr.pareto()
+                    out.append(
+                        {
+                            "label": label[k],
+                            "peak_torque": [e.peak_torque for e in tr.evaluations],
+                            "objective": [e.objective for e in tr.evaluations],
+                            "feasible": [e.feasible for e in tr.evaluations],
+                            "front": front,
+                            "best": tr.best,
+                        }
+                    )
+                eff = defn.tuning.effort
+                return {
+                    "controllers": out,
+                    "peak_limit": None if eff is None else eff.peak_torque,
+                    "objective": defn.tuning.objective.upper(),
+                }
+
+            self.figure(
+                "tuning_tradeoff",
+                "tradeoff",
+                "Tuning: best IAE against peak torque (the trade-off front of each controller)",
+                {},
+                tradeoff_data,
+                [f"tuned/{k}" for k in tuned],
+            )
         for k, c in defn.controllers.items():
             if c.type == "aidlc":
                 self.figure(
@@ -679,6 +705,11 @@ def run_experiment(
         if own:
             workers_pool.shutdown(wait=True, cancel_futures=True)
     runs = {k: v for k, v in values.items() if isinstance(v, RunOutput)}
+    seeds = {
+        k.split("/", 1)[1]: v
+        for k, v in values.items()
+        if isinstance(v, BatchOutput) and k.startswith("seeds/")
+    }
     params = {}
     for k in runs:
         if k.startswith("main/"):
@@ -710,6 +741,7 @@ def run_experiment(
             k.split("/", 1)[1]: v for k, v in values.items() if k.startswith("equivalent/")
         },
         runs=runs,
+        seeds=seeds,
         figures={k.split("/", 1)[1]: Path(v) for k, v in values.items() if k.startswith("figure/")},
         noise_std=noise,
         out=out_path,

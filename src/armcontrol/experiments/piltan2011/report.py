@@ -2,7 +2,7 @@
 claims judged from those numbers, and a Markdown report (plus CSV and JSON for scripts).
 
 Everything the report says is computed here from the runs: a claim's verdict is a comparison of
-measured numbers (:func:`evaluate_claims`), never text written in advance.
+measured numbers with margins (:mod:`.claims`), never text written in advance.
 """
 
 from __future__ import annotations
@@ -16,20 +16,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .claims import PAPER, compare, evaluate_claims, evaluate_findings, ordering, sample
+
 if TYPE_CHECKING:
     from ..records import Reproduction
 
 __all__ = ["PAPER", "evaluate_claims", "evaluate_findings", "write_report"]
-
-#: The paper's reported numbers (Section 4: text, Table 1, Table 2). No units are given.
-PAPER: dict[str, Any] = {
-    "overshoot": {"clean": {"idc": 1.0, "aidlc": 0.0}, "noise": {"idc": 10.0, "aidlc": 0.0}},
-    "rms_error": {
-        "clean": {"idc": 1.8e-3, "aidlc": 1e-4},
-        "noise": {"idc": 0.012, "aidlc": 1.3e-4},
-    },
-    "iae": {"idc": 490.1, "fidlc": 411.0, "aidlc": 202.0},
-}
 
 #: Metrics of the full per-scenario table: (name in Metrics.totals, header).
 _TABLE_METRICS = (
@@ -84,7 +76,7 @@ def roles(definition: Any) -> dict[str, str]:
     for key, c in definition.controllers.items():
         if c.type == "idc" and c.equivalent_of is not None:
             out.setdefault("idc_pid_equivalent", key)
-        elif c.type == "idc" and (c.tune or "ki" in c.params):
+        elif c.type == "idc" and ("ki" in c.params or any(d.name == "ki" for d in c.tune)):
             out.setdefault("idc_pid", key)
         elif c.type == "idc":
             out.setdefault("idc", key)
@@ -93,222 +85,19 @@ def roles(definition: Any) -> dict[str, str]:
     return out
 
 
-def _get(main: Mapping[str, Any], scen: str, ctrl: str | None, metric: str) -> float:
-    if ctrl is None:
-        return float("nan")
-    run = main.get(scen, {}).get(ctrl)
-    if run is None or not run.get("completed", False):
-        return float("nan")
-    return _num(run.get("total", {}).get(metric))
-
-
-def _claim(
-    cid: str, text: str, paper: str, measured: Mapping[str, float], holds: bool, group: str
-) -> dict[str, Any]:
-    determined = all(math.isfinite(v) for v in measured.values())
-    return {
-        "id": cid,
-        "group": group,
-        "text": text,
-        "paper": paper,
-        "measured": {k: (v if math.isfinite(v) else None) for k, v in measured.items()},
-        "determined": determined,
-        "holds": bool(holds) and determined,
-    }
-
-
-def evaluate_claims(
+def _get(
     main: Mapping[str, Any],
-    role: Mapping[str, str],
-    pairs: Sequence[tuple[str, str, str]],
-    settings: Mapping[str, float],
-) -> list[dict[str, Any]]:
-    """The paper's claims judged from the measured totals.
-
-    Parameters
-    ----------
-    main : scenario -> controller key -> {"completed", "total": {metric: value}}
-    role : part ("idc", "fidlc", "aidlc", ...) -> controller key
-    pairs : (plant, scenario without noise, scenario with noise) for each plant
-    settings : ``ratio_factor``, ``rise_time_tolerance``, ``zero_overshoot``
-
-    Returns
-    -------
-    list of dict
-        ``id`` (``<claim>@<plant>``), text, the paper's figure, the measured numbers, and
-        ``holds`` (False also when a number is undefined; then ``determined`` is False).
-    """
-    f = settings["ratio_factor"]
-    tol = settings["rise_time_tolerance"]
-    z = settings["zero_overshoot"]
-    idc, fid, ada = role.get("idc"), role.get("fidlc"), role.get("aidlc")
-    p = PAPER
-    out: list[dict[str, Any]] = []
-    for plant, c, n in pairs:
-
-        def g(s: str, k: str | None, m: str) -> float:
-            return _get(main, s, k, m)
-
-        oi_c, oa_c = g(c, idc, "overshoot"), g(c, ada, "overshoot")
-        oi_n, oa_n = g(n, idc, "overshoot"), g(n, ada, "overshoot")
-        out.append(
-            _claim(
-                f"overshoot_clean@{plant}",
-                "Without disturbance IDC overshoots more than AIDLC",
-                "1 % vs 0 %",
-                {"idc": oi_c, "aidlc": oa_c},
-                oi_c > oa_c,
-                plant,
-            )
-        )
-        out.append(
-            _claim(
-                f"overshoot_noise@{plant}",
-                "With disturbance IDC overshoots more than AIDLC",
-                "10 % vs 0 %",
-                {"idc": oi_n, "aidlc": oa_n},
-                oi_n > oa_n,
-                plant,
-            )
-        )
-        out.append(
-            _claim(
-                f"aidlc_no_overshoot@{plant}",
-                f"AIDLC has no overshoot (<= {z:g} %), without and with disturbance",
-                "0 %, 0 %",
-                {"clean": oa_c, "noise": oa_n},
-                oa_c <= z and oa_n <= z,
-                plant,
-            )
-        )
-        out.append(
-            _claim(
-                f"idc_overshoot_grows@{plant}",
-                "The disturbance raises IDC's overshoot",
-                "1 % -> 10 %",
-                {"clean": oi_c, "noise": oi_n},
-                oi_n > oi_c,
-                plant,
-            )
-        )
-        ri, ra = g(c, idc, "rise_time"), g(c, ada, "rise_time")
-        out.append(
-            _claim(
-                f"same_rise_time@{plant}",
-                f"IDC and AIDLC have about the same rise time (within {tol:.0%}), "
-                "without disturbance",
-                "about the same",
-                {"idc": ri, "aidlc": ra},
-                abs(ra - ri) <= tol * ri,
-                plant,
-            )
-        )
-        for cond, s in (("clean", c), ("noise", n)):
-            words = "without" if cond == "clean" else "with"
-            ei, ea = g(s, idc, "rms_error"), g(s, ada, "rms_error")
-            pi, pa = p["rms_error"][cond]["idc"], p["rms_error"][cond]["aidlc"]
-            out.append(
-                _claim(
-                    f"rms_{cond}@{plant}",
-                    f"AIDLC's RMS error is lower than IDC's {words} disturbance",
-                    f"{pa:g} vs {pi:g}",
-                    {"idc": ei, "aidlc": ea},
-                    ea < ei,
-                    plant,
-                )
-            )
-            r, pr = _ratio(ea, ei), pa / pi
-            out.append(
-                _claim(
-                    f"rms_ratio_{cond}@{plant}",
-                    f"AIDLC/IDC RMS error ratio {words} disturbance matches the paper's "
-                    f"(within a factor {f:g})",
-                    f"{pr:.3g}",
-                    {"ratio": r},
-                    pr / f <= r <= pr * f,
-                    plant,
-                )
-            )
-        ei_c, ea_c = g(c, idc, "rms_error"), g(c, ada, "rms_error")
-        ei_n, ea_n = g(n, idc, "rms_error"), g(n, ada, "rms_error")
-        gi, ga = _ratio(ei_n, ei_c), _ratio(ea_n, ea_c)
-        out.append(
-            _claim(
-                f"noise_hurts_idc_more@{plant}",
-                "The disturbance raises IDC's RMS error by a larger factor than AIDLC's",
-                "x6.7 vs x1.3",
-                {"idc": gi, "aidlc": ga},
-                gi > ga,
-                plant,
-            )
-        )
-        for cond, s in (("clean", c), ("noise", n)):
-            words = "without" if cond == "clean" else "with"
-            ii, iff, ia = g(s, idc, "iae"), g(s, fid, "iae"), g(s, ada, "iae")
-            out.append(
-                _claim(
-                    f"iae_order_{cond}@{plant}",
-                    f"IAE ordering AIDLC < FIDLC < IDC ({words} disturbance)",
-                    "202 < 411 < 490.1",
-                    {"aidlc": ia, "fidlc": iff, "idc": ii},
-                    ia < iff < ii,
-                    plant,
-                )
-            )
-            for who, paper_r in (
-                ("aidlc", p["iae"]["aidlc"] / p["iae"]["idc"]),
-                ("fidlc", p["iae"]["fidlc"] / p["iae"]["idc"]),
-            ):
-                r = _ratio(ia if who == "aidlc" else iff, ii)
-                out.append(
-                    _claim(
-                        f"iae_ratio_{who}_{cond}@{plant}",
-                        f"{who.upper()}/IDC IAE ratio {words} disturbance matches the paper's "
-                        f"(within a factor {f:g})",
-                        f"{paper_r:.2f}",
-                        {"ratio": r},
-                        paper_r / f <= r <= paper_r * f,
-                        plant,
-                    )
-                )
-    return out
-
-
-def evaluate_findings(
-    main: Mapping[str, Any],
-    role: Mapping[str, str],
-    scenarios: Sequence[str],
-    settings: Mapping[str, float],
-) -> list[dict[str, Any]]:
-    """Where the adaptive controller's advantage comes from: AIDLC against its linear PID
-    equivalent, the tuned IDC-PID and SMC, per scenario ("beats" = IAE at most 1 − advantage
-    times the other's)."""
-    adv = settings["advantage"]
-    ada = role.get("aidlc")
-    out = []
-    for s in scenarios:
-        ia = _get(main, s, ada, "iae")
-        for other, text in (
-            ("idc", "IDC"),
-            ("idc_pid_equivalent", "its PID equivalent"),
-            ("idc_pid", "the tuned IDC-PID"),
-            ("smc", "SMC"),
-            ("fidlc", "FIDLC"),
-        ):
-            if other not in role:
-                continue
-            io = _get(main, s, role[other], "iae")
-            out.append(
-                _claim(
-                    f"aidlc_beats_{other}@{s}",
-                    f"AIDLC beats {text} (IAE at least {adv:.0%} lower)",
-                    "-",
-                    {"aidlc": ia, other: io},
-                    ia <= (1 - adv) * io,
-                    s,
-                )
-            )
-    return out
+    scen: str,
+    ctrl: str | None,
+    metric: str,
+    seeds: Mapping[str, Any] | None = None,
+) -> float:
+    """One number of a table: the one run's, or the median over the noise seeds of a noisy
+    scenario (given ``seeds``); nan if a run failed or the number is undefined."""
+    x = sample(main, seeds or {}, scen, ctrl, metric)
+    if np.any(np.isinf(x)) and x.size == 1:
+        return float("nan")
+    return float(np.median(x))
 
 
 #: N̂_base choices from least to most computation per call (for the base-study tie rule).
@@ -341,12 +130,6 @@ def choose_base(rows: Sequence[Mapping[str, Any]], tie: float, default: str) -> 
             f"({' < '.join(BASE_COST_ORDER)})"
         ),
     }
-
-
-def _ordering(values: Mapping[str, float]) -> str:
-    """Labels from best (lowest) to worst; failed runs last."""
-    items = sorted(values.items(), key=lambda kv: (not math.isfinite(kv[1]), kv[1]))
-    return " < ".join(k for k, _ in items)
 
 
 # ------------------------------------------------------------------------------------------
@@ -394,27 +177,57 @@ def collect(repro: Reproduction) -> dict[str, Any]:
         noisy = next((s.name for s in defn.scenarios if s.plant == plant and s.disturbance), None)
         if clean and noisy:
             pairs.append((plant, clean, noisy))
+    seeds: dict[str, dict[str, Any]] = {}
+    for key, b in repro.seeds.items():
+        s, c = key.split("/")
+        seeds.setdefault(s, {})[c] = {
+            "label": b.label,
+            "seeds": list(b.seeds),
+            "completed": list(b.completed),
+            "messages": list(b.messages),
+            "total": {k: list(v) for k, v in b.totals.items()},
+        }
+    seeds = {s.name: seeds[s.name] for s in defn.scenarios if s.name in seeds}
     cs = defn.claims
     settings = {
         "ratio_factor": cs.ratio_factor,
         "rise_time_tolerance": cs.rise_time_tolerance,
         "zero_overshoot": cs.zero_overshoot,
-        "advantage": cs.advantage,
+        "margin": cs.margin,
+        "confidence": cs.confidence,
+        "noise_seeds": cs.noise_seeds,
     }
-    claims = evaluate_claims(main, role, pairs, settings)
-    findings = evaluate_findings(main, role, [s.name for s in defn.scenarios], settings)
+    claims = evaluate_claims(main, seeds, role, pairs, settings)
+    findings = evaluate_findings(main, seeds, role, [s.name for s in defn.scenarios], settings)
+    ranking = {
+        s.name: ordering(
+            {
+                label[k]: sample(main, seeds, s.name, k, "iae")
+                for k, c in defn.controllers.items()
+                if c.tune
+            },
+            settings,
+        )
+        for s in defn.scenarios
+    }
 
     tuning = {}
     for key, tr in repro.tuning.items():
         spec = defn.controllers[key]
+        best = tr.best_evaluation
         tuning[key] = {
             "label": spec.label,
             "budget": len(tr.evaluations),
+            "stages": list(tr.stage_sizes),
             "best_index": tr.best,
             "best_params": tr.best_params,
             "best_objective": tr.best_objective,
-            "at_edge": tr.at_edge(spec),
-            "limits": dict(tr.limits),
+            "best_peak_torque": best.peak_torque,
+            "best_torque_variation": best.torque_variation,
+            "at_edge": tr.at_edge(),
+            "limits": tr.budget.as_dict() if tr.budget is not None else {},
+            "binding": tr.binding(),
+            "pareto": tr.pareto(),
             "feasible_found": tr.feasible_found,
             "feasible": sum(e.feasible for e in tr.evaluations),
             "failed": sum(not e.completed for e in tr.evaluations),
@@ -438,11 +251,29 @@ def collect(repro: Reproduction) -> dict[str, Any]:
                     "feasible": e.feasible,
                     "peak_torque": e.peak_torque,
                     "torque_variation": e.torque_variation,
+                    "violations": list(e.violations),
+                    "stage": e.stage,
                     "message": e.message,
                 }
                 for e in tr.evaluations
             ],
         }
+    eff = defn.tuning.effort
+    checks = {}
+    for key, o in repro.runs.items():
+        if key.startswith("check/"):
+            ckey = key.split("/", 1)[1]
+            peak, tv = _run_total(o, "peak_torque"), _run_total(o, "torque_variation")
+            checks[ckey] = {
+                "label": o.label,
+                "completed": o.completed,
+                "iae": _run_total(o, "iae"),
+                "peak_torque": peak,
+                "torque_variation": tv,
+                "within_budget": None
+                if eff is None
+                else bool(peak <= eff.peak_torque and tv <= eff.torque_variation),
+            }
 
     base_study = _base_study(repro)
     sensitivity = _sensitivity(repro, label)
@@ -474,7 +305,10 @@ def collect(repro: Reproduction) -> dict[str, Any]:
         "equivalent_pid": {k: v.as_dict() for k, v in repro.equivalents.items()},
         "noise_std": repro.noise_std,
         "tuning": tuning,
+        "budget_checks": checks,
         "main": main,
+        "seeds": seeds,
+        "ranking": ranking,
         "pairs": [list(p) for p in pairs],
         "claims": claims,
         "findings": findings,
@@ -542,7 +376,7 @@ def _sensitivity(repro: Reproduction, label: Mapping[str, str]) -> dict[str, Any
                 {
                     "value": v,
                     "iae": {k: (x if math.isfinite(x) else None) for k, x in iae.items()},
-                    "ordering": _ordering({label[k]: x for k, x in iae.items()}),
+                    "ordering": ordering({label[k]: [x] for k, x in iae.items()}, _settings(repro)),
                 }
             )
         sweeps.append(
@@ -559,6 +393,11 @@ def _sensitivity(repro: Reproduction, label: Mapping[str, str]) -> dict[str, Any
         "duration": sens.duration * repro.duration_scale,
         "sweeps": sweeps,
     }
+
+
+def _settings(repro: Reproduction) -> dict[str, float]:
+    cs = repro.definition.claims
+    return {"margin": cs.margin, "confidence": cs.confidence}
 
 
 def _drift(repro: Reproduction) -> dict[str, Any] | None:
@@ -614,7 +453,6 @@ def _growing_gain(repro: Reproduction) -> dict[str, Any]:
 def assumptions(repro: Reproduction) -> list[dict[str, str]]:
     """Every choice the paper left open, with the numbers used (printed beside the tables)."""
     defn = repro.definition
-    d = repro.design
     r = defn.reference
 
     def vec(x: Iterable[float], digits: int = 3) -> str:
@@ -677,23 +515,13 @@ def assumptions(repro: Reproduction) -> list[dict[str, str]]:
             "disturbance",
             f"band-limited Gaussian torque noise at the plant input, std = "
             f"{defn.disturbance.level:.0%} of the RMS nominal torque along the "
-            f"trajectory, held {defn.disturbance.correlation_time * 1e3:g} ms; seed "
+            f"trajectory, held {defn.disturbance.correlation_time * 1e3:g} ms; each noisy "
+            f"scenario runs over {defn.claims.noise_seeds} seeds ({defn.seed}, "
+            f"{defn.seed + 1}, ...; the same for every controller), its figures show seed "
             f"{defn.seed}; {noise}",
         ),
-        (
-            "shared gains",
-            f"kp = {vec(d.kp)} 1/s², kv = {vec(d.kv)} 1/s (IDC, IDC-PID, FIDLC); "
-            f"λ = {vec(d.lam)} 1/s, a = {vec(d.a)} N·m·s/rad (SMC, AIDLC) matched "
-            f"with M̂_jj = {vec(d.inertia)} kg·m² (mean along the trajectory)",
-        ),
-        (
-            "tuning",
-            f"Latin-hypercube random search, {defn.tuning.evaluations} evaluations per "
-            f"controller, minimising total {defn.tuning.objective.upper()} on the tuning "
-            f"scenario (plant {defn.tuning.scenario.plant}, "
-            f"{'with' if defn.tuning.scenario.disturbance else 'without'} noise, seed "
-            f"{defn.tuning.scenario.seed}, its own trajectory)",
-        ),
+        ("gains", _gains_text(repro, vec)),
+        ("tuning", _tuning_text(defn)),
     ]
     if fr:
         out.insert(6, ("friction", fr))
@@ -721,6 +549,48 @@ def assumptions(repro: Reproduction) -> list[dict[str, str]]:
     return [{"name": k, "value": v} for k, v in out]
 
 
+def _gains_text(repro: Reproduction, vec: Any) -> str:
+    d = repro.definition
+    des = repro.design
+    text = (
+        "every gain of every compared controller is tuned (below); search dimensions marked "
+        f"×M̂_jj are drawn in acceleration units and scaled by M̂_jj = {vec(des.inertia)} "
+        "kg·m² (the nominal diagonal averaged along the trajectory)"
+    )
+    if d.kp:
+        text += (
+            f"; shared gains kp = {vec(des.kp)} 1/s², kv = {vec(des.kv)} 1/s, "
+            f"λ = {vec(des.lam)} 1/s, a = {vec(des.a)} N·m·s/rad for the controllers that "
+            "take them"
+        )
+    return text
+
+
+def _tuning_text(defn: Any) -> str:
+    tun = defn.tuning
+    sampler = {"latin-hypercube": "a scrambled Latin hypercube", "sobol": "a scrambled Sobol"}[
+        tun.sampler
+    ]
+    stages = f"{tun.evaluations} points of {sampler} (scipy.stats.qmc, seed {tun.seed})"
+    if tun.refine_evaluations:
+        stages += (
+            f", then {tun.refine_evaluations} more in a box {tun.refine_width:g} wide around "
+            "the first stage's winner"
+        )
+    eff = tun.effort
+    budget = (
+        "no effort budget"
+        if eff is None
+        else f"within peak |τ| <= {eff.peak_torque:g} N·m and Σ|Δτ| <= {eff.torque_variation:g} N·m"
+    )
+    sc = tun.scenario
+    return (
+        f"one procedure for every controller: {stages}, the same count for all, minimising "
+        f"total {tun.objective.upper()} {budget} on the tuning scenario (plant {sc.plant}, "
+        f"{'with' if sc.disturbance else 'without'} noise, seed {sc.seed}, its own trajectory)"
+    )
+
+
 def _ranges(r: Any) -> str:
     if not isinstance(r, list):
         return str(r)
@@ -739,14 +609,25 @@ def _md_table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
 
 
 def tables(res: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
-    """Table 1 (RMS), Table 2 (IAE), Table 3 (overshoot, rise time): header + rows each."""
-    main, role = res["main"], res["roles"]
+    """Table 1 (RMS), Table 2 (IAE), Table 3 (overshoot, rise time): header + rows each; a
+    noisy scenario's numbers are medians over its noise seeds (its rise time: the one run)."""
+    main, role, seeds = res["main"], res["roles"], res.get("seeds", {})
     label = {k: v["label"] for k, v in res["controllers"].items()}
     others = [role[r] for r in ("smc", "idc_pid", "idc_pid_equivalent") if r in role]
     idc, fid, ada = role.get("idc"), role.get("fidlc"), role.get("aidlc")
 
     def g(s: str, k: str | None, m: str) -> float:
-        return _get(main, s, k, m)
+        return _get(main, s, k, m, None if m == "rise_time" else seeds)
+
+    def r(s: str, a: str | None, b: str | None, m: str) -> float:
+        """A/B: of the one run, or the median of the paired ratios over the seeds."""
+        x, y = sample(main, seeds, s, a, m), sample(main, seeds, s, b, m)
+        ratio = compare(x, y, res["claim_settings"])["ratio"]
+        return float(ratio) if math.isfinite(ratio) else float("nan")
+
+    def name(s: str, text: str | None = None) -> str:
+        n = len(seeds.get(s, {}).get(ada or "", {}).get("seeds", []))
+        return f"{text or s} (median of {n} seeds)" if n else (text or s)
 
     t1_header = [
         "condition",
@@ -768,14 +649,14 @@ def tables(res: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
             ei, ea = g(s, idc, "rms_error"), g(s, ada, "rms_error")
             t1.append(
                 [
-                    words,
+                    name(s, words),
                     plant,
                     _fmt(pi),
                     _fmt(pa),
                     _fmt(pa / pi),
                     _fmt(ei),
                     _fmt(ea),
-                    _fmt(_ratio(ea, ei)),
+                    _fmt(r(s, ada, idc, "rms_error")),
                     *([_fmt(g(s, fid, "rms_error"))] if fid else []),
                     *[_fmt(g(s, k, "rms_error")) for k in others],
                 ]
@@ -805,12 +686,12 @@ def tables(res: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
         ii, iff, ia = g(s, idc, "iae"), g(s, fid, "iae"), g(s, ada, "iae")
         t2.append(
             [
-                s,
+                name(s),
                 _fmt(ii),
                 _fmt(iff),
                 _fmt(ia),
-                _fmt(_ratio(iff, ii), 2),
-                _fmt(_ratio(ia, ii), 2),
+                _fmt(r(s, fid, idc, "iae"), 2),
+                _fmt(r(s, ada, idc, "iae"), 2),
                 *[_fmt(g(s, k, "iae")) for k in others],
             ]
         )
@@ -843,7 +724,7 @@ def tables(res: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     for s in main:
         t3.append(
             [
-                s,
+                name(s),
                 _pct(g(s, idc, "overshoot")),
                 _pct(g(s, ada, "overshoot")),
                 _fmt(g(s, idc, "rise_time")),
@@ -888,34 +769,64 @@ def _json_safe(x: Any) -> Any:
 def _verdict(c: Mapping[str, Any]) -> str:
     if not c["determined"]:
         return "**undecided** (a number is undefined)"
-    return "**holds**" if c["holds"] else "**does not hold**"
+    word = "**holds**" if c["holds"] else "**does not hold**"
+    if c.get("construction"):
+        word += f" — true by construction ({c['construction']}); not counted"
+    return word
 
 
 def _measured(m: Mapping[str, Any]) -> str:
     return ", ".join(f"{k} {_fmt(v)}" for k, v in m.items())
 
 
+def _test(c: Mapping[str, Any]) -> str:
+    """How a comparison was decided, in one line: the ratio (with its interval over seeds)
+    and P(A lower), and the verdict."""
+    if c["n"] == 1:
+        return f"A/B {_fmt(c['ratio'])} (one run): {c['verdict']}"
+    return (
+        f"median A/B {_fmt(c['ratio'])} [{_fmt(c['ratio_low'])}, {_fmt(c['ratio_high'])}], "
+        f"P(A lower) {_fmt(c['p_a_lower'], 2)} [{_fmt(c['p_low'], 2)}, {_fmt(c['p_high'], 2)}] "
+        f"over {c['n']} seeds: {c['verdict']}"
+    )
+
+
+def _tests(c: Mapping[str, Any]) -> str:
+    return "; ".join(_test(k) for k in c.get("comparisons", [])) or c.get("method", "")
+
+
+def _params_of(res: Mapping[str, Any], key: str | None) -> dict[str, Any]:
+    if key is None:
+        return {}
+    return dict(res["controllers"].get(key, {}).get("params") or {})
+
+
 def _advantage_text(res: Mapping[str, Any]) -> list[str]:
     """Where AIDLC's advantage over IDC comes from, per scenario, from the numbers."""
-    main, role = res["main"], res["roles"]
-    adv = res["claim_settings"]["advantage"]
+    main, role, seeds = res["main"], res["roles"], res.get("seeds", {})
+    settings = res["claim_settings"]
     if not {"idc", "aidlc", "idc_pid_equivalent"} <= set(role):
         return []
     lines = []
     eq = res["equivalent_pid"].get(role["aidlc"])
     if eq is not None:
-        kp = np.asarray(res["design"]["kp"], dtype=float)
-        kp_ratio = np.asarray(eq["kp"]) / kp
         text = (
-            f"- The adaptation gain acts as stiffness and integral action: Kp_eq = "
-            f"{_span(kp_ratio, 2)}× the shared kp, Ki_eq = {_span(eq['ki'])} 1/s³"
+            f"- Near S = 0 the tuned adaptive law is stiffness and integral action: Kp_eq = "
+            f"{_span(eq['kp'])} 1/s², Kv_eq = {_span(eq['kv'])} 1/s, Ki_eq = "
+            f"{_span(eq['ki'])} 1/s³"
         )
-        pid = res["roles"].get("idc_pid")
-        ki = (res["controllers"][pid]["params"] or {}).get("ki") if pid else None
-        if ki is not None:
+        pid = _params_of(res, role.get("idc_pid"))
+        idc = _params_of(res, role.get("idc"))
+        if idc:
             text += (
-                f", against the tuned IDC-PID's ki = {_span(np.atleast_1d(ki))} 1/s³ on the "
-                "shared kp"
+                f", against the tuned IDC's kp = {_span(np.atleast_1d(idc['kp']))} 1/s², "
+                f"kv = {_span(np.atleast_1d(idc['kv']))} 1/s"
+            )
+        if pid:
+            text += (
+                f" and the tuned IDC-PID's kp = {_span(np.atleast_1d(pid['kp']))} 1/s², "
+                f"kv = {_span(np.atleast_1d(pid['kv']))} 1/s, ki = "
+                f"{_span(np.atleast_1d(pid['ki']))} 1/s³"
             )
         grow = res.get("growing_gain", {}).get(role["aidlc"])
         if grow:
@@ -925,34 +836,51 @@ def _advantage_text(res: Mapping[str, Any]) -> list[str]:
                 f"{grow['scenario']}"
             )
         lines.append(text + ".")
+        check = res.get("budget_checks", {}).get(role["idc_pid_equivalent"])
+        if check and check["within_budget"] is not None:
+            lim: dict[str, float] = next(
+                (v["limits"] for v in res["tuning"].values() if v["limits"]), {}
+            )
+            lines.append(
+                f"- The PID equivalent is not tuned: on the tuning scenario its peak |τ| is "
+                f"{_fmt(check['peak_torque'], 4)} N·m and its Σ|Δτ| "
+                f"{_fmt(check['torque_variation'], 4)} N·m (budget {_fmt(lim.get('peak_torque'))}"
+                f" and {_fmt(lim.get('torque_variation'))} N·m): "
+                + ("within" if check["within_budget"] else "**outside**")
+                + " the budget the tuned controllers had to meet."
+            )
     for s in main:
-        ii = _get(main, s, role["idc"], "iae")
-        ia = _get(main, s, role["aidlc"], "iae")
-        ie = _get(main, s, role["idc_pid_equivalent"], "iae")
-        r_ai, r_ae = _ratio(ia, ii), _ratio(ia, ie)
-        if not (math.isfinite(r_ai) and math.isfinite(r_ae)):
+        ia = sample(main, seeds, s, role["aidlc"], "iae")
+        k_ai = compare(ia, sample(main, seeds, s, role["idc"], "iae"), settings, ("aidlc", "idc"))
+        k_ae = compare(
+            ia,
+            sample(main, seeds, s, role["idc_pid_equivalent"], "iae"),
+            settings,
+            ("aidlc", "equivalent"),
+        )
+        if "undecided" in (k_ai["verdict"], k_ae["verdict"]):
             lines.append(f"- **{s}**: undecided (a number is undefined).")
             continue
-        if r_ai > 1 - adv:
-            what = "AIDLC has no clear advantage over IDC here"
-        elif abs(r_ae - 1) <= adv:
+        if k_ai["verdict"] != "aidlc lower":
+            what = "AIDLC's IAE is not lower than IDC's beyond the margin and the noise"
+        elif k_ae["verdict"] == "no difference":
             what = (
                 "its advantage over IDC is what its linear PID equivalent also gives: the "
-                "integral action of the adaptive law near S = 0"
+                "stiffness and integral action of the adaptive law near S = 0"
             )
-        elif r_ae < 1:
+        elif k_ae["verdict"] == "aidlc lower":
             what = (
                 "it beats its linear PID equivalent too: beyond the PID action, the law's "
                 "nonlinear part (the growing gain on S, the sets away from S = 0) adds to it"
             )
         else:
             what = (
-                "its linear PID equivalent does even better: the advantage is the integral "
+                "its linear PID equivalent does even better: the advantage is the PID "
                 "action, and the adaptive law's nonlinearity costs some of it"
             )
         lines.append(
-            f"- **{s}**: IAE AIDLC/IDC = {_fmt(r_ai, 2)}, AIDLC/PID-equivalent = "
-            f"{_fmt(r_ae, 2)}: {what}."
+            f"- **{s}**: IAE AIDLC/IDC = {_fmt(k_ai['ratio'], 2)}, AIDLC/PID-equivalent = "
+            f"{_fmt(k_ae['ratio'], 2)}: {what}."
         )
     return lines
 
@@ -983,21 +911,48 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
         )
 
     claims = res["claims"]
-    add("## Summary: which of the paper's claims hold\n")
+    st = res["claim_settings"]
+    add("## Summary\n")
+    tun = res["tuning"]
+    if tun:
+        add(
+            f"Every compared controller ({', '.join(v['label'] for v in tun.values())}) has all "
+            f"of its gains tuned by one procedure, with {_counts(tun)} evaluations each and one "
+            "effort budget (see Tuning). Total IAE ranking of the tuned controllers, best "
+            f"first (`<`: lower beyond a {st['margin']:.0%} margin and, over the "
+            f"{st['noise_seeds']} noise seeds of a noisy scenario, beyond the noise; `≈`: no "
+            "difference):\n"
+        )
+        for s_name, text in res.get("ranking", {}).items():
+            add(f"- **{s_name}**: {text}")
+        add("")
+    add("Which of the paper's claims hold:\n")
     for plant in dict.fromkeys(c["group"] for c in claims):
-        cs = [c for c in claims if c["group"] == plant]
+        cs = [c for c in claims if c["group"] == plant and not c.get("construction")]
         ok = [c for c in cs if c["holds"]]
         add(
             f"- **{plant} plant**: {len(ok)} of {len(cs)} claims hold"
             + (": " + "; ".join(c["text"] for c in ok) if ok else "")
             + "."
         )
+    built = [c for c in claims if c.get("construction")]
+    if built:
+        add(
+            f"- Not counted: {len({c['text'] for c in built})} claim(s) true by construction ("
+            + "; ".join(dict.fromkeys(f"{c['text']}: {c['construction']}" for c in built))
+            + ")."
+        )
     add("")
     add(
         "Every verdict is a comparison of the measured numbers below (tolerances in "
-        f"`[claims]`: ratios within a factor {res['claim_settings']['ratio_factor']:g}, rise "
-        f'times within {res["claim_settings"]["rise_time_tolerance"]:.0%}, "0 %" overshoot '
-        f"= at most {res['claim_settings']['zero_overshoot']:g} %). The paper gives no units, "
+        f"`[claims]`: ratios within a factor {st['ratio_factor']:g}, rise times within "
+        f'{st["rise_time_tolerance"]:.0%}, "0 %" overshoot = at most '
+        f"{st['zero_overshoot']:g} %). An ordering holds only beyond a practical margin of "
+        f"{st['margin']:.0%}: on a noise-free scenario from its one run (which has no spread), "
+        f"on a noisy one from the paired comparison over {st['noise_seeds']} noise seeds "
+        f"(P(A lower) with its Wilson interval above ½ and the median paired ratio's bootstrap "
+        f"interval beyond the margin, both at {st['confidence']:.0%}); a ratio matches the "
+        "paper's when its whole interval lies within the factor. The paper gives no units, "
         "trajectory, gains or uncertainty, so its absolute numbers cannot be matched; its "
         "orderings and ratios can.\n"
     )
@@ -1017,7 +972,9 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
     add("## Overshoot and rise time (text of Section 4)\n")
     add(
         "Overshoot: the largest over the joints, % of the move; rise time 10–90 % of the move, "
-        "the largest over the joints.\n"
+        f"the largest over the joints (on a noisy scenario from its run with seed {exp['seed']}"
+        "). The rise time of a controller that tracks the ramp is the ramp's (0.8 × the move "
+        "time): it says little about the controller.\n"
     )
     t = tabs["table3_overshoot_rise"]
     add(_md_table(t["header"], t["rows"]) + "\n")
@@ -1038,13 +995,25 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
     fig("error_pid_comparison", "AIDLC against IDC, the tuned IDC-PID and its PID equivalent")
 
     add("## The paper's claims, judged\n")
+    add(
+        "Measured: the one run of a noise-free scenario, medians over the seeds of a noisy "
+        "one. Test: each comparison A/B of the claim (A the controller or condition claimed "
+        "lower).\n"
+    )
     for plant in dict.fromkeys(c["group"] for c in claims):
         add(f"### {plant} plant\n")
         add(
             _md_table(
-                ["id", "claim", "paper", "measured", "verdict"],
+                ["id", "claim", "paper", "measured", "test", "verdict"],
                 [
-                    [f"`{c['id']}`", c["text"], c["paper"], _measured(c["measured"]), _verdict(c)]
+                    [
+                        f"`{c['id']}`",
+                        c["text"],
+                        c["paper"],
+                        _measured(c["measured"]),
+                        _tests(c),
+                        _verdict(c),
+                    ]
                     for c in claims
                     if c["group"] == plant
                 ],
@@ -1057,10 +1026,11 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
         "Near S = 0 the adaptive law is a PID (docs/reproduction.md): with "
         "c_j = Σ_i ζ_ji(0)², K_j ≈ γ_j c_j ∫S_j dt, so per joint in acceleration units "
         "Kp_eq = (a_j λ_j + γ_j c_j)/M̂_jj, Kv_eq = λ_j + a_j/M̂_jj, Ki_eq = γ_j c_j λ_j/M̂_jj. "
-        "The comparison runs an IDC-PID with exactly these gains.\n"
+        "A side study runs an IDC-PID with exactly these gains (not tuned, so not held to the "
+        "effort budget; the report says whether it meets it).\n"
     )
-    pid_key = res["roles"].get("idc_pid")
-    pid_ki = (res["controllers"][pid_key]["params"] or {}).get("ki") if pid_key else None
+    pid = _params_of(res, res["roles"].get("idc_pid"))
+    idc_p = _params_of(res, res["roles"].get("idc"))
     for key, eq in res["equivalent_pid"].items():
         grow = res.get("growing_gain", {}).get(key, {})
         gscen, gval = grow.get("scenario"), grow.get("gain")
@@ -1078,9 +1048,11 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
                     _fmt(eq["kp"][j]),
                     _fmt(eq["kv"][j]),
                     _fmt(eq["ki"][j]),
-                    _fmt(res["design"]["kp"][j]),
-                    _fmt(res["design"]["kv"][j]),
-                    _fmt(_index(pid_ki, j)),
+                    _fmt(_index(idc_p.get("kp"), j)),
+                    _fmt(_index(idc_p.get("kv"), j)),
+                    _fmt(_index(pid.get("kp"), j)),
+                    _fmt(_index(pid.get("kv"), j)),
+                    _fmt(_index(pid.get("ki"), j)),
                     _fmt(None if gval is None else gval[j]),
                 ]
             )
@@ -1103,7 +1075,9 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
                     "Ki_eq [1/s³]",
                     "IDC kp",
                     "IDC kv",
-                    "tuned IDC-PID ki",
+                    "IDC-PID kp",
+                    "IDC-PID kv",
+                    "IDC-PID ki",
                     f"γ d ∫S² dt at the end of {gscen or '-'} [N·m·s/rad]",
                 ],
                 rows,
@@ -1142,6 +1116,10 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
     add(_md_table(["finding", *scen], rows) + "\n")
 
     add("## All metrics\n")
+    add(
+        f"One run per scenario; on a noisy scenario the run with seed {exp['seed']} (one of "
+        "the seeds of the tables and claims).\n"
+    )
     for s, runs in res["main"].items():
         add(f"### {s}\n")
         rows = []
@@ -1176,23 +1154,25 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
     add("## Tuning\n")
     tun = res["tuning"]
     if tun:
-        budgets = {v["budget"] for v in tun.values()}
         add(
-            f"One procedure for every controller with gains of its own: a Latin-hypercube random "
-            f"search of {', '.join(str(b) for b in sorted(budgets))} evaluations per controller "
-            "(the same budget for all), each a run of the tuning scenario, keeping the lowest "
-            "total IAE. The tuning scenario is not a test scenario (other trajectory and noise "
-            "seed). Shared gains are not tuned. Evaluations: `tuning.csv`.\n"
+            "One procedure for every compared controller, over every one of its gains: "
+            f"{_counts(tun)} evaluations of a seeded, scrambled space-filling design "
+            "(scipy.stats.qmc; the first stage over the whole space, the second, if any, in a "
+            "box around the first stage's winner), the same count for every controller, each "
+            "point a run of the tuning scenario; the point with the lowest total IAE within the "
+            "effort budget wins. The points of a controller run as one batch (one per fuzzy "
+            "rule base). The tuning scenario is not a test scenario (another trajectory and "
+            "noise seed). Evaluations: `tuning.csv`.\n"
         )
         lim = next((v["limits"] for v in tun.values() if v["limits"]), None)
         if lim:
             add(
-                f"Effort budget (the same for all): peak |τ| <= {_fmt(lim['peak_torque'])} N·m "
-                f"and torque total variation <= {_fmt(lim['torque_variation'])} N·m, i.e. "
-                f"{_fmt(lim['peak_torque'] / lim['reference_peak_torque'])}× and "
-                f"{_fmt(lim['torque_variation'] / lim['reference_torque_variation'])}× those of "
-                f"the plain IDC on the tuning scenario ({_fmt(lim['reference_peak_torque'])} and "
-                f"{_fmt(lim['reference_torque_variation'])} N·m). Points beyond it cannot win.\n"
+                f"Effort budget, the same absolute limits for every controller: peak |τ| <= "
+                f"{_fmt(lim['peak_torque'], 4)} N·m (any joint, any sample) and torque total "
+                f"variation Σ|Δτ| <= {_fmt(lim['torque_variation'], 4)} N·m (summed over the "
+                "joints). Points beyond it cannot win. *Binds*: how many evaluated points with a "
+                "lower IAE than the winner's exceed each limit (a limit binds when that count "
+                "is > 0).\n"
             )
         rows = []
         for v in tun.values():
@@ -1206,15 +1186,20 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
                 for d in v["space"]
             )
             best = "; ".join(f"{p} = {_fmt_param(x)}" for p, x in v["best_params"].items())
+            bind = v.get("binding", {})
+            binds = ", ".join(f"{k} ({n})" for k, n in bind.items() if n) or "none"
             rows.append(
                 [
                     v["label"],
                     space,
-                    v["budget"],
+                    " + ".join(str(n) for n in v.get("stages", [v["budget"]])),
                     f"{v['feasible']} ({v['failed']} failed)",
                     best,
                     _fmt(v["best_objective"])
                     + ("" if v["feasible_found"] else " (no point within the budget)"),
+                    f"{_fmt(v.get('best_peak_torque'), 4)} / "
+                    f"{_fmt(v.get('best_torque_variation'), 4)}",
+                    binds,
                     ", ".join(v["at_edge"]) or "–",
                 ]
             )
@@ -1227,12 +1212,42 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
                     "within budget",
                     "best",
                     "tuning IAE",
+                    "its peak |τ| / Σ|Δτ| [N·m]",
+                    "binds",
                     "best at the edge of the space",
                 ],
                 rows,
             )
             + "\n"
         )
+        fig(
+            "tuning_tradeoff",
+            "Tuning: every evaluated point's IAE against its peak torque, each controller's "
+            "trade-off front (the best IAE at or below each peak torque), its winner (★) and the "
+            "peak-torque limit (dashed)",
+        )
+        checks = res.get("budget_checks", {})
+        if checks:
+            rows = [
+                [
+                    c["label"],
+                    _fmt(c["iae"]),
+                    _fmt(c["peak_torque"], 4),
+                    _fmt(c["torque_variation"], 4),
+                    "–"
+                    if c["within_budget"] is None
+                    else ("yes" if c["within_budget"] else "**no**"),
+                ]
+                for c in checks.values()
+            ]
+            add("Controllers that are not tuned, on the tuning scenario:\n")
+            add(
+                _md_table(
+                    ["controller", "IAE", "peak |τ| [N·m]", "Σ|Δτ| [N·m]", "within budget"],
+                    rows,
+                )
+                + "\n"
+            )
 
     bs = res.get("base_study")
     if bs:
@@ -1322,11 +1337,18 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
 
     add("## Files\n")
     add(
-        "`results.json` (every number), `metrics.csv`, `table1_rms.csv`, `table2_iae.csv`, "
+        "`results.json` (every number), `metrics.csv`, `seeds.csv` (every run over the noise "
+        "seeds), `table1_rms.csv`, `table2_iae.csv`, "
         "`table3_overshoot_rise.csv`, `claims.csv`, `tuning.csv`, `sensitivity.csv`, "
         "`drift.csv`, `base_study.csv`, `experiment.toml`, and the figures above.\n"
     )
     return "\n".join(L)
+
+
+def _counts(tun: Mapping[str, Any]) -> str:
+    """The evaluation count of the tuning, e.g. "48 + 16" (one count if all agree)."""
+    counts = {" + ".join(str(n) for n in v.get("stages", [v["budget"]])) for v in tun.values()}
+    return ", ".join(sorted(counts))
 
 
 def _index(x: Any, j: int) -> Any:
@@ -1382,11 +1404,13 @@ def write_report(repro: Reproduction) -> dict[str, Any]:
         [
             "controller",
             "index",
+            "stage",
             "params",
             "objective",
             "completed",
             "peak_torque",
             "torque_variation",
+            "violations",
             "feasible",
             "best",
         ],
@@ -1394,16 +1418,29 @@ def write_report(repro: Reproduction) -> dict[str, Any]:
             [
                 k,
                 e["index"],
+                e["stage"],
                 json.dumps(e["params"]),
                 e["objective"],
                 e["completed"],
                 e["peak_torque"],
                 e["torque_variation"],
+                " ".join(e["violations"]),
                 e["feasible"],
                 e["index"] == v["best_index"],
             ]
             for k, v in res["tuning"].items()
             for e in v["evaluations"]
+        ],
+    )
+    _write_csv(
+        out / "seeds.csv",
+        ["scenario", "controller", "seed", "completed", "metric", "value"],
+        [
+            [s, k, seed, b["completed"][i], m, vals[i]]
+            for s, row in res["seeds"].items()
+            for k, b in row.items()
+            for m, vals in b["total"].items()
+            for i, seed in enumerate(b["seeds"])
         ],
     )
     if res["sensitivity"]:
