@@ -407,7 +407,7 @@ FINDING_OTHERS = (
     ("idc_pid", "IDC-PID"),
     ("smc", "SMC"),
     ("fidlc", "FIDLC"),
-    ("idc_pid_equivalent", "its PID equivalent (side study, not tuned)"),
+    ("idc_pid_equivalent", "its PID equivalent (a side study, not tuned)"),
 )
 
 
@@ -445,7 +445,7 @@ def evaluate_findings(
             out.append(
                 _claim(
                     f"aidlc_beats_{other}@{s}",
-                    f"AIDLC's IAE is lower than {text}'s (beyond a {settings['margin']:.0%} "
+                    f"AIDLC has a lower IAE than {text} (beyond a {settings['margin']:.0%} "
                     "margin and the noise)",
                     "-",
                     {"aidlc": _median(ia), other: _median(io), "ratio": k["ratio"]},
