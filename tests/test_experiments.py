@@ -155,7 +155,7 @@ BAD_FILES = [
     (_replace("refine_width = 0.25", "refine_width = 1.5"), "tuning.refine_width", "(0, 1]"),
     (
         _replace('sampler = "latin-hypercube"', 'sampler = "sobol"').replace(
-            "evaluations = 32", "evaluations = 24"
+            "evaluations = 96", "evaluations = 24"
         ),
         "tuning.evaluations",
         "power of 2",
@@ -698,8 +698,8 @@ def test_a_copied_and_trimmed_definition_runs(tmp_path: Path) -> None:
     end = PAPER_TEXT.index("# How the paper's claims are judged")
     text = (
         (PAPER_TEXT[:start] + PAPER_TEXT[end:])
-        .replace("evaluations = 32", "evaluations = 2")
-        .replace("refine_evaluations = 16", "refine_evaluations = 1")
+        .replace("evaluations = 96", "evaluations = 2")
+        .replace("refine_evaluations = 32", "refine_evaluations = 1")
         .replace("noise_seeds = 20", "noise_seeds = 3")
     )
     path = _write(tmp_path, text, name="mine.toml")
@@ -729,8 +729,8 @@ def test_a_urdf_robot_in_an_experiment_file(tmp_path: Path) -> None:
     end = PAPER_TEXT.index("# How the paper's claims are judged")
     trimmed = (
         (PAPER_TEXT[:start] + PAPER_TEXT[end:])
-        .replace("evaluations = 32", "evaluations = 4")
-        .replace("refine_evaluations = 16", "refine_evaluations = 0")
+        .replace("evaluations = 96", "evaluations = 4")
+        .replace("refine_evaluations = 32", "refine_evaluations = 0")
         .replace("noise_seeds = 20", "noise_seeds = 2")
     )
     # URDF models carry no PUMA friction data: the plants must be friction-free.

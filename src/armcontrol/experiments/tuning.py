@@ -595,6 +595,25 @@ def _batch_key(controller: Any) -> tuple[Any, ...]:
     )
 
 
+def _with_estimator(
+    cls: type, nominal: Manipulator, params: dict[str, Any], fits: dict[Any, Any]
+) -> dict[str, Any]:
+    """``params`` with the estimator options replaced by a fitted estimator (cached in
+    ``fits`` by those options) if the controller takes one as ``estimator``."""
+    from ..controllers import FuzzyNonlinearEstimator
+    from .definition import constructor_parameters
+
+    if "estimator" not in constructor_parameters(cls) or "estimator" in params:
+        return params
+    names = set(constructor_parameters(FuzzyNonlinearEstimator)) - {"rule_base"}
+    options = {k: v for k, v in params.items() if k in names}
+    key = tuple(sorted((k, repr(v)) for k, v in options.items()))
+    if key not in fits:
+        fits[key] = FuzzyNonlinearEstimator(nominal, **options).fit()
+    rest = {k: v for k, v in params.items() if k not in names}
+    return {**rest, "estimator": fits[key]}
+
+
 def evaluate_points(
     controller_type: str,
     nominal: Manipulator,
@@ -612,8 +631,10 @@ def evaluate_points(
     """Run every point of one controller on one plant, reference and noise (metrics only).
 
     The points' controllers are built first (a point the constructor or the sample time
-    rejects is a failed run); those that can share a batch (:func:`_batch_key`: the same
-    tables and layout, only the gains differ) run as one
+    rejects is a failed run); a controller that takes a fitted ``estimator`` gets one fitted
+    :class:`~armcontrol.controllers.FuzzyNonlinearEstimator` per distinct set of estimator
+    options (the same rule base as its own fit, built once). Those that can share a batch
+    (:func:`_batch_key`: the same tables and layout, only the gains differ) run as one
     :func:`~armcontrol.simulation.simulate_batch` call with ``log="metrics"``, whose numbers
     equal :func:`~armcontrol.simulation.simulate`'s. A controller that is not compiled runs
     with ``simulate``.
@@ -662,9 +683,10 @@ def evaluate_points(
     base = dict(fixed or {})
     out: list[PointRun | None] = [None] * len(points)
     groups: dict[tuple[Any, ...], list[tuple[int, Any]]] = {}
+    fits: dict[tuple[tuple[str, str], ...], Any] = {}
     for i, p in enumerate(points):
         try:
-            ctrl = cls(nominal, **{**base, **p})
+            ctrl = cls(nominal, **_with_estimator(cls, nominal, {**base, **p}, fits))
             ctrl.check_sample_time(sample_time)
         except InvalidParameterError as exc:
             out[i] = PointRun(False, {}, f"rejected by the controller: {exc}")
