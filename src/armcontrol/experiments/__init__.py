@@ -91,9 +91,11 @@ def run_experiment_file(
         )
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
-    held = sum(c["holds"] for c in repro.report["claims"])
+    # claims that are true by construction are reported but not counted
+    counted = [c for c in repro.report["claims"] if not c.get("construction")]
+    held = sum(c["holds"] for c in counted)
     print(
-        f"{definition.name}: {held} of {len(repro.report['claims'])} claims of the paper hold; "
+        f"{definition.name}: {held} of {len(counted)} claims of the paper hold; "
         f"{repro.runtime:.1f} s; wrote {Path(out) / 'report.md'}"
     )
     return repro
