@@ -180,7 +180,7 @@ BAD_FILES = [
     ),
     (
         _replace(
-            'params = { base = "gravity", n_sets = 7, overlap = 0.5 }',
+            'params = { base = "none", n_sets = 7, overlap = 0.5 }',
             'params = { base = "fuzzy", n_sets = 7, estimator_options = { sets = 3 } }',
         ),
         "controllers.aidlc.params.estimator_options.sets",
