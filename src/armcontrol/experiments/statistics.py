@@ -21,7 +21,7 @@ jackknife is undefined when a sample holds infinite values.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -105,7 +105,7 @@ def bootstrap_interval(
 
     x = _sample("values", values)
     conf = _check_confidence(confidence)
-    funcs = {"median": np.median, "mean": np.mean}
+    funcs: dict[str, Callable[..., Any]] = {"median": np.median, "mean": np.mean}
     if statistic not in funcs:
         raise InvalidParameterError(f"statistic must be 'median' or 'mean', got {statistic!r}")
     func = funcs[statistic]
