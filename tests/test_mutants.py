@@ -21,7 +21,6 @@ from armcontrol.disturbances import (
     nominal_torque_rms,
 )
 from armcontrol.errors import InvalidParameterError, InvalidTypeError
-from armcontrol.experiments.tuning import Evaluation, select_best, within_budget
 from armcontrol.metrics import (
     JOINT_METRICS,
     METRIC_DEFINITIONS,
@@ -40,95 +39,8 @@ from armcontrol.models.robots import TWO_LINK_LENGTHS, TWO_LINK_MASSES
 from armcontrol.references import Quintic
 from armcontrol.simulation.result import SimulationResult
 
-# --------------------------------------------------------------------------------------------
-# tuning: the lowest objective wins, the effort budget checks both limits
-# --------------------------------------------------------------------------------------------
-
-
-def _ev(index: int, objective: float, *, feasible: bool = True) -> Evaluation:
-    return Evaluation(
-        index=index,
-        params={"x": float(index)},
-        units={"x": index / 10},
-        objective=objective,
-        completed=math.isfinite(objective),
-        feasible=feasible,
-    )
-
-
-def test_select_best_keeps_the_lowest_objective_not_the_highest() -> None:
-    """Mutant: ``min`` → ``max`` in select_best. The objective is a cost (total IAE)."""
-    evs = [_ev(0, 3.0), _ev(1, 0.5), _ev(2, 2.0), _ev(3, 7.0)]
-    result = select_best("c", evs)
-    assert result.best == 1
-    assert result.best_objective == 0.5
-    assert result.best_params == {"x": 1.0}
-    assert result.feasible_found
-    # the order of the input does not matter: evaluations are kept sorted by index
-    shuffled = select_best("c", [evs[3], evs[1], evs[0], evs[2]])
-    assert [e.index for e in shuffled.evaluations] == [0, 1, 2, 3]
-    assert shuffled.best == 1
-
-
-def test_select_best_breaks_ties_by_the_first_index() -> None:
-    evs = [_ev(0, 2.0), _ev(1, 1.0), _ev(2, 1.0)]
-    assert select_best("c", [evs[2], evs[0], evs[1]]).best == 1
-
-
-def test_select_best_prefers_a_feasible_point_to_a_lower_infeasible_one() -> None:
-    evs = [_ev(0, 0.1, feasible=False), _ev(1, 5.0), _ev(2, 4.0), _ev(3, math.inf)]
-    result = select_best("c", evs, {"peak_torque": 10.0, "torque_variation": 100.0})
-    assert result.best == 2
-    assert result.feasible_found
-    assert result.limits == {"peak_torque": 10.0, "torque_variation": 100.0}
-
-
-def test_select_best_falls_back_to_the_lowest_completed_point() -> None:
-    """No point is feasible: the completed one with the lowest objective, flagged."""
-    evs = [_ev(0, 3.0, feasible=False), _ev(1, math.inf, feasible=False)]
-    evs.append(_ev(2, 1.5, feasible=False))
-    evs.append(_ev(3, math.nan, feasible=True))  # feasible but failed: never picked
-    result = select_best("c", evs)
-    assert result.best == 2
-    assert not result.feasible_found
-    assert result.limits == {}
-
-
-def test_select_best_refuses_when_every_run_failed() -> None:
-    evs = [
-        Evaluation(0, {}, {}, math.inf, False, False, message="diverged at t = 0.3 s"),
-        Evaluation(1, {}, {}, math.nan, False, False),
-    ]
-    with pytest.raises(RuntimeError, match=r"'c'.*every evaluation failed.*diverged at t = 0\.3"):
-        select_best("c", evs)
-    with pytest.raises(RuntimeError, match="no evaluations"):
-        select_best("c", [])
-
-
-LIMITS = {"peak_torque": 10.0, "torque_variation": 100.0}
-
-
-@pytest.mark.parametrize(
-    "peak, variation, expected",
-    [
-        (9.0, 90.0, True),
-        (10.0, 100.0, True),  # the limits themselves are allowed
-        (10.5, 90.0, False),  # mutant: the peak-torque check removed
-        (1e6, 0.0, False),
-        (9.0, 100.5, False),  # the variation check removed
-        (0.0, 1e6, False),
-        (11.0, 101.0, False),
-    ],
-)
-def test_within_budget_checks_the_peak_and_the_variation(
-    peak: float, variation: float, expected: bool
-) -> None:
-    assert within_budget(peak, variation, LIMITS) is expected
-
-
-def test_an_empty_budget_admits_everything() -> None:
-    assert within_budget(1e9, 1e9, {}) is True
-
+# The tuning mutants (min → max, either budget check removed) are killed by
+# tests/test_experiments.py::test_tune_takes_the_best_point_within_the_budget.
 
 # --------------------------------------------------------------------------------------------
 # disturbances: the held samples have the stated standard deviation
