@@ -469,8 +469,11 @@ def test_the_dpi_estimate_is_the_size_of_the_drawn_figure() -> None:
     [("true", True), ('"400"', True), ("[400.0, true, 400.0]", True), ("-1.0", False)],
 )
 def test_a_gain_in_a_file_is_a_number(tmp_path: Path, value: str, wrong_type: bool) -> None:
-    path = _file(tmp_path, "gains", "kp", value)
-    with pytest.raises(ExperimentFileError, match=r"gains\.kp") as info:
+    """A bound of a tuned gain's search range: a wrong type is a TypeError, a value that no log
+    scale can hold (-1) a ValueError; both name the dotted key."""
+    bound = f'{{ low = {value}, high = 100000.0, scale = "log" }}'
+    path = _file(tmp_path, "controllers.idc.tune", "kp", bound)
+    with pytest.raises(ExperimentFileError, match=r"controllers\.idc\.tune\.kp") as info:
         load_experiment(path)
     assert isinstance(info.value, TypeError) is wrong_type
 

@@ -114,8 +114,7 @@ def valid_files(draw: st.DrawFn) -> tuple[dict[str, Any], dict[str, Any]]:
         "hold": draw(st.integers(1, 20)),
         "payload": draw(st.floats(0.0, 200.0)),
         "mass_scale": draw(st.floats(0.5, 2.0)),
-        "kp": draw(st.floats(1.0, 1000.0)),
-        "kv_factor": draw(st.floats(1.0, 2.0)),
+        "kp_high": draw(st.floats(20.0, 1e6)),
         "evaluations": draw(st.integers(1, 100)),
         "dpi": draw(st.integers(30, 600)),
         # within the joint limits at every amplitude of the sweep (up to 2×)
@@ -130,7 +129,7 @@ def valid_files(draw: st.DrawFn) -> tuple[dict[str, Any], dict[str, Any]]:
     data["reference"].update(move_time=move, goal_deg=v["goal"])
     data["disturbance"].update(level=v["level"], correlation_time=v["hold"] * ts)
     data["plants"]["uncertain"].update(payload_mass=v["payload"], mass_scale=v["mass_scale"])
-    data["gains"].update(kp=v["kp"], kv=2.0 * math.sqrt(v["kp"]) * v["kv_factor"])
+    data["controllers"]["idc"]["tune"]["kp"]["high"] = v["kp_high"]
     data["tuning"]["evaluations"] = v["evaluations"]
     data["report"]["dpi"] = v["dpi"]
     return data, v
@@ -148,7 +147,8 @@ def test_random_valid_files_load_with_the_values_written(
     assert defn.reference.goal_deg == tuple(v["goal"])
     assert defn.disturbance.level == v["level"]
     assert defn.plants["uncertain"].payload_mass == v["payload"]
-    assert defn.kp == (v["kp"],) and defn.tuning.evaluations == v["evaluations"]
+    kp = next(d for d in defn.controllers["idc"].tune if d.name == "kp")
+    assert kp.high == v["kp_high"] and defn.tuning.evaluations == v["evaluations"]
     assert defn.report.dpi == v["dpi"]
 
 
@@ -167,17 +167,19 @@ NON_NEGATIVE = {
     ("plants", "uncertain", "mass_scale"),
     ("plants", "nominal", "inertia_scale"),
     ("plants", "uncertain", "friction_scale"),
-    ("gains", "kp"),
-    ("gains", "kv"),
+    ("controllers", "idc", "tune", "kp", "low"),
+    ("controllers", "smc", "tune", "boundary_layer", "high"),
     ("tuning", "evaluations"),
     ("tuning", "seed"),
     ("tuning", "scenario", "duration"),
-    ("tuning", "effort", "peak_torque_factor"),
+    ("tuning", "effort", "peak_torque"),
+    ("tuning", "effort", "torque_variation"),
     ("sensitivity", "duration"),
     ("drift", "duration"),
     ("drift", "trace_step"),
     ("claims", "ratio_factor"),
-    ("claims", "advantage"),
+    ("claims", "margin"),
+    ("claims", "noise_seeds"),
     ("report", "dpi"),
     ("fuzzy_ranges", "q_margin"),
     ("base_study", "tie"),
@@ -189,7 +191,7 @@ FIXED_TABLES = [
     ("reference",),
     ("disturbance",),
     ("plants", "nominal"),
-    ("gains",),
+    ("controllers", "idc", "tune", "kp"),
     ("controllers", "idc"),
     ("fuzzy_ranges",),
     ("tuning",),

@@ -344,13 +344,38 @@ def test_experiment_file_locks_the_robot_in_every_run(tmp_path: pathlib.Path) ->
     nominal = validate_experiment(defn)
     assert nominal.n_joints == 3
     planner = _Planner(defn, make_design(defn, nominal), nominal, 0.1, tmp_path)
-    task = planner.task("run", "idc", {}, defn.scenarios[0])
+    task = planner.task("run", "idc", {}, defn.scenarios[0], tuned={"kp": 400.0, "kv": 40.0})
     assert (task.robot, task.robot_lock) == ("puma560", defn.robot_lock)
     locked = execute(task)
     shipped = execute(dataclasses.replace(task, robot="puma560-3dof", robot_lock=()))
     assert isinstance(locked, RunOutput) and isinstance(shipped, RunOutput)
     assert locked.completed and locked.metrics["n_joints"] == 3
     assert locked.metrics["total"] == pytest.approx(shipped.metrics["total"], rel=1e-12)
+
+
+def test_the_lock_reaches_the_tuning_and_the_seed_batches(tmp_path: pathlib.Path) -> None:
+    """The other two kinds of work a plan sends to a worker, a tuning and a run over many noise
+    seeds, carry the lock too: on the locked 6-joint PUMA they give the 3-joint PUMA's numbers."""
+    path = tmp_path / "locked.toml"
+    path.write_text(_paper_with(_WRIST_LOCK))
+    defn = load_experiment(path)
+    nominal = validate_experiment(defn)
+    planner = _Planner(defn, make_design(defn, nominal), nominal, 0.05, tmp_path)
+    planner.add_tuning("idc")
+    tune = planner.nodes["tuned/idc"].build({})
+    assert tune.robot_lock == defn.robot_lock
+    tune = dataclasses.replace(tune, evaluations=3, refine_evaluations=0)
+    noisy = next(s for s in defn.scenarios if s.disturbance)
+    seeds = planner.task("seeds", "idc", {}, noisy, tuned={"kp": 400.0, "kv": 40.0}, seeds=(1, 2))
+    for task in (tune, seeds):
+        locked = execute(task)
+        shipped = execute(dataclasses.replace(task, robot="puma560-3dof", robot_lock=()))
+        if task is tune:
+            assert locked.best_params == shipped.best_params
+            assert locked.best_objective == pytest.approx(shipped.best_objective, rel=1e-12)
+        else:
+            assert locked.completed == shipped.completed == [True, True]
+            np.testing.assert_allclose(locked.totals["iae"], shipped.totals["iae"], rtol=1e-12)
 
 
 @pytest.mark.parametrize(

@@ -98,6 +98,9 @@ class TuneTask:
     seed: int
     sampler: str
     objective: str
+    #: The robot's locked joints and tip link, as in :class:`RunTask`.
+    robot_lock: tuple[tuple[str, float], ...] = ()
+    robot_tip_link: str | None = None
 
 
 @dataclass

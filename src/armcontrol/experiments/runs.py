@@ -15,7 +15,7 @@ import numpy as np
 
 from ..controllers import CONTROLLERS
 from ..controllers.compiled import CompiledController
-from ..errors import InvalidParameterError, SimulationError
+from ..errors import InvalidParameterError, InvalidTypeError, SimulationError
 from ..models import Manipulator, load_robot
 from .definition import PlantSpec
 from .records import BatchOutput, FigureTask, RunOutput, RunTask, TuneTask
@@ -77,7 +77,7 @@ def _seeds(task: RunTask) -> BatchOutput:
     from ..simulation import simulate_batch
 
     t0 = time.perf_counter()
-    nominal = _robot(task.robot)
+    nominal = _robot(task.robot, task.robot_lock, task.robot_tip_link)
     n = len(task.seeds)
     try:
         controller = CONTROLLERS[task.controller_type](nominal, **_arrays(task.params))
@@ -93,11 +93,11 @@ def _seeds(task: RunTask) -> BatchOutput:
             time.perf_counter() - t0,
         )
     if not isinstance(controller, CompiledController):
-        raise InvalidParameterError(
+        raise InvalidTypeError(
             f"a run over many seeds needs a compiled controller, got {task.controller_type!r}"
         )
     batch = simulate_batch(
-        build_plant(task.robot, task.plant),
+        build_plant(task.robot, task.plant, lock=task.robot_lock, tip_link=task.robot_tip_link),
         controller,
         task.reference.build(),
         duration=task.duration,
@@ -130,10 +130,10 @@ def _tune(task: TuneTask) -> TuningResult:
     )
     return tune(
         task.controller_type,
-        _robot(task.robot),
+        _robot(task.robot, task.robot_lock, task.robot_tip_link),
         task.space,
         budget,
-        build_plant(task.robot, task.plant),
+        build_plant(task.robot, task.plant, lock=task.robot_lock, tip_link=task.robot_tip_link),
         task.reference.build(),
         duration=task.duration,
         evaluations=task.evaluations,

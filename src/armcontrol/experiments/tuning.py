@@ -57,7 +57,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
-from ..errors import InvalidParameterError, SimulationError
+from ..errors import InvalidParameterError, InvalidTypeError, SimulationError
 from ..fuzzy import evenly_spaced_gaussians, normalized_gaussian_basis
 from ..models import Manipulator
 from .definition import ReferenceSpec, SearchDimension
@@ -842,7 +842,7 @@ def tune(
         raise InvalidParameterError("space must be a non-empty sequence of SearchDimension")
     n1 = _count("evaluations", evaluations)
     if isinstance(refine_evaluations, bool) or not isinstance(refine_evaluations, int):
-        raise InvalidParameterError(
+        raise InvalidTypeError(
             f"refine_evaluations must be an integer >= 0, got {refine_evaluations!r}"
         )
     if refine_evaluations < 0:

@@ -371,6 +371,8 @@ class _Planner:
                 seed=tun.seed,
                 sampler=tun.sampler,
                 objective=tun.objective,
+                robot_lock=run.robot_lock,
+                robot_tip_link=run.robot_tip_link,
             )
 
         deps = tuple(d for d in self.controller_deps(key) if d != f"tuned/{key}")
