@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -65,7 +66,13 @@ def test_npz_round_trip_is_exact(which: str, request, tmp_path: Path) -> None:  
     result.to_npz(str(path))
     back = SimulationResult.from_npz(path)
     assert_same(result, back)
-    assert back.info == {} and back.controller_state == {}  # not in the file
+    # info as JSON (arrays as lists): the same plain data, so titles and units survive
+    assert back.info == json.loads(json.dumps(result.info, default=lambda x: x.tolist()))
+    assert back.info["controller"] == which and back.info["signal_units"]
+    assert back.controller_state.keys() == result.controller_state.keys()
+    for key, value in result.controller_state.items():
+        assert np.array_equal(back.controller_state[key], value), key
+    assert back.plot().axes[0].get_title() == result.plot().axes[0].get_title()
     # a run that stopped early keeps its flag
     stopped = dataclasses.replace(result, completed=False, sample_time=0.5e-3)
     stopped.to_npz(str(path))
@@ -95,6 +102,16 @@ def test_a_file_that_is_not_a_result_gets_a_named_error(aidlc, tmp_path: Path) -
     np.savez(other, sample_time=1e-3, completed=True, signal_theta=np.ones(2), **arrays)
     with pytest.raises(ResultFileError, match="signal_theta"):
         SimulationResult.from_npz(other)
+    np.savez(other, sample_time=1e-3, completed=True, info="{not json", **arrays)
+    with pytest.raises(ResultFileError, match="'info' is not valid JSON"):
+        SimulationResult.from_npz(other)
+    np.savez(other, sample_time=1e-3, completed=True, info="[1, 2]", **arrays)
+    with pytest.raises(ResultFileError, match="'info' must be a JSON object"):
+        SimulationResult.from_npz(other)
+    # a file written before info and the state were saved loads with them empty
+    np.savez(other, sample_time=1e-3, completed=True, **arrays)
+    old = SimulationResult.from_npz(other)
+    assert old.info == {} and old.controller_state == {}
     with pytest.raises(FileNotFoundError):
         SimulationResult.from_npz(tmp_path / "missing.npz")
 

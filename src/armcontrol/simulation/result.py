@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -88,6 +89,15 @@ def _column(name: str, index: tuple[int, ...], unit: str) -> str:
     """Column name of one component: ``q_1 [rad]``, ``theta_2_5 [N·m]``, ``lyapunov [J]``."""
     text = name + "".join(f"_{i + 1}" for i in index)
     return f"{text} [{unit}]" if unit else text
+
+
+def _plain_json(value: Any) -> Any:
+    """JSON for what ``info`` may hold besides plain data: NumPy arrays and scalars."""
+    if isinstance(value, (np.ndarray, np.generic)):
+        return value.tolist()
+    if isinstance(value, (set, tuple)):
+        return list(value)
+    return repr(value)
 
 
 @dataclass
@@ -326,8 +336,9 @@ class SimulationResult:
         return draws[kind](self)
 
     def to_npz(self, path: str) -> None:
-        """Write every array (and the signals, prefixed ``signal_``) to the NPZ file ``path``
-        (``.npz`` is appended if missing, as :func:`numpy.savez` does).
+        """Write every array (and the signals, prefixed ``signal_``; the controller's final
+        state, prefixed ``state_``; ``info`` as JSON text under ``info``) to the NPZ file
+        ``path`` (``.npz`` is appended if missing, as :func:`numpy.savez` does).
 
         The file is written atomically (a temporary file beside it, then renamed): an error,
         a full disk or a kill leaves the earlier file, never a truncated one. Raises
@@ -348,6 +359,9 @@ class SimulationResult:
             )
         }
         arrays.update({f"signal_{k}": v for k, v in self.signals.items()})
+        arrays.update({f"state_{k}": np.asarray(v) for k, v in self.controller_state.items()})
+        # plain text, so the file loads without pickle; arrays in info become lists
+        arrays["info"] = np.array(json.dumps(self.info, default=_plain_json))
         # uncompressed: zlib took longer than the 10 s run itself; the logs are a few MB
         target = str(path) if str(path).endswith(".npz") else f"{path}.npz"  # as np.savez does
         with atomic_open(target, "wb") as fh:
@@ -357,9 +371,10 @@ class SimulationResult:
     def from_npz(cls, path: str | Path) -> SimulationResult:
         """The result saved by :meth:`to_npz` in the file ``path``, array for array.
 
-        What the file holds comes back exactly (every array, the signals, ``sample_time`` and
-        ``completed``); ``info`` and ``controller_state`` are not in the file and come back
-        empty.
+        What the file holds comes back exactly (every array, the signals, the controller's
+        final state, ``sample_time`` and ``completed``); ``info`` comes back as the JSON it was
+        written as (NumPy arrays in it as lists), so titles and units survive the round trip.
+        A file written before ``info`` and the state were saved loads with them empty.
 
         Raises
         ------
@@ -382,7 +397,8 @@ class SimulationResult:
             raise ResultFileError(
                 f"{where}: not a saved result: missing key(s) {missing} (has {sorted(arrays)})"
             )
-        unknown = [k for k in arrays if k not in names and not k.startswith("signal_")]
+        extra = ("signal_", "state_")
+        unknown = [k for k in arrays if k not in (*names, "info") and not k.startswith(extra)]
         if unknown:
             raise ResultFileError(f"{where}: unknown key(s) {unknown} in a saved result")
 
@@ -411,6 +427,17 @@ class SimulationResult:
             raise bad("sample_time", "a float scalar")
         if arrays["completed"].shape != () or arrays["completed"].dtype.kind != "b":
             raise bad("completed", "a boolean scalar")
+        info: dict[str, Any] = {}
+        if "info" in arrays:
+            if arrays["info"].shape != () or arrays["info"].dtype.kind != "U":
+                raise bad("info", "a JSON text scalar")
+            try:
+                info = json.loads(str(arrays["info"]))
+            except json.JSONDecodeError as exc:
+                raise ResultFileError(f"{where}: key 'info' is not valid JSON ({exc})") from exc
+            if not isinstance(info, dict):
+                raise bad("info", "a JSON object")
+        state = {k[len("state_") :]: v for k, v in arrays.items() if k.startswith("state_")}
         return cls(
             t=t,
             q=arrays["q"],
@@ -424,4 +451,6 @@ class SimulationResult:
             signals=signals,
             sample_time=float(arrays["sample_time"]),
             completed=bool(arrays["completed"]),
+            info=info,
+            controller_state=state,
         )
