@@ -18,6 +18,7 @@ from armcontrol.controllers import (
     AdaptiveFuzzySlidingControl,
     FuzzyNonlinearEstimator,
     SlidingModeControl,
+    suggest_gains,
 )
 from armcontrol.disturbances import BandLimitedNoise, ConstantDisturbance
 from armcontrol.fuzzy import normalized_gaussian_basis
@@ -525,8 +526,11 @@ def test_every_base_runs_and_is_what_it_says(base: str, robot_name: str) -> None
     assert tau.shape == (n,) and np.all(np.isfinite(tau))
     want = model.mass_matrix(q) @ ddq_r + want_base + ctrl.a * S + K
     np.testing.assert_allclose(tau, want, rtol=1e-12, atol=1e-10)
-    # And in closed loop: a finite 0.3 s run that follows a 0.2 rad move.
+    # And in closed loop: a finite 0.3 s run that follows a 0.2 rad move, with gains fast
+    # enough for it (poles at -30 rad/s: the base "none" learns all of gravity within it).
     ref = Quintic(home(model), home(model) + 0.2, duration=0.3)
+    fast = suggest_gains("aidlc", model, ref, bandwidth=30.0)
+    ctrl = AdaptiveFuzzySlidingControl(model, base=base, **fast, **kw)
     res = simulate(Plant(model), ctrl, ref, duration=0.3)
     assert res.completed and np.all(np.isfinite(res.tau))
     assert np.max(np.abs(res.error)) < 0.1

@@ -172,15 +172,18 @@ def test_conformance(name: str, robot_name: str) -> None:
 
 
 @pytest.mark.parametrize("name", ["smc", "aidlc"])
-def test_default_gains_too_stiff_for_the_six_joint_puma_are_rejected(name: str) -> None:
-    """The default A (torque units) on the PUMA's wrist (M̂_66 = 4e-5 kg·m²) gives
-    T_s·λ_max(M̂⁻¹A) ≈ 500 ≫ 2: the sampled loop would diverge, so reset() refuses it
-    before the run starts."""
+def test_gains_too_stiff_for_the_six_joint_puma_are_rejected(name: str) -> None:
+    """A = 20 N·m·s/rad on every joint, the old fixed default, on the PUMA's wrist
+    (M̂_66 = 4e-5 kg·m²) gives T_s·λ_max(M̂⁻¹A) ≈ 500 ≫ 2: the sampled loop would diverge, so
+    reset() refuses it before the run starts. The defaults, scaled by each joint's inertia,
+    pass the same check and track the move."""
     model = robot("puma560")
     q_home = home(model)
     ref = Quintic(q_home, q_home + 0.2, duration=0.5)
     with pytest.raises(InvalidParameterError, match="too large for sample_time"):
-        simulate(Plant(model), make_controller(name, model), ref, duration=0.2)
+        simulate(Plant(model), make_controller(name, model, a=20.0), ref, duration=0.2)
+    res = simulate(Plant(model), make_controller(name, model), ref, duration=1.0)
+    assert np.max(np.abs(res.q_ref[-1] - res.q[-1])) < 0.01 * 0.2
 
 
 @pytest.mark.parametrize(
@@ -371,7 +374,10 @@ def smc_runs() -> dict[str, tuple[SlidingModeControl, SimulationResult, Manipula
     ref = Quintic(np.zeros(2), np.array([1.0, -0.5]), duration=1.5)
     out = {}
     for switching in ("sat", "sgn"):
-        ctrl = SlidingModeControl(nominal, switching=switching, boundary_layer=SMC_PHI)
+        # K must bound |Δf| (about 2.5, 1.2 N·m here) for the reaching claim
+        ctrl = SlidingModeControl(
+            nominal, a=20.0, k=10.0, switching=switching, boundary_layer=SMC_PHI
+        )
         res = simulate(
             Plant(true), ctrl, ref, duration=3.0, disturbance=ConstantDisturbance(SMC_D), q0=SMC_Q0
         )

@@ -13,6 +13,7 @@ suite stays fast and gives the same examples every time.
 from __future__ import annotations
 
 import copy
+import inspect
 import math
 import tomllib
 from typing import Any
@@ -393,6 +394,10 @@ GAINS = {
 EXTRA: dict[str, dict[str, Any]] = {"fidlc": {"sets_per_input": 2}}
 
 
+def _default(name: str, parameter: str) -> Any:
+    return inspect.signature(CONTROLLERS[name]).parameters[parameter].default
+
+
 def gain_values(n: int = 2) -> st.SearchStrategy[Any]:
     positive = st.floats(0.01, 1000.0)
     return st.one_of(positive, st.lists(positive, min_size=n, max_size=n), positive.map(np.float64))
@@ -424,6 +429,8 @@ def test_controllers_refuse_random_invalid_gains_with_named_errors(
     gain = data.draw(st.sampled_from(GAINS[name]))
     wrong_type = data.draw(st.booleans())
     value = data.draw(NOT_NUMBERS if wrong_type else BAD_GAINS)
+    # None is the default of the gains that scale with the model (they are then suggested)
+    assume(not (value is None and _default(name, gain) is None))
     with pytest.raises(ArmControlError) as info:
         make_controller(name, ARM, **{gain: value}, **EXTRA.get(name, {}))
     assert gain in str(info.value)

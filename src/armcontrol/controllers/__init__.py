@@ -8,6 +8,9 @@ name       controller                                              method.md
 ``fidlc``  fuzzy-estimator inverse dynamic like control            C3
 ``aidlc``  adaptive fuzzy sliding inverse dynamic like control     C4
 =========  ======================================================  ==========
+
+:func:`suggest_gains` gives each controller's gains for an arm and a move from one bandwidth
+(``gains.py``).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from .fidlc import (
     FuzzyInverseDynamicControl,
     FuzzyNonlinearEstimator,
 )
+from .gains import joint_inertia, suggest_gains
 from .idc import InverseDynamicControl
 from .smc import SlidingModeControl
 
@@ -54,5 +58,7 @@ __all__ = [
     "FuzzyNonlinearEstimator",
     "InverseDynamicControl",
     "SlidingModeControl",
+    "joint_inertia",
     "make_controller",
+    "suggest_gains",
 ]

@@ -34,6 +34,7 @@ from . import laws
 from .base import ControllerFacts, Layout
 from .compiled import CompiledController
 from .fidlc import FuzzyInverseDynamicControl, FuzzyNonlinearEstimator
+from .gains import suggest_gains
 from .sliding import check_sampled_stability
 
 #: Choices of the inverse-dynamic-like part N̂_base.
@@ -79,10 +80,12 @@ class AdaptiveFuzzySlidingControl(CompiledController):
         Nominal model (M̂, and N̂_base).
     lam : float or (n,) array, > 0 [1/s]
         Λ of S = ė + Λe.
-    a : float or (n,) array, > 0 [N·m·s/rad]
-        A, linear feedback on S.
-    adaptation_rate : float or (n,) array, > 0 [N·m/rad]
-        γ_j of eq 55 (θ̇ = γ S ζ with θ in N·m and S in rad/s).
+    a : float or (n,) array, > 0, optional [N·m·s/rad]
+        A, linear feedback on S. Default: 2ω M̂_jj with ω = 10 rad/s and M̂_jj = 1/(M̂⁻¹)_jj at the
+        neutral configuration (:func:`~armcontrol.controllers.gains.suggest_gains`).
+    adaptation_rate : float or (n,) array, > 0, optional [N·m/rad]
+        γ_j of eq 55 (θ̇ = γ S ζ with θ in N·m and S in rad/s). Default: ω² M̂_jj / c_j with
+        c_j = Σ_i ζ_ji(0)², so that the law linearised at S = 0 has a triple pole at −ω.
     n_sets : int, >= 2
         M, Gaussian sets per joint on S_j.
     s_range : float or (n,) array, > 0 [rad/s]
@@ -124,8 +127,8 @@ class AdaptiveFuzzySlidingControl(CompiledController):
         self,
         model: Manipulator,
         lam: float | ArrayLike = 10.0,
-        a: float | ArrayLike = 20.0,
-        adaptation_rate: float | ArrayLike = 50.0,
+        a: float | ArrayLike | None = None,
+        adaptation_rate: float | ArrayLike | None = None,
         *,
         n_sets: int = 7,
         s_range: float | ArrayLike = 1.0,
@@ -142,11 +145,17 @@ class AdaptiveFuzzySlidingControl(CompiledController):
         super().__init__(model)
         n = self.n_joints
         self.lam = as_gain("lam", lam, n)
-        self.a = as_gain("a", a, n)
-        self.adaptation_rate = as_gain("adaptation_rate", adaptation_rate, n)
         self.n_sets = as_int("n_sets", n_sets, minimum=2)
         self.s_range = as_gain("s_range", s_range, n)
         self.overlap = as_fraction("overlap", overlap)
+        if a is None or adaptation_rate is None:
+            fit = suggest_gains(
+                "aidlc", model, n_sets=self.n_sets, overlap=self.overlap, s_range=self.s_range
+            )
+            a = fit["a"] if a is None else a
+            adaptation_rate = fit["adaptation_rate"] if adaptation_rate is None else adaptation_rate
+        self.a = as_gain("a", a, n)
+        self.adaptation_rate = as_gain("adaptation_rate", adaptation_rate, n)
         self.base = one_of("base", base, BASES)
         if estimator_options is not None:
             check_type("estimator_options", estimator_options, Mapping, "a dict of options")

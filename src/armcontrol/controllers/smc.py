@@ -9,6 +9,7 @@ from .._validation import as_gain, one_of
 from ..models import Manipulator
 from .base import ControllerFacts, Layout
 from .compiled import CompiledController
+from .gains import suggest_gains
 from .laws import SMC
 from .sliding import check_sampled_stability
 
@@ -30,10 +31,12 @@ class SlidingModeControl(CompiledController):
         Nominal model.
     lam : float or (n,) array, > 0 [1/s]
         Λ, slope of the sliding surface.
-    a : float or (n,) array, > 0 [N·m·s/rad]
-        A, linear feedback on S.
-    k : float or (n,) array, >= 0 [N·m]
-        K, switching gain; should bound the model error ``|Δf_j|``.
+    a : float or (n,) array, > 0, optional [N·m·s/rad]
+        A, linear feedback on S. Default: ω M̂_jj with ω = 10 rad/s and M̂_jj = 1/(M̂⁻¹)_jj at the
+        neutral configuration (:func:`~armcontrol.controllers.gains.suggest_gains`).
+    k : float or (n,) array, >= 0, optional [N·m]
+        K, switching gain; should bound the model error ``|Δf_j|``. Default: ω Φ_j M̂_jj, so
+        that inside the boundary layer K/Φ adds as much as A.
     switching : "sat" or "sgn"
         Boundary-layer saturation (default) or the discontinuous sign function.
     boundary_layer : float or (n,) array, > 0 [rad/s]
@@ -55,18 +58,22 @@ class SlidingModeControl(CompiledController):
         self,
         model: Manipulator,
         lam: float | ArrayLike = 10.0,
-        a: float | ArrayLike = 20.0,
-        k: float | ArrayLike = 10.0,
+        a: float | ArrayLike | None = None,
+        k: float | ArrayLike | None = None,
         switching: str = "sat",
         boundary_layer: float | ArrayLike = 0.2,
     ) -> None:
         super().__init__(model)
         n = self.n_joints
         self.lam = as_gain("lam", lam, n)
-        self.a = as_gain("a", a, n)
-        self.k = as_gain("k", k, n, allow_zero=True)
         self.switching = one_of("switching", switching, ("sat", "sgn"))
         self.boundary_layer = as_gain("boundary_layer", boundary_layer, n)
+        if a is None or k is None:
+            fit = suggest_gains("smc", model, boundary_layer=self.boundary_layer)
+            a = fit["a"] if a is None else a
+            k = fit["k"] if k is None else k
+        self.a = as_gain("a", a, n)
+        self.k = as_gain("k", k, n, allow_zero=True)
         self._p = np.concatenate(
             [self.lam, self.a, self.k, self.boundary_layer, [float(self.switching == "sgn")]]
         )
