@@ -1,4 +1,5 @@
-"""Command line: ``armcontrol simulate``, ``reproduce``, ``montecarlo``, ``list`` and ``describe``.
+"""Command line: ``armcontrol simulate``, ``tune``, ``reproduce``, ``montecarlo``, ``list``,
+``describe``.
 
 The CLI parses arguments and delegates; bad input is reported as one line naming the argument
 (and, for a misspelt name, the closest valid ones), never as a traceback. ``list`` and
@@ -145,6 +146,99 @@ def _name(what: str, valid: Sequence[str], urdf: bool = False) -> Any:
     return check
 
 
+def _add_robot_arguments(s: argparse.ArgumentParser) -> None:
+    s.add_argument(
+        "--robot",
+        default="puma560-3dof",
+        type=_name("robot", list(ROBOTS), urdf=True),
+        help=f"shipped robot ({', '.join(ROBOTS)}) or path to a .urdf file",
+    )
+    s.add_argument(
+        "--lock",
+        action="append",
+        default=[],
+        metavar="JOINT=VALUE",
+        help="lock a joint at a value (rad or m), e.g. --lock panda_finger_joint1=0 (repeatable)",
+    )
+    s.add_argument(
+        "--tip",
+        default=None,
+        metavar="LINK",
+        help="URDF tree: keep the chain from the base to LINK; other branches ride as rigid loads",
+    )
+
+
+def _add_gain_arguments(s: argparse.ArgumentParser) -> None:
+    s.add_argument(
+        "--param",
+        "-p",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="controller parameter, e.g. -p kp=100 -p kv=20 (lists: kp=100,80,60; arrays as "
+        "JSON); the gains not given are suggested for the arm and the move (--bandwidth), the "
+        "other parameters keep the defaults that 'armcontrol describe CONTROLLER' shows",
+    )
+    s.add_argument(
+        "--bandwidth",
+        type=float,
+        default=10.0,
+        help="rad/s: the gains not given place the linearised poles at -bandwidth, with "
+        "torque-level gains scaled by each joint's inertia along the move "
+        "(armcontrol.controllers.suggest_gains)",
+    )
+
+
+def _add_scenario_arguments(
+    s: argparse.ArgumentParser,
+    *,
+    mass_scale: float = 1.0,
+    inertia_scale: float = 1.0,
+    payload: float = 0.0,
+    disturbance: float = 0.0,
+) -> None:
+    """The move, the plant and the noise: the options ``simulate`` and ``tune`` share."""
+    s.add_argument(
+        "--reference",
+        default="ramp",
+        type=_name("reference", list(REFERENCES)),
+        help=f"desired trajectory ({', '.join(REFERENCES)})",
+    )
+    s.add_argument("--start", default="zero", help="start pose: name, number or comma list (rad)")
+    s.add_argument("--goal", default="0.5", help="goal pose: name, number or comma list (rad)")
+    s.add_argument("--move-time", type=float, default=2.0, help="ramp/quintic duration (s)")
+    s.add_argument("--blend", type=float, default=0.0, help="ramp corner blend (s); 0 = q̈_d = 0")
+    s.add_argument("--frequency", type=float, default=0.5, help="sinusoid frequency (Hz)")
+    s.add_argument(
+        "--mass-scale", type=float, default=mass_scale, help="plant link masses × factor"
+    )
+    s.add_argument(
+        "--inertia-scale", type=float, default=inertia_scale, help="plant link inertias × factor"
+    )
+    s.add_argument(
+        "--payload", type=float, default=payload, help="plant payload at the last link (kg)"
+    )
+    s.add_argument(
+        "--friction", default="none", choices=["none", "puma"], help="plant-only joint friction"
+    )
+    s.add_argument(
+        "--disturbance",
+        type=float,
+        default=disturbance,
+        help="torque noise std as a fraction of the nominal torque RMS (paper: 0.4)",
+    )
+    s.add_argument("--correlation-time", type=float, default=0.01, help="noise hold time (s)")
+    s.add_argument("--duration", type=float, default=5.0, help="simulated time (s)")
+    s.add_argument("--sample-time", type=float, default=1e-3, help="control period T_s (s)")
+    s.add_argument(
+        "--substeps",
+        type=int,
+        default=None,
+        help="RK4 steps per T_s (default: the fewest that keep the plant's friction stable)",
+    )
+    s.add_argument("--seed", type=int, default=0, help="seed of every random number of the run")
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="armcontrol",
@@ -161,80 +255,28 @@ def _parser() -> argparse.ArgumentParser:
         help="run one closed-loop simulation, print metrics, write figures",
         formatter_class=_HelpFormatter,
     )
-    s.add_argument(
-        "--robot",
-        default="puma560-3dof",
-        type=_name("robot", list(ROBOTS), urdf=True),
-        help=f"shipped robot ({', '.join(ROBOTS)}) or path to a .urdf file",
-    )
+    _add_robot_arguments(s)
     s.add_argument(
         "--controller",
-        default="idc",
+        default=None,
         type=_name("controller", list(CONTROLLERS)),
-        help=f"controller ({', '.join(CONTROLLERS)}); "
+        help=f"controller ({', '.join(CONTROLLERS)}; default: the --gains file's, else idc); "
         "'armcontrol describe NAME' lists its parameters",
     )
+    _add_gain_arguments(s)
     s.add_argument(
-        "--lock",
-        action="append",
-        default=[],
-        metavar="JOINT=VALUE",
-        help="lock a joint at a value (rad or m), e.g. --lock panda_finger_joint1=0 (repeatable)",
-    )
-    s.add_argument(
-        "--tip",
+        "--gains",
         default=None,
-        metavar="LINK",
-        help="URDF tree: keep the chain from the base to LINK; other branches ride as rigid loads",
+        metavar="FILE",
+        help="a gains file written by 'armcontrol tune' (-p overrides its values)",
     )
-    s.add_argument(
-        "--param",
-        "-p",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="controller parameter, e.g. -p kp=100 -p kv=20 (lists: kp=100,80,60; arrays as "
-        "JSON); unset ones keep the defaults that 'armcontrol describe CONTROLLER' shows",
-    )
-    s.add_argument(
-        "--reference",
-        default="ramp",
-        type=_name("reference", list(REFERENCES)),
-        help=f"desired trajectory ({', '.join(REFERENCES)})",
-    )
-    s.add_argument("--start", default="zero", help="start pose: name, number or comma list (rad)")
-    s.add_argument("--goal", default="0.5", help="goal pose: name, number or comma list (rad)")
-    s.add_argument("--move-time", type=float, default=2.0, help="ramp/quintic duration (s)")
-    s.add_argument("--blend", type=float, default=0.0, help="ramp corner blend (s); 0 = q̈_d = 0")
-    s.add_argument("--frequency", type=float, default=0.5, help="sinusoid frequency (Hz)")
-    s.add_argument("--mass-scale", type=float, default=1.0, help="plant link masses × factor")
-    s.add_argument("--inertia-scale", type=float, default=1.0, help="plant link inertias × factor")
-    s.add_argument("--payload", type=float, default=0.0, help="plant payload at the last link (kg)")
-    s.add_argument(
-        "--friction", default="none", choices=["none", "puma"], help="plant-only joint friction"
-    )
-    s.add_argument(
-        "--disturbance",
-        type=float,
-        default=0.0,
-        help="torque noise std as a fraction of the nominal torque RMS (paper: 0.4)",
-    )
-    s.add_argument("--correlation-time", type=float, default=0.01, help="noise hold time (s)")
-    s.add_argument("--duration", type=float, default=5.0, help="simulated time (s)")
-    s.add_argument("--sample-time", type=float, default=1e-3, help="control period T_s (s)")
-    s.add_argument(
-        "--substeps",
-        type=int,
-        default=None,
-        help="RK4 steps per T_s (default: the fewest that keep the plant's friction stable)",
-    )
+    _add_scenario_arguments(s)
     s.add_argument(
         "--plant",
         default="builtin",
         type=_name("plant", list(PLANT_ENGINES)),
         help="plant dynamics: built-in RK4 (Pinocchio) or MuJoCo (needs the extra)",
     )
-    s.add_argument("--seed", type=int, default=0, help="seed of every random number of the run")
     s.add_argument("--out", default="results/simulate", help="output folder")
     s.add_argument("--replace", action="store_true", help=_REPLACE_HELP)
     s.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -243,6 +285,55 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="also write tracking, error, torque (and signals) PNG figures",
     )
+
+    t = sub.add_parser(
+        "tune",
+        help="tune a controller's gains on any robot within an effort budget; write a gains file",
+        description="Run the reproduction's tuning procedure (one space-filling design over all "
+        "of the controller's gains, judged by total IAE within an effort budget) on the scenario "
+        "the options describe, and write the winner as a gains file for 'simulate --gains' and "
+        "experiment files. The budget follows the reproduction's rule: twice the peak torque and "
+        "five times the torque variation of an IDC with kp = 400, kv = 40 on the same scenario.",
+        formatter_class=_HelpFormatter,
+    )
+    _add_robot_arguments(t)
+    t.add_argument(
+        "--controller",
+        required=True,
+        help="a controller of the --settings file ([controllers.NAME]: idc, idc_pid, fidlc, "
+        "smc, aidlc in the shipped one), whose search space is used",
+    )
+    t.add_argument(
+        "--settings",
+        default=None,
+        metavar="FILE",
+        help="experiment file whose [controllers.NAME.tune] space and [tuning] procedure are "
+        "used (default: the reproduction's paper.toml)",
+    )
+    t.add_argument(
+        "--param",
+        "-p",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a fixed controller parameter (one that is not searched), e.g. -p n_sets=5",
+    )
+    t.add_argument(
+        "--evaluations",
+        type=int,
+        default=None,
+        help="points of the design's first stage (default: the settings file's, 96)",
+    )
+    t.add_argument(
+        "--refine-evaluations",
+        type=int,
+        default=None,
+        help="points of its second stage (default: the settings file's, 32)",
+    )
+    # the reproduction's kind of tuning scenario: an uncertain plant with the 40 % noise
+    _add_scenario_arguments(t, mass_scale=1.2, inertia_scale=1.2, payload=1.0, disturbance=0.4)
+    t.add_argument("--out", default="gains.toml", help="the gains file to write")
+    t.add_argument("--replace", action="store_true", help="overwrite an existing gains file")
 
     r = sub.add_parser(
         "reproduce",
@@ -414,7 +505,7 @@ def _scenario(args: argparse.Namespace) -> str:
     if args.friction != "none":
         plant.append(f"{args.friction} friction")
     parts = [reference, ("plant: " + ", ".join(plant)) if plant else "nominal plant"]
-    if args.plant != "builtin":
+    if getattr(args, "plant", "builtin") != "builtin":
         parts.append(f"{args.plant} engine")
     if args.disturbance > 0:
         parts.append(f"{100 * args.disturbance:g} % torque noise")
@@ -460,76 +551,127 @@ def _load_robot(args: argparse.Namespace) -> Any:
         raise _UsageError(f"{arg}: {message.removeprefix(prefix)}") from exc
 
 
+class _Scenario:
+    """The objects of the options of :func:`_add_scenario_arguments`."""
+
+    def __init__(self, args: argparse.Namespace, *, engine: str = "builtin") -> None:
+        from .disturbances import BandLimitedNoise
+        from .references import make_reference
+        from .simulation import make_plant
+
+        self.nominal = nominal = _load_robot(args)
+        n = nominal.n_joints
+        start = _joint_vector(args.start, nominal, "--start")
+        goal = _joint_vector(args.goal, nominal, "--goal")
+        self.reference = make_reference(
+            args.reference,
+            start,
+            goal,
+            move_time=args.move_time,
+            blend=args.blend,
+            frequency=args.frequency,
+        )
+        end = self.reference.end_time
+        if end is not None and np.isfinite(args.duration) and end > args.duration:
+            print(
+                f"note: the move ends at {end:g} s, after the {args.duration:g} s horizon "
+                "(--move-time, --duration): the metrics are those of an unfinished move",
+                file=sys.stderr,
+            )
+        if args.friction == "puma" and not (n in (3, 6) and nominal.name.startswith("puma")):
+            raise _UsageError("--friction puma: only for the PUMA 560 robots")
+        if args.friction == "puma" and args.lock:
+            # the published friction is per joint of the unlocked arm
+            raise _UsageError("--friction puma: not with --lock (use --robot puma560-3dof)")
+        friction_scale = 1.0 if args.friction == "puma" else 0.0
+        if engine == "mujoco" and friction_scale > 0:
+            # the inertia repair is exact (docs/mujoco.md); MuJoCo's frictionloss is symmetric
+            print("note: MuJoCo plant: Coulomb friction made symmetric (mean magnitude)")
+        self.plant = make_plant(
+            nominal,
+            mass_scale=args.mass_scale,
+            inertia_scale=args.inertia_scale,
+            payload_mass=args.payload,
+            friction_scale=friction_scale,
+            engine=engine,
+        )
+        self.disturbance = None
+        if not np.isfinite(args.disturbance) or args.disturbance < 0:
+            raise _UsageError(f"--disturbance must be a finite number >= 0, got {args.disturbance}")
+        if args.disturbance > 0:
+            self.disturbance = BandLimitedNoise.relative_to_nominal(
+                nominal,
+                self.reference,
+                args.duration,
+                level=args.disturbance,
+                correlation_time=args.correlation_time,
+                sample_time=args.sample_time,
+            )
+
+
+def _gains_file(path: str) -> Any:
+    from .experiments.gainfile import read_gains
+
+    try:
+        return read_gains(path)
+    except ArmControlError as exc:
+        raise _UsageError(f"--gains: {exc}") from exc
+
+
+def _suggested(
+    controller: str, given: dict[str, Any], scenario: _Scenario, args: argparse.Namespace
+) -> dict[str, Any]:
+    """The gains ``given`` leaves out, from :func:`~armcontrol.controllers.suggest_gains`."""
+    from .controllers import suggest_gains
+
+    basis = {k: given[k] for k in ("boundary_layer", "n_sets", "overlap", "s_range") if k in given}
+    try:
+        gains = suggest_gains(
+            controller,
+            scenario.nominal,
+            scenario.reference,
+            bandwidth=args.bandwidth,
+            duration=args.duration,
+            integral=False,
+            **{k: v for k, v in basis.items() if k != "boundary_layer" or controller == "smc"},
+        )
+    except ArmControlError as exc:
+        raise _UsageError(f"--bandwidth: {exc}") from exc
+    return {k: v.tolist() for k, v in gains.items() if k not in given}
+
+
 def _simulate(args: argparse.Namespace) -> int:
     from .controllers import make_controller
-    from .disturbances import BandLimitedNoise
     from .metrics import compute_metrics
-    from .references import make_reference
-    from .simulation import make_plant, simulate
+    from .simulation import simulate
 
-    params = _params(args.param, "--param")
-    _check_params(args.controller, params)  # before any work
-    nominal = _load_robot(args)
-    n = nominal.n_joints
-    start = _joint_vector(args.start, nominal, "--start")
-    goal = _joint_vector(args.goal, nominal, "--goal")
-    reference = make_reference(
-        args.reference,
-        start,
-        goal,
-        move_time=args.move_time,
-        blend=args.blend,
-        frequency=args.frequency,
-    )
-    end = reference.end_time
-    if end is not None and np.isfinite(args.duration) and end > args.duration:
-        print(
-            f"note: the move ends at {end:g} s, after the {args.duration:g} s horizon "
-            "(--move-time, --duration): the metrics are those of an unfinished move",
-            file=sys.stderr,
+    gains = _gains_file(args.gains) if args.gains is not None else None
+    if gains is not None and args.controller not in (None, gains.controller):
+        raise _UsageError(
+            f"--controller {args.controller}: {args.gains} holds gains of {gains.controller!r}"
         )
-    if args.friction == "puma" and not (n in (3, 6) and nominal.name.startswith("puma")):
-        raise _UsageError("--friction puma: only for the PUMA 560 robots")
-    if args.friction == "puma" and args.lock:
-        # the published friction is per joint of the unlocked arm
-        raise _UsageError("--friction puma: not with --lock (use --robot puma560-3dof)")
-    friction_scale = 1.0 if args.friction == "puma" else 0.0
-    if args.plant == "mujoco" and friction_scale > 0:
-        # the inertia repair is exact (docs/mujoco.md); MuJoCo's frictionloss is symmetric
-        print("note: MuJoCo plant: Coulomb friction made symmetric (mean magnitude)")
-    plant = make_plant(
-        nominal,
-        mass_scale=args.mass_scale,
-        inertia_scale=args.inertia_scale,
-        payload_mass=args.payload,
-        friction_scale=friction_scale,
-        engine="mujoco" if args.plant == "mujoco" else "builtin",
-    )
+    args.controller = gains.controller if gains is not None else args.controller or "idc"
+    params = dict(gains.params) if gains is not None else {}
+    params.update(_params(args.param, "--param"))
+    _check_params(args.controller, params)  # before any work
+    engine = "mujoco" if args.plant == "mujoco" else "builtin"
+    scenario = _Scenario(args, engine=engine)
+    nominal, reference = scenario.nominal, scenario.reference
+    params = {**_suggested(args.controller, params, scenario, args), **params}
     try:
         controller = make_controller(args.controller, nominal, **params)
     except TypeError as exc:
         raise _UsageError(f"--param: {exc}") from exc
-    disturbance = None
-    if not np.isfinite(args.disturbance) or args.disturbance < 0:
-        raise _UsageError(f"--disturbance must be a finite number >= 0, got {args.disturbance}")
-    if args.disturbance > 0:
-        disturbance = BandLimitedNoise.relative_to_nominal(
-            nominal,
-            reference,
-            args.duration,
-            level=args.disturbance,
-            correlation_time=args.correlation_time,
-            sample_time=args.sample_time,
-        )
+    disturbance = scenario.disturbance
     out = Path(args.out)
-    needed = _run_size(args, n, getattr(controller, "signal_layout", None))
+    needed = _run_size(args, nominal.n_joints, getattr(controller, "signal_layout", None))
     check_folder(out, replace=args.replace, needed_bytes=needed)  # before the run, not after
     settings = {k: v for k, v in vars(args).items() if k != "command"}
     settings["controller_parameters"] = controller.parameters()
     settings["disturbance_std"] = None if disturbance is None else disturbance.std.tolist()
     try:
         result = simulate(
-            plant,
+            scenario.plant,
             controller,
             reference,
             duration=args.duration,
@@ -554,6 +696,148 @@ def _simulate(args: argparse.Namespace) -> int:
     _write_run(out, result, metrics, settings, args, needed)
     print(f"wrote {out}/")
     return 0
+
+
+def _tune(args: argparse.Namespace) -> int:
+    from .experiments import load_experiment
+    from .experiments.gainfile import write_gains
+    from .experiments.tuning import auto_ranges, reference_budget, tune
+
+    try:
+        settings = load_experiment(args.settings)
+    except ArmControlError as exc:
+        raise _UsageError(f"--settings: {exc}") from exc
+    spec = settings.controllers.get(args.controller)
+    tunable = [k for k, c in settings.controllers.items() if c.tune]
+    if spec is None or not spec.tune:
+        raise _UsageError(
+            f"--controller {args.controller}: not a tuned controller of {settings.source}; "
+            f"valid: {', '.join(tunable)}{did_you_mean(args.controller, tunable)}"
+        )
+    fixed: dict[str, Any] = dict(spec.params)
+    fixed.update(_params(args.param, "--param"))
+    searched = {d.name for d in spec.tune}
+    for key in fixed:
+        if key in searched:
+            raise _UsageError(f"-p {key}: it is searched by the tuning; drop it or tune another")
+    _check_params(spec.type, fixed)
+    tun = settings.tuning
+    evaluations = tun.evaluations if args.evaluations is None else args.evaluations
+    refine = tun.refine_evaluations if args.refine_evaluations is None else args.refine_evaluations
+    out = Path(args.out)
+    if out.exists() and not args.replace:
+        raise _UsageError(f"--out: {out} exists; give --replace to overwrite it")
+    scenario = _Scenario(args)
+    nominal, reference = scenario.nominal, scenario.reference
+    q_range, dq_range = auto_ranges(settings.fuzzy_ranges, reference, args.duration)
+    for key, rng in (("q_range", q_range), ("dq_range", dq_range)):
+        if fixed.get(key) == "auto":
+            fixed[key] = rng
+    space = spec.tune
+    if spec.type == "fidlc" and nominal.n_joints > 3 and "estimator" not in fixed:
+        # a full grid over 2n inputs outgrows memory past three joints (docs/fuzzy.md); the
+        # decomposed estimator has no overlap or refinement to search
+        fixed["estimator"] = "decomposed"
+        dropped = [d.name for d in space if d.name in _GRID_ONLY]
+        fixed = {k: v for k, v in fixed.items() if k not in _GRID_ONLY}
+        space = tuple(d for d in space if d.name not in _GRID_ONLY)
+        print(
+            f"note: {nominal.n_joints} joints: FIDLC's decomposed estimator"
+            + (f"; not searched: {', '.join(dropped)}" if dropped else "")
+        )
+    # the settings' times_inertia dimensions scale by each joint's effective inertia, the
+    # suggestion's scale (on the PUMA within 30 % of the reproduction's M̂_jj)
+    inertia = _joint_inertia(nominal, reference, args.duration)
+    common = dict(
+        duration=args.duration,
+        disturbance=scenario.disturbance,
+        noise_seed=args.seed,
+        sample_time=args.sample_time,
+        substeps=args.substeps,
+    )
+    budget = reference_budget(nominal, scenario.plant, reference, **common)  # type: ignore[arg-type]
+    print(
+        f"{nominal.name}, {args.controller}: {evaluations} + {refine} evaluations within "
+        f"peak |τ| <= {budget.peak_torque:.4g} N·m, Σ|Δτ| <= {budget.torque_variation:.4g} N·m"
+    )
+    result = tune(
+        spec.type,
+        nominal,
+        space,
+        budget,
+        scenario.plant,
+        reference,
+        evaluations=evaluations,
+        refine_evaluations=refine,
+        refine_width=tun.refine_width,
+        seed=tun.seed,
+        sampler=tun.sampler,
+        objective=tun.objective,
+        fixed=_arrays_of(fixed),
+        inertia=inertia,
+        name=args.controller,
+        **common,  # type: ignore[arg-type]
+    )
+    if not result.feasible_found:
+        raise SimulationError(
+            f"no point of the {evaluations + refine} evaluated is within the budget: widen "
+            "the search space in --settings or raise --evaluations",
+            time=0.0,
+            joint=None,
+            result=None,
+        )
+    best = result.best_evaluation
+    params = {**fixed, **result.best_params}
+    info = {
+        "robot": nominal.name,
+        "tuning": {
+            "objective": result.objective,
+            "best": best.objective,
+            "peak_torque": best.peak_torque,
+            "torque_variation": best.torque_variation,
+            "budget_peak_torque": budget.peak_torque,
+            "budget_torque_variation": budget.torque_variation,
+            "binding": ", ".join(f"{k} ({v})" for k, v in result.binding().items()) or "none",
+            "at_edge": ", ".join(result.at_edge()) or "none",
+            "evaluations": len(result.evaluations),
+            "feasible": sum(e.feasible for e in result.evaluations),
+            "settings": str(settings.source),
+            "scenario": _scenario(args),
+            "seed": args.seed,
+        },
+    }
+    comment = (
+        f"armcontrol tune: {args.controller} ({spec.type}) on {nominal.name}\n"
+        f"use: armcontrol simulate --robot {args.robot} --gains {out.name}"
+    )
+    write_gains(out, spec.type, params, info=info, comment=comment)
+    print(
+        f"best total {result.objective.upper()} {best.objective:.4g} (peak |τ| "
+        f"{best.peak_torque:.4g} N·m, Σ|Δτ| {best.torque_variation:.4g} N·m); "
+        f"{info['tuning']['feasible']} of {len(result.evaluations)} points within the budget"
+    )
+    for key, value in result.best_params.items():
+        print(f"  {key} = {np.round(np.asarray(value, dtype=float), 4).tolist()}")
+    print(f"wrote {out}")
+    return 0
+
+
+#: FIDLC parameters of the full-grid estimator only.
+_GRID_ONLY = ("overlap", "refine")
+
+
+def _joint_inertia(nominal: Any, reference: Any, duration: float) -> Any:
+    from .controllers import joint_inertia
+
+    return joint_inertia(nominal, reference, duration=duration)
+
+
+def _arrays_of(params: dict[str, Any]) -> dict[str, Any]:
+    """Nested lists (rule ranges) as arrays, as the constructors take them."""
+    return {
+        k: np.array(v, dtype=float) if isinstance(v, list) and v and isinstance(v[0], list) else v
+        for k, v in params.items()
+    }
 
 
 def _run_size(args: argparse.Namespace, n: int, signal_layout: Any) -> int:
@@ -698,6 +982,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     return _INFO_COMMANDS[args.command](args)
                 if args.command == "montecarlo":
                     return _montecarlo(args)
+                if args.command == "tune":
+                    return _tune(args)
                 return _reproduce(args)
             except BaseException as exc:
                 if received:  # whatever the signal interrupted, report the signal

@@ -646,10 +646,35 @@ def _dimension(name: str, t: _Table) -> SearchDimension:
     return dim
 
 
+def controller_params(t: _Table, ctype: str) -> dict[str, Any]:
+    """A controller table's parameters: those of its ``gains`` file (a path relative to the
+    experiment file, as ``armcontrol tune`` writes it), then its ``params`` table, which
+    override them."""
+    from .gainfile import read_gains
+
+    params: dict[str, Any] = {}
+    path = t.get("gains", _string, None)
+    if path is not None:
+        where = Path(t.source).parent if t.source not in ("", "<memory>") else Path.cwd()
+        try:
+            gains = read_gains(where / path)
+        except ExperimentFileError as exc:
+            raise t.error("gains", str(exc)) from None
+        if gains.controller != ctype:
+            raise t.error(
+                "gains",
+                f"{path} holds gains of {gains.controller!r}, this controller is {ctype!r}",
+            )
+        params.update(gains.params)
+    params_t = t.table("params", required=False)
+    if params_t is not None:
+        params.update({k: _plain(v) for k, v in params_t.data.items()})
+    return params
+
+
 def _controller(key: str, t: _Table) -> ControllerSpec:
     ctype = t.get("type", _one_of(sorted(CONTROLLERS)))
-    params_t = t.table("params", required=False)
-    params = {} if params_t is None else {k: _plain(v) for k, v in params_t.data.items()}
+    params = controller_params(t, ctype)
     tune_t = t.table("tune", required=False)
     tune: list[SearchDimension] = []
     if tune_t is not None:

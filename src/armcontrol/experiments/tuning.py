@@ -57,10 +57,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
+from ..controllers.gains import basis_energy, joint_inertia
 from ..errors import InvalidParameterError, InvalidTypeError, SimulationError
-from ..fuzzy import evenly_spaced_gaussians, normalized_gaussian_basis
 from ..models import Manipulator
-from .definition import ReferenceSpec, SearchDimension
+from .definition import FuzzyRangeSpec, ReferenceSpec, SearchDimension
 
 __all__ = [
     "OBJECTIVES",
@@ -70,12 +70,14 @@ __all__ = [
     "Evaluation",
     "PointRun",
     "TuningResult",
+    "auto_ranges",
     "basis_energy",
     "equivalent_pid",
     "evaluate_points",
     "inertia_coupling",
     "match_sliding_gains",
     "point_params",
+    "reference_budget",
     "refine_box",
     "representative_inertia",
     "select_best",
@@ -90,31 +92,88 @@ SAMPLERS = ("latin-hypercube", "sobol")
 OBJECTIVES = ("iae", "ise", "itae", "rms_error")
 
 
+def _built(reference: Any) -> Any:
+    """A reference object from a :class:`ReferenceSpec` or a reference object as given."""
+    return reference.build() if isinstance(reference, ReferenceSpec) else reference
+
+
 def _mass_matrices_along(
-    model: Manipulator, reference: ReferenceSpec, duration: float, step: float
+    model: Manipulator, reference: Any, duration: float, step: float
 ) -> list[Array]:
     """M̂(q_d(t)) at t = 0, step, ..., duration."""
     t = np.arange(0.0, duration + 0.5 * step, step)
-    q_d, _, _ = reference.build().evaluate(t)
+    q_d, _, _ = _built(reference).evaluate(t)
     return [model.mass_matrix(q) for q in q_d]
 
 
 def representative_inertia(
-    model: Manipulator, reference: ReferenceSpec, duration: float, step: float = 0.01
+    model: Manipulator, reference: Any, duration: float, step: float = 0.01
 ) -> Array:
-    """M̂_jj averaged along the trajectory: mean over t in [0, duration] of diag M̂(q_d(t)).
+    """M̂_jj averaged along the trajectory: mean over t in [0, duration] of diag M̂(q_d(t))
+    (:func:`armcontrol.controllers.gains.joint_inertia`).
+
+    Parameters
+    ----------
+    model : Manipulator
+        The controller's model.
+    reference : ReferenceSpec or Reference
+        The trajectory (a file's spec or any object with ``evaluate(t)``).
+    duration : float [s]
+        Horizon of the average.
+    step : float [s]
+        Spacing of the averaged instants.
 
     Returns
     -------
     (n,) array, kg·m²
     """
-    return np.mean(
-        [np.diag(m) for m in _mass_matrices_along(model, reference, duration, step)], axis=0
+    return joint_inertia(model, _built(reference), duration=duration, step=step, effective=False)
+
+
+def auto_ranges(
+    fuzzy_ranges: FuzzyRangeSpec, reference: Any, duration: float
+) -> tuple[list[list[float]], list[list[float]]]:
+    """The "auto" fuzzy rule ranges of q and q̇ for a trajectory (``[fuzzy_ranges]``).
+
+    The range of q_d over [0, duration] widened by ``q_margin`` of its span on each side (at
+    least ``q_margin_min_deg``), and of q̇_d widened by ``dq_margin`` of its span (at least
+    ``dq_margin_min`` rad/s).
+
+    Parameters
+    ----------
+    fuzzy_ranges : FuzzyRangeSpec
+        The margins.
+    reference : ReferenceSpec or Reference
+        The trajectory.
+    duration : float [s]
+        Its horizon.
+
+    Returns
+    -------
+    q_range, dq_range : lists of n [low, high] pairs (rad, rad/s)
+    """
+    fr = fuzzy_ranges
+    ref = _built(reference)
+    t = np.arange(0.0, duration + 0.005, 0.01)
+    q, dq, _ = ref.evaluate(t)
+    # a move's mean speed (the samples may miss the short ramp of a quick run)
+    move_time = getattr(reference, "move_time", getattr(ref, "duration", None))
+    if move_time:
+        speed = (np.asarray(ref.goal) - np.asarray(ref.start)) / float(move_time)
+        dq = np.vstack([dq, speed[None, :], np.zeros((1, q.shape[1]))])
+
+    def widen(lo: Array, hi: Array, frac: float, minimum: float) -> list[list[float]]:
+        m = np.maximum(frac * (hi - lo), minimum)
+        return [[float(a), float(b)] for a, b in zip(lo - m, hi + m, strict=True)]
+
+    return (
+        widen(q.min(axis=0), q.max(axis=0), fr.q_margin, np.deg2rad(fr.q_margin_min_deg)),
+        widen(dq.min(axis=0), dq.max(axis=0), fr.dq_margin, fr.dq_margin_min),
     )
 
 
 def inertia_coupling(
-    model: Manipulator, reference: ReferenceSpec, duration: float, step: float = 0.01
+    model: Manipulator, reference: Any, duration: float, step: float = 0.01
 ) -> Array:
     """(M̂⁻¹)_jj · M̂_jj averaged along the trajectory: 1 for a joint that is not coupled to the
     others; the larger, the coarser the per-joint (diagonal) gain equivalences.
@@ -153,34 +212,6 @@ def match_sliding_gains(
     lam = kv_a / 2 - root
     rate = kv_a / 2 + root
     return lam, rate * inertia
-
-
-def basis_energy(
-    n_sets: int, overlap: float, s_range: float | Sequence[float] | Array
-) -> tuple[Array, Array]:
-    """c_j = Σ_i ζ_ji(0)² and d_j = Σ_i ζ_ji'(0)² of AIDLC's normalised basis on S_j.
-
-    ``c`` does not depend on the range's width; ``d`` scales as 1/s_range² (1/(rad/s)²).
-
-    Returns
-    -------
-    c, d : (n,) arrays (n = number of entries of ``s_range``)
-    """
-    ranges = np.atleast_1d(np.asarray(s_range, dtype=float))
-    c = np.empty(ranges.shape[0])
-    d = np.empty(ranges.shape[0])
-    for j, r in enumerate(ranges):
-        centers, widths = (
-            np.asarray(x, dtype=float) for x in evenly_spaced_gaussians(-r, r, n_sets, overlap)
-        )
-        mu = np.exp(-(((0.0 - centers) / widths) ** 2))
-        dmu = -2.0 * (0.0 - centers) / widths**2 * mu
-        total, dtotal = mu.sum(), dmu.sum()
-        zeta = normalized_gaussian_basis(np.zeros(1), centers[None, :], widths[None, :])[0]
-        dzeta = (dmu * total - mu * dtotal) / total**2
-        c[j] = float(np.sum(zeta**2))
-        d[j] = float(np.sum(dzeta**2))
-    return c, d
 
 
 @dataclass(frozen=True)
@@ -554,9 +585,12 @@ def select_best(
     if not pool:
         pool = [e for e in evs if e.completed and math.isfinite(e.objective)]
     if not pool:
-        raise RuntimeError(
+        raise SimulationError(
             f"tuning of {controller!r}: every evaluation failed "
-            f"({evs[0].message if evs else 'no evaluations'})"
+            f"({evs[0].message if evs else 'no evaluations'})",
+            time=0.0,
+            joint=None,
+            result=None,
         )
     best = min(pool, key=lambda e: (e.objective, e.index))
     return TuningResult(
@@ -599,18 +633,26 @@ def _with_estimator(
     cls: type, nominal: Manipulator, params: dict[str, Any], fits: dict[Any, Any]
 ) -> dict[str, Any]:
     """``params`` with the estimator options replaced by a fitted estimator (cached in
-    ``fits`` by those options) if the controller takes one as ``estimator``."""
-    from ..controllers import FuzzyNonlinearEstimator
+    ``fits`` by its kind and options) if the controller takes one as ``estimator``: the
+    points that differ only in their gains share one fit."""
+    from ..controllers import DecomposedNonlinearEstimator, FuzzyNonlinearEstimator
     from .definition import constructor_parameters
 
-    if "estimator" not in constructor_parameters(cls) or "estimator" in params:
+    if "estimator" not in constructor_parameters(cls):
         return params
-    names = set(constructor_parameters(FuzzyNonlinearEstimator)) - {"rule_base"}
+    kind = params.get("estimator", "grid")
+    if not isinstance(kind, str) or kind not in ("grid", "decomposed"):
+        return params  # a ready estimator, or a name the constructor will refuse
+    est_cls = FuzzyNonlinearEstimator if kind == "grid" else DecomposedNonlinearEstimator
+    other = DecomposedNonlinearEstimator if kind == "grid" else FuzzyNonlinearEstimator
+    names = set(constructor_parameters(est_cls)) - {"rule_base"}
+    if any(k in set(constructor_parameters(other)) - names for k in params):
+        return params  # an option of the other kind: the constructor says which
     options = {k: v for k, v in params.items() if k in names}
-    key = tuple(sorted((k, repr(v)) for k, v in options.items()))
+    key = (kind, *sorted((k, repr(v)) for k, v in options.items()))
     if key not in fits:
-        fits[key] = FuzzyNonlinearEstimator(nominal, **options).fit()
-    rest = {k: v for k, v in params.items() if k not in names}
+        fits[key] = est_cls(nominal, **options).fit()
+    rest = {k: v for k, v in params.items() if k not in names and k != "estimator"}
     return {**rest, "estimator": fits[key]}
 
 
@@ -683,7 +725,7 @@ def evaluate_points(
     base = dict(fixed or {})
     out: list[PointRun | None] = [None] * len(points)
     groups: dict[tuple[Any, ...], list[tuple[int, Any]]] = {}
-    fits: dict[tuple[tuple[str, str], ...], Any] = {}
+    fits: dict[tuple[Any, ...], Any] = {}
     for i, p in enumerate(points):
         try:
             ctrl = cls(nominal, **_with_estimator(cls, nominal, {**base, **p}, fits))
@@ -762,6 +804,86 @@ def _evaluations(
             )
         )
     return evs
+
+
+def reference_budget(
+    nominal: Manipulator,
+    plant: Any,
+    reference: Any,
+    *,
+    duration: float,
+    disturbance: Any = None,
+    noise_seed: int = 0,
+    sample_time: float = 1e-3,
+    substeps: int | None = None,
+    bandwidth: float = 20.0,
+    peak_factor: float = 2.0,
+    variation_factor: float = 5.0,
+) -> Budget:
+    """The reproduction's effort budget as a rule for any arm and move.
+
+    ``peak_factor`` × the peak |τ| and ``variation_factor`` × the torque variation Σ|Δτ| that
+    a reference IDC, critically damped at ``bandwidth`` (kp = ω², kv = 2ω), uses on the
+    tuning scenario. On the reproduction's tuning scenario (3-joint PUMA 560, uncertain plant,
+    40 % noise) that IDC (kp = 400, kv = 40) uses 115.0 N·m and 1401 N·m, so the rule gives the
+    230 N·m and 7000 N·m of ``paper.toml``.
+
+    Parameters
+    ----------
+    nominal : Manipulator
+        The controller's model.
+    plant : Plant
+        The tuning scenario's plant.
+    reference : Reference
+        Its trajectory.
+    duration : float [s]
+        Its horizon.
+    disturbance : Disturbance, optional
+        Its torque noise.
+    noise_seed : int
+        The noise's seed.
+    sample_time : float [s]
+        Control period.
+    substeps : int, optional
+        RK4 steps per sample.
+    bandwidth : float [rad/s]
+        ω of the reference IDC.
+    peak_factor, variation_factor : float
+        The budget's multiples of its peak torque and torque variation.
+
+    Returns
+    -------
+    Budget
+    """
+    from ..controllers import InverseDynamicControl, suggest_gains
+    from ..simulation import simulate_batch
+
+    gains = suggest_gains("idc", nominal, bandwidth=bandwidth)
+    run = simulate_batch(
+        plant,
+        InverseDynamicControl(nominal, **gains),
+        reference,
+        duration=duration,
+        sample_time=sample_time,
+        substeps=substeps,
+        disturbance=disturbance,
+        seeds=[noise_seed],
+        log="metrics",
+    )
+    if not run.completed[0]:
+        raise SimulationError(
+            f"the reference IDC (kp = {bandwidth**2:g}, kv = {2 * bandwidth:g}) of the budget "
+            f"rule failed on the tuning scenario at t = {run.failure_time[0]:.3f} s: "
+            f"{run.failure_reason[0]}",
+            time=float(run.failure_time[0]),
+            joint=None,
+            result=None,
+        )
+    totals = run.metrics.totals
+    return Budget(
+        peak_factor * float(totals["peak_torque"][0]),
+        variation_factor * float(totals["torque_variation"][0]),
+    )
 
 
 def tune(

@@ -25,13 +25,13 @@ from ..definition import (
     _nonneg,
     _number,
     _one_of,
-    _plain,
     _positive,
     _read,
     _reference,
     _string,
     _Table,
     constructor_parameters,
+    controller_params,
 )
 from .sampling import DISTRIBUTIONS, QUANTITIES, Distribution, check_support
 
@@ -130,8 +130,7 @@ def _boolean_flag(value: Any) -> bool:
 
 def _controller(key: str, t: _Table) -> McControllerSpec:
     ctype = t.get("type", _one_of(sorted(CONTROLLERS)))
-    params_t = t.table("params", required=False)
-    params = {} if params_t is None else {k: _plain(v) for k, v in params_t.data.items()}
+    params = controller_params(t, ctype)
     spec = McControllerSpec(key, ctype, t.get("label", _string, key.upper()), params)
     t.finish()
     allowed = constructor_parameters(CONTROLLERS[ctype])

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..._io import finish_folder, prepare_folder
 from ..._types import Array
-from ...controllers import CONTROLLERS
+from ...controllers import CONTROLLERS, suggest_gains
 from ...errors import InvalidParameterError
 from ...models import Manipulator
 from ..definition import (
@@ -45,6 +45,7 @@ from ..tasks import Task, Workers, run_tasks, start_workers, worker_count
 from ..tuning import (
     EquivalentPID,
     TuningResult,
+    auto_ranges,
     basis_energy,
     equivalent_pid,
     inertia_coupling,
@@ -80,27 +81,6 @@ def make_design(defn: ExperimentDefinition, nominal: Manipulator) -> Design:
             raise ExperimentFileError(f"{defn.source}: key 'gains': {exc}") from None
     coupling = inertia_coupling(nominal, defn.reference, defn.duration)
     return Design(inertia=inertia, kp=kp, kv=kv, lam=lam, a=a, coupling=coupling)
-
-
-def auto_ranges(
-    defn: ExperimentDefinition, reference: ReferenceSpec, duration: float
-) -> tuple[list[list[float]], list[list[float]]]:
-    """The "auto" rule ranges of q and q̇ for a trajectory (see [fuzzy_ranges])."""
-    fr = defn.fuzzy_ranges
-    t = np.arange(0.0, duration + 0.005, 0.01)
-    q, dq, _ = reference.build().evaluate(t)
-    # the ramp's cruise speed (its samples may miss the short ramp of a quick run)
-    speed = (reference.goal - reference.start) / reference.move_time
-    dq = np.vstack([dq, speed[None, :], np.zeros((1, q.shape[1]))])
-
-    def widen(lo: Array, hi: Array, frac: float, minimum: float) -> list[list[float]]:
-        m = np.maximum(frac * (hi - lo), minimum)
-        return [[float(a), float(b)] for a, b in zip(lo - m, hi + m, strict=True)]
-
-    return (
-        widen(q.min(axis=0), q.max(axis=0), fr.q_margin, np.deg2rad(fr.q_margin_min_deg)),
-        widen(dq.min(axis=0), dq.max(axis=0), fr.dq_margin, fr.dq_margin_min),
-    )
 
 
 def _default(cls: type, name: str) -> Any:
@@ -202,7 +182,7 @@ class _Planner:
         p.update(overrides or {})
         if spec.type == "aidlc" and p.get("base") == "fuzzy" and "estimator_options" not in p:
             p["estimator_options"] = self.fidlc_estimator_options(values)
-        q_rng, dq_rng = auto_ranges(self.defn, reference, duration)
+        q_rng, dq_rng = auto_ranges(self.defn.fuzzy_ranges, reference, duration)
         for k, rng in (("q_range", q_rng), ("dq_range", dq_rng)):
             if p.get(k) == "auto":
                 p[k] = rng
@@ -490,20 +470,20 @@ class _Planner:
         cls = CONTROLLERS["aidlc"]
         p = self.controller_params(key, values, self.defn.reference, self.defn.duration)
         n = self.nominal.n_joints
-        gamma = np.broadcast_to(
-            np.asarray(p.get("adaptation_rate", _default(cls, "adaptation_rate")), dtype=float),
-            (n,),
-        )
-        lam = np.broadcast_to(np.asarray(p.get("lam"), dtype=float), (n,))
-        a = np.broadcast_to(np.asarray(p.get("a"), dtype=float), (n,))
+        n_sets = int(p.get("n_sets", _default(cls, "n_sets")))
+        overlap = float(p.get("overlap", _default(cls, "overlap")))
         s_range = np.broadcast_to(
             np.asarray(p.get("s_range", _default(cls, "s_range")), dtype=float), (n,)
         )
-        c, d = basis_energy(
-            int(p.get("n_sets", _default(cls, "n_sets"))),
-            float(p.get("overlap", _default(cls, "overlap"))),
-            s_range,
-        )
+        # a gain left out takes the constructor's default, the suggestion at the neutral pose
+        fill = suggest_gains("aidlc", self.nominal, n_sets=n_sets, overlap=overlap, s_range=s_range)
+
+        def gain(name: str) -> Array:
+            value = p.get(name, fill.get(name, _default(cls, name)))
+            return np.broadcast_to(np.asarray(value, dtype=float), (n,))
+
+        gamma, lam, a = gain("adaptation_rate"), gain("lam"), gain("a")
+        c, d = basis_energy(n_sets, overlap, s_range)
         return equivalent_pid(lam, a, gamma, self.design.inertia, c, d)
 
     def plan_figures(self) -> None:
