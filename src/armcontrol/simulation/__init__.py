@@ -2,7 +2,16 @@
 
 from .batch import BatchMetrics, BatchResult, simulate_batch, stable_substeps
 from .integrators import rk4_step
-from .plant import PLANT_ENGINES, Plant, PlantLike, StepIntegrator, friction_model, make_plant
+from .plant import (
+    PLANT_ENGINES,
+    Plant,
+    PlantChange,
+    PlantLike,
+    StepIntegrator,
+    VaryingPlant,
+    friction_model,
+    make_plant,
+)
 from .result import SimulationResult
 from .simulator import simulate
 
@@ -11,9 +20,11 @@ __all__ = [
     "BatchMetrics",
     "BatchResult",
     "Plant",
+    "PlantChange",
     "PlantLike",
     "SimulationResult",
     "StepIntegrator",
+    "VaryingPlant",
     "friction_model",
     "make_plant",
     "rk4_step",

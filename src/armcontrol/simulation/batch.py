@@ -35,7 +35,8 @@ from ..models import Manipulator
 from ..models.kernels import ChainDynamics
 from ..references import Reference
 from . import engine
-from .plant import Plant
+from .integrators import pack_friction
+from .plant import Plant, VaryingPlant
 
 #: Logging modes of :func:`simulate_batch`.
 LOG_MODES = ("full", "decimated", "metrics")
@@ -185,7 +186,7 @@ class _Prepared:
     """Everything the compiled loop needs that does not depend on the member chunk."""
 
     controllers: list[CompiledController]
-    plants: list[Plant]
+    plants: list[Plant | VaryingPlant]
     seeds: list[int]
     disturbances: list[Disturbance | None]
     sensor_noise: SensorNoise | None
@@ -226,15 +227,19 @@ def _members(**members: Any) -> int:
     return max(sizes.values())
 
 
-def stable_substeps(plant: Plant, sample_time: float, q_samples: Array) -> int:
+def stable_substeps(plant: Plant | VaryingPlant, sample_time: float, q_samples: Array) -> int:
     """The fewest RK4 sub-steps per sample of ``sample_time`` (s) that keep the ``plant``'s
     viscous friction stable at the configurations ``q_samples`` (K, n).
 
     Viscous friction B q̇ makes the velocity decay with rates λ = eig(M(q)⁻¹ B); RK4 is
     stable for h λ below about 2.785 on the real axis. This asks h λ_max ≤ 2.5 over the given
     configurations (for a stiff wrist, e.g. the 6-joint PUMA with its published friction:
-    h B/M ≈ 4.5 at h = 1 ms, so 2 sub-steps).
+    h B/M ≈ 4.5 at h = 1 ms, so 2 sub-steps). A :class:`VaryingPlant` needs what the stiffer
+    of its two ends needs: λ_max = max over x of xᵀBx / xᵀMx, and with M and B both linear
+    in the blend weight, that ratio is monotonic in it for every x.
     """
+    if isinstance(plant, VaryingPlant):
+        return max(stable_substeps(p, sample_time, q_samples) for p in (plant.before, plant.after))
     if plant.friction is None or not np.any(plant.friction.viscous > 0):
         return 1
     visc = np.diag(plant.friction.viscous)
@@ -346,6 +351,8 @@ def joint_bounds(plants: Sequence[Any], n: int, margin: tuple[float, float] | No
     velocity>``). With ``margin`` (m_q, m_v) the run may reach the range widened to
     (1 + m_q) times its width about its middle, [lo − m_q (hi − lo)/2, hi + m_q (hi − lo)/2],
     and |q̇| <= (1 + m_v) v; ``margin=None`` (or a plant without a model) checks nothing here.
+    A :class:`VaryingPlant` has the limits of its arm before and after the change (the same:
+    its kinematic chain and limits do not change), so the check is the same on both sides.
     """
     out = np.full((len(plants), 3, n), np.inf)
     out[:, 0] = -np.inf
@@ -353,7 +360,9 @@ def joint_bounds(plants: Sequence[Any], n: int, margin: tuple[float, float] | No
         return out
     m_q, m_v = margin
     for i, plant in enumerate(plants):
-        model = getattr(plant, "model", None)
+        model = (
+            plant.before.model if isinstance(plant, VaryingPlant) else getattr(plant, "model", None)
+        )
         if not isinstance(model, Manipulator) or model.n_joints != n:
             continue
         lo, hi = model.joint_limits[:, 0], model.joint_limits[:, 1]
@@ -472,7 +481,8 @@ def check_run(
     # the sub-steps the stiffest plant needs, checked on configurations along the reference
     stride = max(1, n_steps // 20)
     probe, _, _ = reference.evaluate(np.arange(0, n_steps + 1, stride, dtype=float) * ts)
-    need = max([stable_substeps(p, ts, probe) for p in plants if isinstance(p, Plant)] + [1])
+    built_in = [p for p in plants if isinstance(p, (Plant, VaryingPlant))]
+    need = max([stable_substeps(p, ts, probe) for p in built_in] + [1])
     if substeps is None:
         m_sub = need
     else:
@@ -535,7 +545,7 @@ def _check_size(
 
 
 def prepare(
-    plants: Plant | Sequence[Plant],
+    plants: Plant | VaryingPlant | Sequence[Plant | VaryingPlant],
     controllers: CompiledController | Sequence[CompiledController],
     reference: Reference,
     *,
@@ -566,7 +576,9 @@ def prepare(
     seed_list = _broadcast(seeds, b)
     dist_list = _broadcast(disturbance, b)
     for p in plant_list:
-        check_type("plants", p, Plant, "Plant objects (the built-in plant)")
+        check_type(
+            "plants", p, (Plant, VaryingPlant), "Plant or VaryingPlant objects (the built-in plant)"
+        )
     for c in ctrl_list:
         if not isinstance(c, CompiledController):
             raise InvalidTypeError(
@@ -696,19 +708,15 @@ def run_prepared(
     p_all, aux = batch_parameters([prep.controllers[i] for i in members])
     if np.all(p_all == p_all[0]):
         p_all = p_all[:1]
-    dyn = ChainDynamics.from_models([prep.plants[i].model for i in members])
+    before = [_before(prep.plants[i]) for i in members]
+    dyn = ChainDynamics.from_models([p.model for p in before])
     kin, nom_inert, gravity = ctrl0.nominal_arrays()
     if not np.allclose(kin, dyn.kin, rtol=1e-12, atol=1e-12):
         raise InvalidParameterError(
             "the controller's nominal model and the plant must share one kinematic chain"
         )
-    fric = np.zeros((3, b, n))
-    for row, i in enumerate(members):
-        f = prep.plants[i].friction
-        if f is not None:
-            fric[0, row] = f.viscous
-            fric[1, row] = 0.5 * (f.coulomb_positive - f.coulomb_negative)
-            fric[2, row] = 0.5 * (f.coulomb_positive + f.coulomb_negative)
+    fric = np.stack([pack_friction(p.friction, n) for p in before], axis=1)
+    inert1, fric1, change = _changes(prep, members, dyn.inert, fric)
     dist, meas = _noise(prep, members)
     # one initial state per distinct controller (its sample-time checks ran in prepare())
     first: dict[int, Array] = {}
@@ -755,6 +763,9 @@ def run_prepared(
         fric[0],
         fric[1],
         fric[2],
+        inert1,
+        fric1,
+        change,
         dist,
         prep.hold,
         meas,
@@ -791,6 +802,34 @@ def run_prepared(
         "direction": direction,
         "target": target,
     }
+
+
+def _before(plant: Plant | VaryingPlant) -> Plant:
+    """The plant at the start of the run."""
+    return plant.before if isinstance(plant, VaryingPlant) else plant
+
+
+def _changes(
+    prep: _Prepared, members: range, inert0: Array, fric0: Array
+) -> tuple[Array, Array, Array]:
+    """The engine's ``inert1`` (b, n, 11), ``fric1`` (b, 3, n) and ``change`` (b, 3) rows.
+
+    A fixed member gets its own parameters as the "after" ones and a first changed sample
+    past the end of the run, so the loop never looks at them.
+    """
+    b, n = len(members), prep.q0.shape[0]
+    inert1 = inert0.copy()
+    fric1 = fric0.transpose(1, 0, 2).copy()  # (b, 3, n), its own memory
+    change = np.empty((b, 3))
+    change[:, 0] = prep.n_steps + 1
+    change[:, 1:] = 0.0
+    for row, i in enumerate(members):
+        plant = prep.plants[i]
+        if isinstance(plant, VaryingPlant):
+            inert1[row] = ChainDynamics.from_model(plant.after.model).inert[0]
+            fric1[row] = pack_friction(plant.after.friction, n)
+            change[row] = plant.first_sample(prep.t_grid), plant.start, plant.ramp
+    return inert1, fric1, change
 
 
 def metrics_from_accumulators(
@@ -839,7 +878,7 @@ def metrics_from_accumulators(
 
 
 def simulate_batch(
-    plants: Plant | Sequence[Plant],
+    plants: Plant | VaryingPlant | Sequence[Plant | VaryingPlant],
     controller: CompiledController | Sequence[CompiledController],
     reference: Reference,
     *,
@@ -864,9 +903,10 @@ def simulate_batch(
 
     Parameters
     ----------
-    plants : Plant or sequence of B Plants
+    plants : Plant, VaryingPlant or a sequence of B of them
         True plants; they must share one kinematic chain (they may differ in masses,
-        inertias, payload, rotor inertia and friction — e.g. ``nominal.perturbed(...)``).
+        inertias, payload, rotor inertia and friction — e.g. ``nominal.perturbed(...)`` —
+        and change during the run, each in its own way: :class:`VaryingPlant`).
     controller : compiled controller or sequence of B of them
         One configuration for all, or B gain sets of one controller type on one nominal
         model (same rule base, same state layout).

@@ -8,6 +8,11 @@ returns τ_k, held over [t_k, t_{k+1}) while the plant
     M_b(q) q̈ + N_b(q, q̇) + F_b(q̇) = τ + τ_dist
 
 is integrated by ``substeps`` classical RK4 steps (the disturbance is constant within a step).
+A member whose plant changes during the run (:class:`~armcontrol.simulation.VaryingPlant`)
+carries its parameters after the change (``inert1``, ``fric1``) and when it changes
+(``change``: first changed sample, start, ramp); from that sample on, each sample's RK4 steps
+use the parameters of its instant. A fixed member's first changed sample lies past the end,
+so it costs one comparison per sample.
 Members are independent — their own plant parameters, friction, noise, gains and state — and
 run in parallel over the available cores (``numba.prange``); nothing couples them, so a
 member's numbers do not depend on the batch it runs in. A member whose state becomes
@@ -29,7 +34,7 @@ import numpy as np
 from .._borrowed import borrow
 from ..controllers.laws import control_law
 from ..models.kernels import WORK_COLS
-from .integrators import rk4_plant_step
+from .integrators import blend_inertials, blend_vector, rk4_plant_step
 
 #: Failure reasons in a status row (column 1).
 OK, Q_NOT_FINITE, Q_BOUND, DQ_NOT_FINITE, DQ_BOUND, TAU_NOT_FINITE, Q_LIMIT, DQ_LIMIT = range(8)
@@ -93,6 +98,7 @@ def _accumulate_error(acc, e_prev, e, t_prev, t, t0, first):
 def run_member(
     kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref, q0, dq0,
     p, aux, s0, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
+    inert1, fric1, change,
     dist, hold, meas, qb, vb, lim, target, direction,
     log_every, log_sig, cwork_size,
     q_log, dq_log, tau_log, dist_log, sig_log, acc_out, s_out, q_out, dq_out, status_out,
@@ -101,7 +107,8 @@ def run_member(
 
     ``status`` (5,) receives [completed intervals, reason, time, joint, error samples in the
     metrics]. ``direction`` is sign(target − q0) per joint (0 for a joint that does not
-    move).
+    move). ``inert1`` (n, 11), ``fric1`` (3, n: viscous, odd, even) and ``change``
+    [first changed sample, start, ramp] describe the plant's change (module docstring).
     """
     n = q0.shape[0]
     # accumulators and status are written at every step: private (no false sharing of a
@@ -119,9 +126,12 @@ def run_member(
     w = np.empty((11, n))
     dwork = np.empty((n, WORK_COLS))
     cwork = np.empty(cwork_size)
+    blend = np.empty_like(plant_inert)  # the plant part way through a change
+    blend_fric = np.empty((3, n))
     _member_loop(
         kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref,
         p, aux, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
+        inert1, fric1, change, blend, blend_fric,
         dist, hold, meas, qb, vb, lim, target, direction, log_every, log_sig,
         q_log, dq_log, tau_log, dist_log, sig_log,
         acc, status, q, dq, s, s_next, vec, sig, w, dwork, cwork,
@@ -137,6 +147,7 @@ def run_member(
 def _member_loop(
     kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref,
     p, aux, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
+    inert1, fric1, change, blend, blend_fric,
     dist, hold, meas, qb, vb, lim, target, direction, log_every, log_sig,
     q_log, dq_log, tau_log, dist_log, sig_log,
     acc, status, q, dq, s, s_next, vec, sig, w, dwork, cwork,
@@ -147,6 +158,8 @@ def _member_loop(
     plant_inert, visc = borrow(plant_inert), borrow(visc)
     c_odd, c_even, dist, meas = borrow(c_odd), borrow(c_even), borrow(dist), borrow(meas)
     target, direction, lim = borrow(target), borrow(direction), borrow(lim)
+    inert1, fric1 = borrow(inert1), borrow(fric1)
+    blend, blend_fric = borrow(blend), borrow(blend_fric)
     q_log, dq_log, tau_log = borrow(q_log), borrow(dq_log), borrow(tau_log)
     dist_log, sig_log = borrow(dist_log), borrow(sig_log)
     acc, status, q, dq = borrow(acc), borrow(status), borrow(q), borrow(dq)
@@ -171,8 +184,25 @@ def _member_loop(
     status[2] = np.nan
     status[3] = -1
     status[4] = 1
+    # the plant's parameters of the current sample (its own until the change begins)
+    k_change, start, ramp = change[0], change[1], change[2]
+    cur_inert, cur_visc, cur_odd, cur_even = plant_inert, visc, c_odd, c_even
+    changed = False  # the parameters are the "after" ones for good
     for k in range(n_steps):
         t = t_grid[k]
+        if k >= k_change and not changed:
+            # VaryingPlant.weight(t), the same expression
+            weight = 1.0 if ramp == 0.0 else min(1.0, max(0.0, (t - start) / ramp))
+            if weight >= 1.0:
+                cur_inert, cur_visc, cur_odd, cur_even = inert1, fric1[0], fric1[1], fric1[2]
+                changed = True
+            elif weight > 0.0:
+                blend_inertials(weight, plant_inert, inert1, blend)
+                blend_vector(weight, visc, fric1[0], blend_fric[0])
+                blend_vector(weight, c_odd, fric1[1], blend_fric[1])
+                blend_vector(weight, c_even, fric1[2], blend_fric[2])
+                cur_inert = blend
+                cur_visc, cur_odd, cur_even = blend_fric[0], blend_fric[1], blend_fric[2]
         if has_meas:
             for j in range(n):
                 qm[j] = q[j] + meas[k, 0, j]
@@ -227,7 +257,7 @@ def _member_loop(
             d = dist[sub // hold]
             for j in range(n):
                 u[j] = tau[j] + d[j]
-            rk4_plant_step(kin, plant_inert, g, visc, c_odd, c_even, q, dq, u, h, w, dwork)
+            rk4_plant_step(kin, cur_inert, g, cur_visc, cur_odd, cur_even, q, dq, u, h, w, dwork)
             sub += 1
         s, s_next = s_next, s
         t1 = t_grid[k + 1]
@@ -255,6 +285,7 @@ def _member_loop(
 def run_batch(
     kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref, q0, dq0,
     p, aux, s0, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
+    inert1, fric1, change,
     dist, hold, meas, qb, vb, lim, target, direction,
     log_every, log_sig, cwork_size,
     q_log, dq_log, tau_log, dist_log, sig_log, acc, s_out, q_out, dq_out, status,
@@ -271,8 +302,9 @@ def run_batch(
         run_member(
             kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref, q0[b], dq0[b],
             p[row], aux, s0[b], kin, nom_inert, g, plant_inert[b],
-            visc[b], c_odd[b], c_even[b], dist[b], hold, meas[b], qb, vb, lim[b],
-            target, direction, log_every, log_sig, cwork_size,
+            visc[b], c_odd[b], c_even[b], inert1[b], fric1[b], change[b],
+            dist[b], hold, meas[b], qb, vb, lim[b], target, direction,
+            log_every, log_sig, cwork_size,
             q_log[b], dq_log[b], tau_log[b], dist_log[b], sig_log[b], acc[b],
             s_out[b], q_out[b], dq_out[b], status[b],
         )  # fmt: skip

@@ -6,11 +6,17 @@ articulated-body evaluations (:func:`armcontrol.models.kernels.aba`, the algorit
 Pinocchio's ``aba``) with the friction torque taken at each stage's velocity. The compiled
 closed loop calls it directly; :class:`RK4Plant` calls it from Python for the Python loop
 of :func:`~armcontrol.simulation.simulate`, so both loops integrate the same way.
+
+A plant whose parameters change during the run (:class:`~armcontrol.simulation.VaryingPlant`)
+is integrated with the parameters of the last sample instant: :func:`blend_inertials` and
+:func:`blend_vector` give the packed parameters part way through a change, and both loops
+call them, so they agree bit for bit.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
@@ -19,6 +25,9 @@ from .._borrowed import borrow
 from .._types import Array
 from ..models import JointFriction, Manipulator
 from ..models.kernels import WORK_COLS, ChainDynamics, aba
+
+if TYPE_CHECKING:
+    from .plant import VaryingPlant
 
 
 def rk4_step(f: Callable[[Array], Array], x: Array, h: float) -> Array:
@@ -91,6 +100,76 @@ def rk4_plant_step(kin, inert, g, visc, c_odd, c_even, q, dq, u, h, w, dwork):
         dq[j] += h6 * (a1[j] + 2.0 * (a2[j] + a3[j]) + a4[j])
 
 
+def pack_friction(friction: JointFriction | None, n: int) -> Array:
+    """The (3, n) rows [B, (T_c⁺ − T_c⁻)/2, (T_c⁺ + T_c⁻)/2] that :func:`rk4_plant_step` takes
+    as ``visc``, ``c_odd``, ``c_even`` (zeros for no friction on ``n`` joints)."""
+    out = np.zeros((3, n))
+    if friction is not None:
+        out[0] = friction.viscous
+        out[1] = 0.5 * (friction.coulomb_positive - friction.coulomb_negative)
+        out[2] = 0.5 * (friction.coulomb_positive + friction.coulomb_negative)
+    return out
+
+
+@numba.njit(cache=True)
+def blend_vector(w, a, b, out):
+    """out = (1 − w) a + w b, elementwise (friction coefficients part way through a change)."""
+    for j in range(out.shape[0]):
+        out[j] = (1.0 - w) * a[j] + w * b[j]
+
+
+@numba.njit(cache=True)
+def blend_inertials(w, inert0, inert1, out):
+    """Packed inertials (n, 11) at weight ``w`` between ``inert0`` and ``inert1``.
+
+    Each link's ten inertial parameters are blended in their lumped (linear) form: mass m,
+    first moment m c and rotational inertia I_O about the joint frame's origin, and the
+    armature with them; the result is converted back to the packed form (centre of mass,
+    inertia about it). M(q), C(q, q̇) and G(q) are linear in the lumped parameters, so the
+    blended plant's dynamics are the same blend of the two plants' dynamics.
+    """
+    for j in range(out.shape[0]):
+        m0, m1 = inert0[j, 0], inert1[j, 0]
+        m = (1.0 - w) * m0 + w * m1
+        hx = (1.0 - w) * m0 * inert0[j, 1] + w * m1 * inert1[j, 1]
+        hy = (1.0 - w) * m0 * inert0[j, 2] + w * m1 * inert1[j, 2]
+        hz = (1.0 - w) * m0 * inert0[j, 3] + w * m1 * inert1[j, 3]
+        io0 = _about_origin(inert0, j)
+        io1 = _about_origin(inert1, j)
+        if m > 0.0:
+            cx, cy, cz = hx / m, hy / m, hz / m
+        else:
+            cx, cy, cz = 0.0, 0.0, 0.0  # a massless link: no first moment either
+        # back to the centre of mass: I_c = I_O − m (|c|² 1 − c cᵀ)
+        shift = (
+            m * (cy * cy + cz * cz),
+            -m * cx * cy,
+            -m * cx * cz,
+            m * (cx * cx + cz * cz),
+            -m * cy * cz,
+            m * (cx * cx + cy * cy),
+        )
+        out[j, 0] = m
+        out[j, 1], out[j, 2], out[j, 3] = cx, cy, cz
+        for i in range(6):
+            out[j, 4 + i] = (1.0 - w) * io0[i] + w * io1[i] - shift[i]
+        out[j, 10] = (1.0 - w) * inert0[j, 10] + w * inert1[j, 10]
+
+
+@numba.njit(cache=True, inline="always")
+def _about_origin(inert, j):
+    """Rotational inertia of packed link j about its joint frame's origin, sym 6-tuple."""
+    m, cx, cy, cz = inert[j, 0], inert[j, 1], inert[j, 2], inert[j, 3]
+    return (
+        inert[j, 4] + m * (cy * cy + cz * cz),
+        inert[j, 5] - m * cx * cy,
+        inert[j, 6] - m * cx * cz,
+        inert[j, 7] + m * (cx * cx + cz * cz),
+        inert[j, 8] - m * cy * cz,
+        inert[j, 9] + m * (cx * cx + cy * cy),
+    )
+
+
 class RK4Plant:
     """RK4 integrator of one manipulator with plant-only friction; owns its scratch buffers.
 
@@ -107,26 +186,20 @@ class RK4Plant:
         self._kin = dynamics.kin
         self._inert = dynamics.inert[0]
         self._gravity = dynamics.gravity
-        if friction is None:
-            self._visc = np.zeros(n)
-            self._odd = np.zeros(n)
-            self._even = np.zeros(n)
-        else:
-            self._visc = friction.viscous.copy()
-            self._odd = 0.5 * (friction.coulomb_positive - friction.coulomb_negative)
-            self._even = 0.5 * (friction.coulomb_positive + friction.coulomb_negative)
+        self._fric = pack_friction(friction, n)
         self._w = np.empty((11, n))
         self._dwork = np.empty((n, WORK_COLS))
 
     def step(self, q: Array, dq: Array, u: Array, h: float) -> None:
         """Advance (q, q̇) in place by one step h with joint input torque ``u`` held."""
+        fric = self._fric
         rk4_plant_step(
             self._kin,
             self._inert,
             self._gravity,
-            self._visc,
-            self._odd,
-            self._even,
+            fric[0],
+            fric[1],
+            fric[2],
             q,
             dq,
             np.asarray(u, dtype=float),
@@ -134,3 +207,44 @@ class RK4Plant:
             self._w,
             self._dwork,
         )
+
+
+class RK4VaryingPlant(RK4Plant):
+    """RK4 integrator of a :class:`~armcontrol.simulation.VaryingPlant`.
+
+    :meth:`set_time` sets the parameters of instant t (the simulator calls it at every sample
+    instant); :meth:`step` integrates with the parameters last set, those of ``plant.before``
+    until the first call.
+
+    Parameters
+    ----------
+    plant : VaryingPlant
+        The plant before and after its change, and when it changes.
+    """
+
+    def __init__(self, plant: VaryingPlant) -> None:
+        super().__init__(plant.before.model, plant.before.friction)
+        n = plant.n_joints
+        self._weight = plant.weight
+        self._before = (self._inert, self._fric)
+        after = ChainDynamics.from_model(plant.after.model)
+        self._after = (after.inert[0], pack_friction(plant.after.friction, n))
+        self._blend = (np.empty_like(self._inert), np.empty((3, n)))
+        self._current = 0.0
+
+    def set_time(self, t: float) -> None:
+        """Integrate from now on with the parameters of instant ``t`` (s)."""
+        w = self._weight(t)
+        if w == self._current:
+            return
+        self._current = w
+        if w <= 0.0:
+            self._inert, self._fric = self._before
+        elif w >= 1.0:
+            self._inert, self._fric = self._after
+        else:
+            inert, fric = self._blend
+            blend_inertials(w, self._before[0], self._after[0], inert)
+            for i in range(3):
+                blend_vector(w, self._before[1][i], self._after[1][i], fric[i])
+            self._inert, self._fric = inert, fric

@@ -65,19 +65,24 @@ def run_info(
     reference : Reference
         The desired trajectory; its kind is recorded.
     plant : PlantLike, optional
-        The plant; the name of its model is recorded if it has one.
+        The plant; the name of its model is recorded if it has one (for a
+        :class:`~armcontrol.simulation.VaryingPlant`, the model before the change, and the
+        change as ``plant_change``).
     disturbance : object, optional
         The torque disturbance; its type is recorded.
     """
     from ..references import REFERENCES
+    from .plant import VaryingPlant
 
-    model = getattr(plant, "model", None)
+    varying = isinstance(plant, VaryingPlant)
+    model = plant.before.model if varying else getattr(plant, "model", None)
     kind = next((k for k, c in REFERENCES.items() if type(reference) is c), None)
     return {
         "controller": controller.name,
         "controller_parameters": controller.parameters(),
         "robot": controller.model.name,
         "plant": getattr(model, "name", None) if plant is not None else None,
+        "plant_change": plant.describe() if varying else None,
         "reference": kind or type(reference).__name__,
         "disturbance": None if disturbance is None else type(disturbance).__name__,
         "signal_units": {str(k): str(v) for k, v in controller.facts().signal_units.items()},

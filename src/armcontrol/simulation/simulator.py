@@ -43,7 +43,7 @@ from .batch import (
     prepare,
     run_prepared,
 )
-from .plant import Plant, PlantLike
+from .plant import Plant, PlantLike, VaryingPlant
 from .result import SimulationResult, run_info
 
 
@@ -70,8 +70,9 @@ def simulate(
 
     Parameters
     ----------
-    plant : Plant or PlantLike
-        True dynamics and friction (the built-in RK4 plant, or e.g. a MuJoCo plant).
+    plant : Plant, VaryingPlant or PlantLike
+        True dynamics and friction (the built-in RK4 plant, one whose parameters change during
+        the run, or e.g. a MuJoCo plant).
     controller : Controller
         The law; the run starts from its ``initial_state(sample_time)`` and the caller's object
         is left untouched.
@@ -126,7 +127,7 @@ def simulate(
     check_type("reference", reference, Reference, "a Reference")
     log_signals = as_flag("log_signals", log_signals)
     progress = as_flag("progress", progress)
-    if isinstance(plant, Plant) and isinstance(controller, CompiledController):
+    if isinstance(plant, (Plant, VaryingPlant)) and isinstance(controller, CompiledController):
         return _simulate_compiled(
             plant,
             controller,
@@ -200,7 +201,10 @@ def simulate(
     ctime = np.empty(n_steps)
     signals: dict[str, Array] = {}
     q_log[0], dq_log[0] = q, dq
-    rk4 = plant.make_integrator().step
+    integrator = plant.make_integrator()
+    rk4 = integrator.step
+    # a plant whose parameters change takes each sample's instant (StepIntegrator)
+    set_time = getattr(integrator, "set_time", None)
     step = controller.step
     perf = time.perf_counter
     bar = _progress(n_steps, progress)
@@ -272,6 +276,8 @@ def simulate(
                 arr[k] = sig[key]
             d = held[sub // hold_steps]
             dist_log[k] = d
+            if set_time is not None:
+                set_time(t)
             for _ in range(m):
                 rk4(q, dq, tau + held[sub // hold_steps], h)
                 sub += 1
@@ -300,7 +306,7 @@ def simulate(
 
 
 def _simulate_compiled(
-    plant: Plant,
+    plant: Plant | VaryingPlant,
     controller: CompiledController,
     reference: Reference,
     *,
