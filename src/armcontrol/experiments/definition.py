@@ -38,7 +38,7 @@ from ..errors import (
 from ..models import ROBOTS, Manipulator, load_robot
 from ..references import REFERENCES
 from ..simulation.batch import MAX_RUN_BYTES, MAX_RUN_STEPS, RunSize, run_bytes
-from ..simulation.plant import MAX_PAYLOAD_RATIO
+from ..simulation.plant import CHANGE_FIELDS, MAX_PAYLOAD_RATIO, PlantChange
 
 __all__ = [
     "BaseStudySpec",
@@ -156,13 +156,15 @@ class ReferenceSpec:
 class PlantSpec:
     """How a plant differs from the nominal model: masses and inertias times a factor, a point
     payload (kg) at the tool frame, and the published PUMA 560 link-side friction
-    (:func:`~armcontrol.models.puma560_friction`) times ``friction_scale`` (0 = none)."""
+    (:func:`~armcontrol.models.puma560_friction`) times ``friction_scale`` (0 = none); with
+    ``change`` ([plants.NAME.change]), how those numbers change during the run."""
 
     name: str
     mass_scale: float = 1.0
     inertia_scale: float = 1.0
     payload_mass: float = 0.0
     friction_scale: float = 0.0
+    change: PlantChange | None = None
 
 
 @dataclass(frozen=True)
@@ -607,6 +609,26 @@ def _reference(t: _Table) -> ReferenceSpec:
     return spec
 
 
+def _plant_change(t: _Table) -> PlantChange:
+    """[plants.NAME.change]: when (``start``, ``ramp``, s) and the plant's numbers after."""
+    start = t.get("start", _nonneg)
+    ramp = t.get("ramp", _nonneg, 0.0)
+    after = {
+        "mass_scale": t.get("mass_scale", _positive, None),
+        "inertia_scale": t.get("inertia_scale", _positive, None),
+        "payload_mass": t.get("payload_mass", _nonneg, None),
+        "friction_scale": t.get("friction_scale", _nonneg, None),
+    }
+    t.finish()
+    if all(v is None for v in after.values()):
+        raise t.error_at(
+            t.path,
+            f"must set at least one of {', '.join(CHANGE_FIELDS)} (the plant's numbers after "
+            f"the change)",
+        )
+    return PlantChange(start, ramp, **after)
+
+
 def _scenario(t: _Table, default_name: str | None = None) -> ScenarioSpec:
     ref_table = t.table("reference", required=False)
     spec = ScenarioSpec(
@@ -746,12 +768,14 @@ def parse_experiment(
     for pname in plants_t.data:
         p = plants_t.table(pname)
         assert p is not None
+        change_t = p.table("change", required=False)
         plants[pname] = PlantSpec(
             name=pname,
             mass_scale=p.get("mass_scale", _positive, 1.0),
             inertia_scale=p.get("inertia_scale", _positive, 1.0),
             payload_mass=p.get("payload_mass", _nonneg, 0.0),
             friction_scale=p.get("friction_scale", _nonneg, 0.0),
+            change=None if change_t is None else _plant_change(change_t),
         )
         p.finish()
     if not plants:
@@ -1137,6 +1161,10 @@ def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
     heaviest = MAX_PAYLOAD_RATIO * float(np.sum(robot.link_masses()))
     payloads = [
         (f"plants.{pname}.payload_mass", p.payload_mass) for pname, p in defn.plants.items()
+    ] + [
+        (f"plants.{pname}.change.payload_mass", p.change.payload_mass)
+        for pname, p in defn.plants.items()
+        if p.change is not None and p.change.payload_mass is not None
     ]
     if defn.sensitivity is not None:
         payloads += [
@@ -1153,19 +1181,23 @@ def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
                 f"{heaviest:.4g} kg",
             )
     for pname, p in defn.plants.items():
-        if p.friction_scale > 0 and not is_puma:
-            raise err(
-                f"plants.{pname}.friction_scale",
-                "plant friction uses the PUMA 560 data; it must be 0 for " + defn.robot,
-            )
-        if p.friction_scale > 0 and defn.robot_lock:
-            # The published friction is per joint of the unlocked arm; after a lock the
-            # joints it would be given to are not those.
-            raise err(
-                f"plants.{pname}.friction_scale",
-                "plant friction uses the PUMA 560 data of the unlocked arm; it must be 0 with "
-                '[experiment.lock] (use robot = "puma560-3dof" for the arm of the paper)',
-            )
+        frictions = [(f"plants.{pname}.friction_scale", p.friction_scale)]
+        if p.change is not None and p.change.friction_scale is not None:
+            frictions.append((f"plants.{pname}.change.friction_scale", p.change.friction_scale))
+        for key, scale in frictions:
+            if scale > 0 and not is_puma:
+                raise err(
+                    key, "plant friction uses the PUMA 560 data; it must be 0 for " + defn.robot
+                )
+            if scale > 0 and defn.robot_lock:
+                # The published friction is per joint of the unlocked arm; after a lock the
+                # joints it would be given to are not those.
+                raise err(
+                    key,
+                    "plant friction uses the PUMA 560 data of the unlocked arm; it must be 0 "
+                    'with [experiment.lock] (use robot = "puma560-3dof" for the arm of the '
+                    "paper)",
+                )
 
     def check_plant(name: str, key: str) -> None:
         if name not in defn.plants:
@@ -1181,6 +1213,29 @@ def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
     check_plant(defn.tuning.scenario.plant, "tuning.scenario.plant")
     if defn.tuning.scenario.reference is not None:
         check_reference(defn.tuning.scenario.reference, "tuning.scenario.reference")
+
+    # a change must happen in every run on its plant: it must start by the run's last sample
+    uses = [
+        (s.plant, s.duration or defn.duration, f"scenarios[{i}]")
+        for i, s in enumerate(defn.scenarios)
+    ] + [(defn.tuning.scenario.plant, defn.tuning.scenario.duration or defn.duration, "tuning")]
+    if defn.sensitivity is not None:
+        uses += [
+            (sw.plant, defn.sensitivity.duration, f"sensitivity.sweeps[{i}]")
+            for i, sw in enumerate(defn.sensitivity.sweeps)
+        ]
+    if defn.drift is not None:
+        uses.append((defn.drift.plant, defn.drift.duration, "drift"))
+    for pname, horizon, where in uses:
+        change = defn.plants[pname].change
+        last = horizon - defn.sample_time
+        if change is not None and change.start > last + 1e-9 * max(1.0, last):
+            raise err(
+                f"plants.{pname}.change.start",
+                f"the change starts at {change.start:g} s, after the last sample instant "
+                f"({last:g} s) of the {horizon:g} s run of {where} on plant {pname!r}: it "
+                f"would not happen in it",
+            )
 
     ctrls = defn.controllers
     if not ctrls:

@@ -50,6 +50,7 @@ def build_plant(
         payload_mass=spec.payload_mass,
         friction_scale=spec.friction_scale,
         name=f"{nominal.name} ({spec.name})",
+        change=spec.change,
     )
 
 

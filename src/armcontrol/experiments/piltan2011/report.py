@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..._io import atomic_open, atomic_write
+from ...simulation.plant import CHANGE_FIELDS
 from .claims import PAPER, compare, evaluate_claims, evaluate_findings, ordering, sample
 
 if TYPE_CHECKING:
@@ -459,9 +460,19 @@ def assumptions(repro: Reproduction) -> list[dict[str, str]]:
     def vec(x: Iterable[float], digits: int = 3) -> str:
         return "(" + ", ".join(_fmt(v, digits) for v in x) + ")"
 
+    def changed(p: Any) -> str:
+        c = p.change
+        if c is None:
+            return ""
+        after = ", ".join(
+            f"{k} {getattr(c, k):g}" for k in CHANGE_FIELDS if getattr(c, k) is not None
+        )
+        how = f"at {c.start:g} s" if c.ramp == 0 else f"from {c.start:g} s over {c.ramp:g} s"
+        return f", changing {how} to {after}"
+
     plants = "; ".join(
         f"{p.name}: masses ×{p.mass_scale:g}, inertias ×{p.inertia_scale:g}, payload "
-        f"{p.payload_mass:g} kg, friction ×{p.friction_scale:g}"
+        f"{p.payload_mass:g} kg, friction ×{p.friction_scale:g}{changed(p)}"
         for p in defn.plants.values()
     )
     fr = ""
