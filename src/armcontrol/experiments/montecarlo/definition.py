@@ -33,9 +33,17 @@ from ..definition import (
     _Table,
     constructor_parameters,
 )
-from .sampling import DISTRIBUTIONS, QUANTITIES, Distribution, check_support
+from .sampling import (
+    CHANGE_PREFIX,
+    CHANGE_QUANTITIES,
+    DISTRIBUTIONS,
+    QUANTITIES,
+    Distribution,
+    check_support,
+)
 
 __all__ = [
+    "ChangeSpec",
     "ComparisonSpec",
     "MonteCarloDefinition",
     "RunSpec",
@@ -84,6 +92,17 @@ class RunSpec:
 
 
 @dataclass(frozen=True)
+class ChangeSpec:
+    """Every plant changes during the run ([change]): from its ``start`` over its ``ramp``
+    (s; 0 = a step) its numbers in ``distributions`` move to values drawn for each plant (a
+    payload picked up or dropped, masses that drift, friction that steps; see
+    :class:`armcontrol.simulation.PlantChange`). ``distributions`` holds ``start`` and any of
+    :data:`~.sampling.CHANGE_QUANTITIES`; a time given as a number is a constant."""
+
+    distributions: Mapping[str, Distribution]
+
+
+@dataclass(frozen=True)
 class MonteCarloDefinition:
     """A parsed and checked Monte Carlo study (plain, picklable data)."""
 
@@ -102,12 +121,13 @@ class MonteCarloDefinition:
     dpi: int
     source: str
     text: str = ""
+    change: ChangeSpec | None = None
 
 
-def _distribution(name: str, t: _Table) -> Distribution:
+def _distribution(name: str, t: _Table, quantities: Mapping[str, Any] = QUANTITIES) -> Distribution:
     kind = t.get("distribution", _one_of(sorted(DISTRIBUTIONS)))
     params = {p: t.get(p, _number) for p in DISTRIBUTIONS[kind]}
-    shape = QUANTITIES[name][1]
+    shape = quantities[name][1]
     independent = False
     if shape == "link":
         independent = t.get("per_link", _boolean_flag, False)
@@ -116,10 +136,58 @@ def _distribution(name: str, t: _Table) -> Distribution:
     t.finish()
     try:
         dist = Distribution(kind, params, independent)
-        check_support(name, dist)
+        check_support(name if quantities is QUANTITIES else CHANGE_PREFIX + name, dist)
     except ArmControlError as exc:
         raise t.error("distribution", str(exc)) from None
     return dist
+
+
+def _change(t: _Table, duration: float) -> ChangeSpec:
+    """[change]: ``start`` and ``ramp`` (a number of seconds or a distribution table) and the
+    numbers after the change (distribution tables, as in [plants])."""
+    dists: dict[str, Distribution] = {}
+    for name in ("start", "ramp"):
+        if not t.has(name) and name == "ramp":
+            continue
+        if isinstance(t.data.get(name), Mapping):
+            sub = t.table(name)
+            assert sub is not None
+            dists[name] = _distribution(name, sub, CHANGE_QUANTITIES)
+        else:
+            dists[name] = Distribution("constant", {"value": t.get(name, _nonneg)})
+    for name in list(CHANGE_QUANTITIES)[2:]:
+        if isinstance(t.data.get(name), (int, float)) and not isinstance(t.data[name], bool):
+            raise t.error(
+                name,
+                f"must be a distribution table ([{t.key(name)}] with distribution = ...), as "
+                f'in [plants]; a fixed value is distribution = "constant", value = '
+                f"{t.data[name]!r}",
+                wrong_type=True,
+            )
+        sub = t.table(name, required=False)
+        if sub is not None:
+            dists[name] = _distribution(name, sub, CHANGE_QUANTITIES)
+    t.finish()
+    if len(set(dists) - {"start", "ramp"}) == 0:
+        raise t.error_at(
+            t.path,
+            "must set at least one of "
+            + ", ".join(list(CHANGE_QUANTITIES)[2:])
+            + " (the plant's numbers after the change)",
+        )
+    high = dists["start"].support_high()
+    if not high < duration:
+        raise t.error(
+            "start",
+            f"the change must begin inside the horizon of {duration:g} s, but its start can "
+            f"reach {high:g} s"
+            + (
+                " (a log-normal has no upper end: use a uniform)"
+                if dists["start"].kind == "lognormal"
+                else ""
+            ),
+        )
+    return ChangeSpec(dists)
 
 
 def _boolean_flag(value: Any) -> bool:
@@ -200,6 +268,8 @@ def parse_montecarlo(
         if sub is not None:
             distributions[qname] = _distribution(qname, sub)
     plants.finish()
+    change_t = top.table("change", required=False)
+    change = None if change_t is None else _change(change_t, duration)
     ctrl_t = top.table("controllers")
     assert ctrl_t is not None
     if not ctrl_t.data:
@@ -247,6 +317,7 @@ def parse_montecarlo(
         dpi=dpi,
         source=source,
         text=text,
+        change=change,
     )
 
 
@@ -279,7 +350,7 @@ def _bounded_int(low: int, high: int) -> Any:
 def validate_montecarlo(defn: MonteCarloDefinition) -> None:
     """The checks that need the robot and the controllers: joint counts, friction only on the
     PUMA 560, and every controller built once with the nominal model."""
-    from ...simulation.plant import friction_model
+    from ...simulation.plant import MAX_PAYLOAD_RATIO, friction_model
 
     robot = load_robot(defn.robot)
     n = robot.n_joints
@@ -292,11 +363,21 @@ def validate_montecarlo(defn: MonteCarloDefinition) -> None:
             raise ExperimentFileError(
                 f"{src}: key 'reference.{key}': must have {n} entries ({defn.robot}), got {len(value)}"
             )
-    if "friction_scale" in defn.distributions:
-        try:
-            friction_model(robot, 1.0)
-        except ArmControlError as exc:
-            raise ExperimentFileError(f"{src}: key 'plants.friction_scale': {exc}") from None
+    change = {} if defn.change is None else defn.change.distributions
+    for table, dists in (("plants", defn.distributions), ("change", change)):
+        if "friction_scale" in dists:
+            try:
+                friction_model(robot, 1.0)
+            except ArmControlError as exc:
+                raise ExperimentFileError(f"{src}: key '{table}.friction_scale': {exc}") from None
+        if "payload_mass" in dists:
+            heaviest = MAX_PAYLOAD_RATIO * float(sum(robot.link_masses()))
+            high = dists["payload_mass"].support_high()
+            if math.isfinite(high) and high > heaviest:  # unbounded: each draw is checked
+                raise ExperimentFileError(
+                    f"{src}: key '{table}.payload_mass': its distribution reaches {high:g} kg, "
+                    f"more than MAX_PAYLOAD_RATIO × the mass of {defn.robot} = {heaviest:.4g} kg"
+                )
     from ...controllers.compiled import CompiledController
 
     for key, c in defn.controllers.items():

@@ -300,6 +300,26 @@ def _worst_runs(res: StudyResult) -> dict[str, tuple[int, Any]]:
     return out
 
 
+def _change_line(res: StudyResult) -> str:
+    """The setup's line on the change during the run."""
+    d = res.definition
+    if d.change is None:
+        return "- The plants do not change during the run."
+    parts = []
+    for name, dist in d.change.distributions.items():
+        what = (
+            f"{dist.parameters['value']:g}"
+            if dist.kind == "constant"
+            else f"{dist.kind} {dict(dist.parameters)}"
+        )
+        unit = {"start": " s", "ramp": " s", "payload_mass": " kg"}.get(name, "")
+        parts.append(f"{name} {what}{unit if dist.kind == 'constant' else ''}")
+    return (
+        "- Every plant changes during the run (a step when the ramp is 0; seen from the first "
+        "sample at or after its start), to its own drawn numbers: " + "; ".join(parts) + "."
+    )
+
+
 def _fmt(x: float) -> str:
     return "∞" if not math.isfinite(x) else f"{x:.3g}"
 
@@ -345,6 +365,7 @@ def markdown(
             or "the nominal plant only"
         )
         + ".",
+        _change_line(res),
         f"- Verdicts: paired on {m.upper()}; a winner only when the {conf} Wilson interval of "
         f"P(A beats B) excludes 1/2 and the {conf} bootstrap interval of the median paired ratio "
         f"lies beyond a {100 * d.comparison.margin:g} % margin.",

@@ -23,7 +23,14 @@ from numpy.typing import NDArray
 from ..._types import Array
 from ...errors import InvalidParameterError
 
-__all__ = ["DISTRIBUTIONS", "QUANTITIES", "Distribution", "PlantSamples", "draw_plants"]
+__all__ = [
+    "CHANGE_QUANTITIES",
+    "DISTRIBUTIONS",
+    "QUANTITIES",
+    "Distribution",
+    "PlantSamples",
+    "draw_plants",
+]
 
 #: Distribution kinds and their parameters.
 DISTRIBUTIONS: dict[str, tuple[str, ...]] = {
@@ -43,6 +50,31 @@ QUANTITIES: dict[str, tuple[str, str, float, bool]] = {
     "payload_offset": ("m", "axis", -np.inf, False),
     "friction_scale": ("", "scalar", 0.0, False),
 }
+
+#: What a change during the run ([change], :class:`armcontrol.simulation.PlantChange`) may
+#: draw, in the order of their streams (spawned after the noise seeds' stream): when it
+#: begins and how long it takes (s), and the plant's numbers after it. Drawn values are named
+#: ``change_<name>`` in :class:`PlantSamples`.
+CHANGE_QUANTITIES: dict[str, tuple[str, str, float, bool]] = {
+    "start": ("s", "scalar", 0.0, False),
+    "ramp": ("s", "scalar", 0.0, False),
+    "mass_scale": QUANTITIES["mass_scale"],
+    "inertia_scale": QUANTITIES["inertia_scale"],
+    "payload_mass": QUANTITIES["payload_mass"],
+    "friction_scale": QUANTITIES["friction_scale"],
+}
+
+#: Prefix of the drawn values of a change in :attr:`PlantSamples.values`.
+CHANGE_PREFIX = "change_"
+
+
+def quantity(name: str) -> tuple[str, str, float, bool]:
+    """(unit, shape kind, lower bound, bound excluded) of a drawn value: a quantity of
+    :data:`QUANTITIES`, or ``change_<name>`` of :data:`CHANGE_QUANTITIES`."""
+    if name.startswith(CHANGE_PREFIX):
+        return CHANGE_QUANTITIES[name.removeprefix(CHANGE_PREFIX)]
+    return QUANTITIES[name]
+
 
 #: Default value of a quantity with no distribution in the file.
 DEFAULTS = {
@@ -94,6 +126,17 @@ class Distribution:
             "lognormal": lambda: 0.0 if p["sigma"] > 0 else p["median"],
         }[self.kind]()
 
+    def support_high(self) -> float:
+        """The largest value the distribution can give (inf for a log-normal; a normal's
+        mean + 5 std, as :meth:`support_low` takes mean − 5 std)."""
+        p = self.parameters
+        return {
+            "constant": lambda: p["value"],
+            "uniform": lambda: p["high"],
+            "normal": lambda: p["mean"] + 5.0 * p["std"],
+            "lognormal": lambda: np.inf if p["sigma"] > 0 else p["median"],
+        }[self.kind]()
+
     def sample(self, rng: np.random.Generator, size: tuple[int, ...]) -> Array:
         """``size`` independent draws."""
         p = self.parameters
@@ -107,8 +150,9 @@ class Distribution:
 
 
 def check_support(name: str, dist: Distribution) -> None:
-    """Refuse a distribution that can leave the quantity's physical range (see module doc)."""
-    _, _, bound, strict = QUANTITIES[name]
+    """Refuse a distribution that can leave the quantity's physical range (see module doc);
+    ``name`` is a quantity of :data:`QUANTITIES` or ``change_<name>``."""
+    _, _, bound, strict = quantity(name)
     low = dist.support_low()
     bad = low <= bound if strict else low < bound
     if dist.kind == "lognormal":
@@ -143,7 +187,7 @@ class PlantSamples:
         """Flat named columns (e.g. ``mass_scale_1``, ``payload_offset_x``) for tables."""
         out: dict[str, Array] = {}
         for name, v in self.values.items():
-            kind = QUANTITIES[name][1]
+            kind = quantity(name)[1]
             if kind == "scalar":
                 out[name] = v[:, 0]
             else:
@@ -166,8 +210,30 @@ class PlantSamples:
         }
 
 
+def _draw(
+    name: str, dist: Distribution, count: int, n_links: int, ss: np.random.SeedSequence
+) -> Array:
+    """``count`` draws of quantity ``name`` (see :func:`quantity`) from stream ``ss``, plant
+    after plant: (count, width)."""
+    _, kind, bound, strict = quantity(name)
+    width = {"link": n_links, "axis": 3, "scalar": 1}[kind]
+    check_support(name, dist)
+    rng = np.random.default_rng(ss)
+    if dist.independent or width == 1:
+        v = dist.sample(rng, (count, width))
+    else:
+        v = np.repeat(dist.sample(rng, (count, 1)), width, axis=1)
+    if np.any(v <= bound if strict else v < bound):
+        raise InvalidParameterError(f"{name}: a draw left the range ({bound:g}, ...)")
+    return v
+
+
 def draw_plants(
-    count: int, n_links: int, distributions: Mapping[str, Distribution], seed: int
+    count: int,
+    n_links: int,
+    distributions: Mapping[str, Distribution],
+    seed: int,
+    change: Mapping[str, Distribution] | None = None,
 ) -> PlantSamples:
     """Draw ``count`` plants.
 
@@ -181,8 +247,14 @@ def draw_plants(
         Quantities of :data:`QUANTITIES`; the others keep :data:`DEFAULTS`.
     seed : int
         The study's seed: stream i of ``SeedSequence(seed)`` draws quantity i of
-        :data:`QUANTITIES`, the last stream the noise seeds. Each stream draws plant after
-        plant, so plant i does not depend on ``count``.
+        :data:`QUANTITIES`, the next stream the noise seeds, the streams after it the
+        quantities of a change (:data:`CHANGE_QUANTITIES`, in their order). Each stream draws
+        plant after plant, so plant i does not depend on ``count``, and a spawned stream does
+        not depend on how many are spawned, so adding a change leaves every other draw as it
+        was.
+    change : mapping of name to Distribution, optional
+        A change during the run: quantities of :data:`CHANGE_QUANTITIES` (``start`` is
+        required), drawn as ``change_<name>``.
 
     Returns
     -------
@@ -195,24 +267,27 @@ def draw_plants(
         raise InvalidParameterError(
             f"unknown uncertain quantity {unknown[0]!r}; known: {', '.join(QUANTITIES)}"
         )
-    streams = np.random.SeedSequence(seed).spawn(len(QUANTITIES) + 1)
+    change = {} if change is None else change
+    bad = sorted(set(change) - set(CHANGE_QUANTITIES))
+    if bad:
+        raise InvalidParameterError(
+            f"a change cannot draw {bad[0]!r}; it draws {', '.join(CHANGE_QUANTITIES)}"
+        )
+    if change and "start" not in change:
+        raise InvalidParameterError("a change needs a start (a time or its distribution)")
+    streams = np.random.SeedSequence(seed).spawn(len(QUANTITIES) + 1 + len(CHANGE_QUANTITIES))
     values: dict[str, Array] = {}
     for (name, (_, kind, _, _)), ss in zip(QUANTITIES.items(), streams, strict=False):
-        width = {"link": n_links, "axis": 3, "scalar": 1}[kind]
         dist = distributions.get(name)
         if dist is None:
+            width = {"link": n_links, "axis": 3, "scalar": 1}[kind]
             values[name] = np.full((count, width), DEFAULTS[name])
-            continue
-        check_support(name, dist)
-        rng = np.random.default_rng(ss)
-        if dist.independent or width == 1:
-            v = dist.sample(rng, (count, width))
         else:
-            v = np.repeat(dist.sample(rng, (count, 1)), width, axis=1)
-        _, _, bound, strict = QUANTITIES[name]
-        if np.any(v <= bound if strict else v < bound):
-            raise InvalidParameterError(f"{name}: a draw left the range ({bound:g}, ...)")
-        values[name] = v
-    noise = np.random.default_rng(streams[-1])
+            values[name] = _draw(name, dist, count, n_links, ss)
+    noise = np.random.default_rng(streams[len(QUANTITIES)])
     seeds = noise.integers(0, 2**31 - 1, size=count, dtype=np.int64)
+    for name, ss in zip(CHANGE_QUANTITIES, streams[len(QUANTITIES) + 1 :], strict=True):
+        if name in change:
+            key = CHANGE_PREFIX + name
+            values[key] = _draw(key, change[name], count, n_links, ss)
     return PlantSamples(values, seeds)

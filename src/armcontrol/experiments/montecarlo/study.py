@@ -36,7 +36,7 @@ from ..._types import Array
 from ...errors import ArmControlError, InvalidParameterError, InvalidTypeError
 from ...models import Manipulator, load_robot
 from .definition import MonteCarloDefinition, RunSpec
-from .sampling import PlantSamples, draw_plants
+from .sampling import CHANGE_PREFIX, PlantSamples, draw_plants
 
 __all__ = [
     "Chunk",
@@ -147,8 +147,28 @@ def _robot(name: str) -> Manipulator:
     return load_robot(name)
 
 
+def plant_change(samples: PlantSamples, i: int) -> Any:
+    """The :class:`~armcontrol.simulation.PlantChange` of plant ``i`` of ``samples`` (from its
+    ``change_*`` values), or None when the study's plants do not change."""
+    from ...simulation import PlantChange
+
+    v = samples.values
+    if CHANGE_PREFIX + "start" not in v:
+        return None
+    after: dict[str, Any] = {}
+    for name in ("mass_scale", "inertia_scale"):
+        if CHANGE_PREFIX + name in v:
+            after[name] = v[CHANGE_PREFIX + name][i]
+    for name in ("payload_mass", "friction_scale"):
+        if CHANGE_PREFIX + name in v:
+            after[name] = float(v[CHANGE_PREFIX + name][i, 0])
+    ramp = float(v[CHANGE_PREFIX + "ramp"][i, 0]) if CHANGE_PREFIX + "ramp" in v else 0.0
+    return PlantChange(float(v[CHANGE_PREFIX + "start"][i, 0]), ramp, **after)
+
+
 def build_plants(nominal: Manipulator, samples: PlantSamples) -> list[Any]:
-    """The plants of drawn parameters (through :func:`armcontrol.simulation.make_plant`)."""
+    """The plants of drawn parameters (through :func:`armcontrol.simulation.make_plant`): a
+    :class:`~armcontrol.simulation.VaryingPlant` each when ``samples`` hold a change."""
     from ...simulation import make_plant
 
     tool = np.array(nominal.tool_placement.translation)
@@ -162,9 +182,35 @@ def build_plants(nominal: Manipulator, samples: PlantSamples) -> list[Any]:
             payload_com=tool + v["payload_offset"][i],
             friction_scale=float(v["friction_scale"][i, 0]),
             name=f"{nominal.name} (plant {i})",
+            change=plant_change(samples, i),
         )
         for i in range(samples.count)
     ]
+
+
+def check_draws(defn: MonteCarloDefinition, samples: PlantSamples, nominal: Manipulator) -> None:
+    """Refuse, before any work, a drawn plant that the engine would refuse in a worker: a
+    payload above :data:`~armcontrol.simulation.plant.MAX_PAYLOAD_RATIO` × the arm's mass
+    (possible with an unbounded distribution), or a change that begins after the horizon."""
+    from ...simulation.plant import MAX_PAYLOAD_RATIO
+
+    v = samples.values
+    heaviest = MAX_PAYLOAD_RATIO * float(np.sum(nominal.link_masses()))
+    for key, table in (("payload_mass", "plants"), (CHANGE_PREFIX + "payload_mass", "change")):
+        if key in v and np.any(v[key] > heaviest):
+            i = int(np.argmax(v[key][:, 0]))
+            raise InvalidParameterError(
+                f"{defn.source}: key '{table}.payload_mass': plant {i} draws "
+                f"{v[key][i, 0]:.4g} kg, more than MAX_PAYLOAD_RATIO × the mass of "
+                f"{defn.robot} = {heaviest:.4g} kg (narrow the distribution)"
+            )
+    start = v.get(CHANGE_PREFIX + "start")
+    if start is not None and np.any(start >= defn.duration):
+        i = int(np.argmax(start[:, 0]))
+        raise InvalidParameterError(
+            f"{defn.source}: key 'change.start': plant {i} draws {start[i, 0]:.6g} s, at or "
+            f"after the horizon of {defn.duration:g} s (its plant would not change)"
+        )
 
 
 def run_chunk(chunk: Chunk) -> ChunkResult:
@@ -436,7 +482,14 @@ def run_study(
     out = Path(out)
     nominal = _robot(defn.robot)
     # plant i does not depend on the count: a smaller run is a prefix of a larger one
-    samples = draw_plants(n_plants, nominal.n_joints, defn.distributions, defn.seed)
+    samples = draw_plants(
+        n_plants,
+        nominal.n_joints,
+        defn.distributions,
+        defn.seed,
+        change=None if defn.change is None else defn.change.distributions,
+    )
+    check_draws(defn, samples, nominal)
     noise = noise_std_of(defn, nominal)
     chunks = plan_chunks(defn, samples, noise, size)
     fp = fingerprint(defn)
