@@ -19,11 +19,7 @@ import pytest
 from armcontrol.cli import main as cli_main
 from armcontrol.controllers import CONTROLLERS
 from armcontrol.disturbances import BandLimitedNoise
-from armcontrol.errors import (
-    ExperimentFileError,
-    ExperimentFileTypeError,
-    InvalidParameterError,
-)
+from armcontrol.errors import ExperimentFileError, ExperimentFileTypeError
 from armcontrol.experiments import load_experiment, paper_experiment_path
 from armcontrol.experiments.montecarlo import (
     Distribution,
@@ -472,8 +468,8 @@ def test_an_unbounded_draw_is_checked_before_any_work(tmp_path: Path) -> None:
     out = tmp_path / "never"
     assert d.change is not None
     samples = draw_plants(50, 3, d.distributions, d.seed, change=d.change.distributions)
-    with pytest.raises(InvalidParameterError, match=r"key 'change\.payload_mass': plant \d+"):
+    with pytest.raises(ExperimentFileError, match=r"key 'change\.payload_mass': plant \d+"):
         check_draws(d, samples, load_robot(d.robot))
-    with pytest.raises(InvalidParameterError, match=r"change\.payload_mass"):
+    with pytest.raises(ExperimentFileError, match=r"change\.payload_mass"):
         run_study(d, out, jobs=1, count=50)
     assert not out.exists()

@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from ... import __version__
 from ..._io import MARKER, atomic_open, atomic_write, prepare_folder
 from ..._types import Array
-from ...errors import ArmControlError, InvalidParameterError, InvalidTypeError
+from ...errors import ArmControlError, ExperimentFileError, InvalidParameterError, InvalidTypeError
 from ...models import Manipulator, load_robot
 from .definition import MonteCarloDefinition, RunSpec
 from .sampling import CHANGE_PREFIX, PlantSamples, draw_plants
@@ -149,7 +149,15 @@ def _robot(name: str) -> Manipulator:
 
 def plant_change(samples: PlantSamples, i: int) -> Any:
     """The :class:`~armcontrol.simulation.PlantChange` of plant ``i`` of ``samples`` (from its
-    ``change_*`` values), or None when the study's plants do not change."""
+    ``change_*`` values), or None when the study's plants do not change.
+
+    Parameters
+    ----------
+    samples : PlantSamples
+        Drawn plants (:func:`~.sampling.draw_plants`).
+    i : int
+        Row of the plant in ``samples``.
+    """
     from ...simulation import PlantChange
 
     v = samples.values
@@ -191,7 +199,22 @@ def build_plants(nominal: Manipulator, samples: PlantSamples) -> list[Any]:
 def check_draws(defn: MonteCarloDefinition, samples: PlantSamples, nominal: Manipulator) -> None:
     """Refuse, before any work, a drawn plant that the engine would refuse in a worker: a
     payload above :data:`~armcontrol.simulation.plant.MAX_PAYLOAD_RATIO` × the arm's mass
-    (possible with an unbounded distribution), or a change that begins after the horizon."""
+    (possible with an unbounded distribution), or a change that begins after the horizon.
+
+    Parameters
+    ----------
+    defn : MonteCarloDefinition
+        The study (its file and horizon name the error).
+    samples : PlantSamples
+        The drawn plants.
+    nominal : Manipulator
+        The study's robot (its mass bounds the payload).
+
+    Raises
+    ------
+    ExperimentFileError
+        Naming the file's key and the first plant that breaks the bound.
+    """
     from ...simulation.plant import MAX_PAYLOAD_RATIO
 
     v = samples.values
@@ -199,7 +222,7 @@ def check_draws(defn: MonteCarloDefinition, samples: PlantSamples, nominal: Mani
     for key, table in (("payload_mass", "plants"), (CHANGE_PREFIX + "payload_mass", "change")):
         if key in v and np.any(v[key] > heaviest):
             i = int(np.argmax(v[key][:, 0]))
-            raise InvalidParameterError(
+            raise ExperimentFileError(
                 f"{defn.source}: key '{table}.payload_mass': plant {i} draws "
                 f"{v[key][i, 0]:.4g} kg, more than MAX_PAYLOAD_RATIO × the mass of "
                 f"{defn.robot} = {heaviest:.4g} kg (narrow the distribution)"
@@ -207,7 +230,7 @@ def check_draws(defn: MonteCarloDefinition, samples: PlantSamples, nominal: Mani
     start = v.get(CHANGE_PREFIX + "start")
     if start is not None and np.any(start >= defn.duration):
         i = int(np.argmax(start[:, 0]))
-        raise InvalidParameterError(
+        raise ExperimentFileError(
             f"{defn.source}: key 'change.start': plant {i} draws {start[i, 0]:.6g} s, at or "
             f"after the horizon of {defn.duration:g} s (its plant would not change)"
         )
