@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import json
+import shutil
 import warnings
 from pathlib import Path
 
@@ -246,10 +247,11 @@ def test_experiment_files_take_a_gains_file(tmp_path) -> None:  # type: ignore[n
 
     write_gains(tmp_path / "smc.toml", "smc", {"lam": [7.0, 7.0, 7.0], "switching": "sgn"})
     text = montecarlo_experiment_path().read_text()
-    marker = "[controllers.smc]\n"
+    marker = 'gains = "gains/smc.toml"\n'
     assert marker in text
     path = tmp_path / "mc.toml"
-    path.write_text(text.replace(marker, marker + 'gains = "smc.toml"\n', 1))
+    path.write_text(text.replace(marker, 'gains = "smc.toml"\nparams = { lam = 20.0 }\n', 1))
+    shutil.copytree(montecarlo_experiment_path().parent / "gains", tmp_path / "gains")
     smc = load_montecarlo(path).controllers["smc"]
     assert smc.params["switching"] == "sgn"
     assert smc.params["lam"] == 20.0  # the experiment file's own params win
@@ -371,3 +373,29 @@ def test_tune_does_not_overwrite_a_gains_file(
     path.write_text("mine")
     assert cli.main(["tune", "--controller", "idc", "--out", str(path)]) == 2
     assert "--replace" in capsys.readouterr().err and path.read_text() == "mine"
+
+
+@pytest.mark.parametrize("key", ["idc", "idc_pid", "fidlc", "smc", "aidlc"])
+def test_the_monte_carlo_gains_are_the_reproductions_tuned_winners(key: str) -> None:
+    """Each shipped gains file of the Monte Carlo studies, run on the reproduction's tuning
+    scenario (the "auto" rule ranges resolved for that scenario's move, as in the tuning),
+    gives the best objective and effort that its [tuning] table records."""
+    from armcontrol.experiments import load_experiment
+    from armcontrol.experiments.definition import AUTO_RANGE_PARAMETERS, validate_experiment
+    from armcontrol.experiments.gainfile import read_gains
+    from armcontrol.experiments.montecarlo import montecarlo_experiment_path
+    from armcontrol.experiments.piltan2011.plan import _Planner, make_design
+    from armcontrol.experiments.runs import execute
+
+    gains = read_gains(montecarlo_experiment_path().parent / "gains" / f"{key}.toml")
+    defn = load_experiment()
+    assert gains.controller == defn.controllers[key].type
+    nominal = validate_experiment(defn)
+    planner = _Planner(defn, make_design(defn, nominal), nominal, 1.0, Path("."))
+    tuned = {k: v for k, v in gains.params.items() if k not in AUTO_RANGE_PARAMETERS}
+    task = planner.task("check", key, {}, defn.tuning.scenario, tuned=tuned)
+    run = execute(task)
+    record = gains.info["tuning"]
+    assert run.completed
+    assert run.metrics["total"]["iae"] == pytest.approx(record["best"], rel=1e-9)
+    assert run.metrics["total"]["peak_torque"] == pytest.approx(record["peak_torque"], rel=1e-9)

@@ -694,9 +694,12 @@ def run_experiment(
                 sum(k.startswith("figure/") for k in planner.nodes), definition.report.dpi
             ),
         )
-        values = run_tasks(
+        done = run_tasks(
             planner.nodes, execute, workers_pool, workers, progress=progress, label="reproduce"
         )
+    # in the plan's order, not the order the workers finished in: the files do not depend on
+    # the scheduling
+    values = {k: done[k] for k in planner.nodes if k in done}
     runs = {k: v for k, v in values.items() if isinstance(v, RunOutput)}
     seeds = {
         k.split("/", 1)[1]: v

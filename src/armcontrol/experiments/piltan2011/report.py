@@ -1368,7 +1368,9 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
         "`results.json` (every number), `metrics.csv`, `seeds.csv` (every run over the noise "
         "seeds), `table1_rms.csv`, `table2_iae.csv`, "
         "`table3_overshoot_rise.csv`, `claims.csv`, `tuning.csv`, `sensitivity.csv`, "
-        "`drift.csv`, `base_study.csv`, `experiment.toml`, and the figures above.\n"
+        "`drift.csv`, `base_study.csv`, `experiment.toml`, the figures above, and "
+        "`gains_NAME.toml`, each tuned controller's parameters as a gains file "
+        '(`armcontrol simulate --gains`, `gains = "FILE"` in an experiment file).\n'
     )
     return "\n".join(L)
 
@@ -1391,6 +1393,42 @@ def _fmt_param(x: Any) -> str:
     if isinstance(x, float):
         return _fmt(x, 4)
     return str(x)
+
+
+def _write_gains(repro: Reproduction) -> None:
+    """``gains_KEY.toml`` for each tuned controller: the parameters of its test runs (the
+    tuned gains with the fixed ones, "auto" ranges resolved), as ``armcontrol tune`` writes
+    them, so that ``simulate --gains`` and other experiment files can reuse them."""
+    from ..gainfile import write_gains
+
+    defn = repro.definition
+    for key, result in repro.tuning.items():
+        if key not in repro.params:
+            continue
+        best = result.best_evaluation
+        info = {
+            "robot": defn.robot,
+            "tuning": {
+                "experiment": defn.name,
+                "objective": result.objective,
+                "best": best.objective,
+                "peak_torque": best.peak_torque,
+                "torque_variation": best.torque_variation,
+                "evaluations": len(result.evaluations),
+                "duration_scale": repro.duration_scale,
+            },
+        }
+        comment = (
+            f"{defn.controllers[key].label}: tuned by armcontrol reproduce ({defn.name})\n"
+            f"use: armcontrol simulate --robot {defn.robot} --gains gains_{key}.toml"
+        )
+        write_gains(
+            repro.out / f"gains_{key}.toml",
+            defn.controllers[key].type,
+            {k: v for k, v in _json_safe(repro.params[key]).items() if v is not None},
+            info=info,
+            comment=comment,
+        )
 
 
 def write_report(repro: Reproduction) -> dict[str, Any]:
@@ -1522,6 +1560,7 @@ def write_report(repro: Reproduction) -> dict[str, Any]:
         suffix = Path(repro.definition.source).suffix or ".toml"
         atomic_write(out / f"experiment{suffix}", repro.definition.text)
     atomic_write(out / "results.json", json.dumps(_json_safe(res), indent=1))
+    _write_gains(repro)
     # the report last: it links everything else
     atomic_write(out / "report.md", markdown(res, tabs))
     repro.report = res
