@@ -34,12 +34,9 @@ from armcontrol.errors import (
     InvalidTypeError,
     SimulationError,
 )
-from armcontrol.experiments.definition import (
-    MAX_DPI,
-    MAX_TUNING_EVALUATIONS,
-    load_experiment,
-    paper_experiment_path,
-)
+from armcontrol.experiments import load_experiment, paper_experiment_path
+from armcontrol.experiments.definition import MAX_TUNING_EVALUATIONS
+from armcontrol.experiments.piltan2011.definition import MAX_DPI
 from armcontrol.models import from_urdf, load_robot, puma560_3dof, two_link_arm
 from armcontrol.references import Quintic, Ramp, Step, make_reference
 from armcontrol.simulation import Plant, make_plant, simulate, simulate_batch
@@ -181,7 +178,7 @@ def _raise_sites() -> list[tuple[str, int, str]]:
         exc = stmt.exc
         if isinstance(exc, ast.Call):
             if any(k.arg == "wrong_type" for k in exc.keywords):
-                return "ExperimentFileTypeError"  # _Table.error(..., wrong_type=...)
+                return "ExperimentFileTypeError"  # Table.error(..., wrong_type=...)
             exc = exc.func
         return ast.unparse(exc) if exc is not None else ""
 
@@ -228,7 +225,7 @@ def test_every_raise_site_for_a_wrong_type_raises_a_type_error() -> None:
     bad = []
     for rel, line, name in sites:
         cls = getattr(errors, name, getattr(builtins, name, None))
-        if name == "_type_error":
+        if name == "type_error":  # armcontrol.experiments.schema.type_error
             cls = ExperimentFileTypeError
         if not (isinstance(cls, type) and issubclass(cls, TypeError)) and rel not in NOT_YET:
             bad.append(f"{rel}:{line} raises {name}")

@@ -380,8 +380,8 @@ def test_the_monte_carlo_gains_are_the_reproductions_tuned_winners(key: str) -> 
     """Each shipped gains file of the Monte Carlo studies, run on the reproduction's tuning
     scenario (the "auto" rule ranges resolved for that scenario's move, as in the tuning),
     gives the best objective and effort that its [tuning] table records."""
-    from armcontrol.experiments import load_experiment
-    from armcontrol.experiments.definition import AUTO_RANGE_PARAMETERS, validate_experiment
+    from armcontrol.experiments import load_experiment, validate_experiment
+    from armcontrol.experiments.definition import AUTO_RANGE_PARAMETERS
     from armcontrol.experiments.gainfile import read_gains
     from armcontrol.experiments.montecarlo import montecarlo_experiment_path
     from armcontrol.experiments.piltan2011.plan import _Planner, make_design

@@ -31,11 +31,7 @@ from armcontrol.errors import (
     ExperimentFileTypeError,
     InvalidTypeError,
 )
-from armcontrol.experiments.definition import (
-    paper_experiment_path,
-    parse_experiment,
-    validate_experiment,
-)
+from armcontrol.experiments import paper_experiment_path, parse_experiment, validate_experiment
 from armcontrol.models import Manipulator, from_urdf, two_link_arm
 from armcontrol.references import REFERENCES, make_reference
 from armcontrol.simulation import Plant, make_plant, simulate

@@ -27,8 +27,7 @@ import pytest
 from armcontrol import cli
 from armcontrol.controllers.idc import InverseDynamicControl
 from armcontrol.errors import ExperimentFileError, JointLockError, ModelWarning
-from armcontrol.experiments import load_experiment, paper_experiment_path
-from armcontrol.experiments.definition import validate_experiment
+from armcontrol.experiments import load_experiment, paper_experiment_path, validate_experiment
 from armcontrol.experiments.piltan2011.plan import _Planner, make_design
 from armcontrol.experiments.records import RunOutput
 from armcontrol.experiments.runs import execute

@@ -21,15 +21,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .definition import (
+from .piltan2011 import PAPER, evaluate_claims, evaluate_findings, run_experiment
+from .piltan2011.definition import (
     ExperimentDefinition,
     load_experiment,
     paper_experiment_path,
     parse_experiment,
     validate_experiment,
 )
-from .piltan2011 import PAPER, evaluate_claims, evaluate_findings, run_experiment
-from .records import Reproduction
+from .piltan2011.reproduction import Reproduction
 from .tasks import start_workers
 from .tuning import equivalent_pid, match_sliding_gains
 

@@ -1,81 +1,68 @@
-"""Experiment definitions: the data of a reproduction, loaded from TOML (or YAML) and validated.
+"""The sections of an experiment file that the studies share, and their parsers: the
+reference, the plants and how they change, the disturbance, the scenarios, the controllers
+with their search spaces, the fuzzy rule ranges and the tuning procedure.
 
-An experiment file describes everything a reproduction runs — robot, trajectory, plants,
-disturbance, scenarios, shared gains, controllers and their tuning search spaces, the tuning
-procedure, the studies of sensitivity and parameter drift — and nothing else: no code path
-holds a number of its own. :func:`load_experiment` reads a file, checks every key (an unknown
-or wrong key raises :class:`~armcontrol.errors.ExperimentFileError` naming the key and the
-file), checks every controller parameter name against the constructor's signature (with
-:mod:`inspect`) and builds each controller once with the nominal model, so that a bad value
-fails here, before anything runs.
-
-The shipped definition is the paper's study, ``piltan2011/paper.toml`` (:func:`paper_experiment_path`).
+Each spec is a frozen dataclass (plain, picklable data); each ``parse_*`` function reads one
+table of the file through :class:`~.schema.Table` (every key checked, errors naming the file
+and the dotted key) and returns its spec. A study's file parser (``piltan2011/definition.py``,
+``montecarlo/definition.py``) puts them together with its own sections; the checks that need
+several sections, the robot or the controllers are the study's.
 """
 
 from __future__ import annotations
 
-import difflib
-import inspect
-import math
-import tomllib
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._validation import format_bytes, format_seconds
-from ..controllers import CONTROLLERS, FuzzyNonlinearEstimator
-from ..disturbances import MAX_DISTURBANCE_LEVEL
-from ..errors import (
-    ArmControlError,
-    DependencyNotInstalled,
-    ExperimentFileError,
-    ExperimentFileTypeError,
-    JointLockError,
-)
-from ..models import ROBOTS, Manipulator, load_robot
+from ..controllers import CONTROLLERS
+from ..errors import ExperimentFileError
 from ..references import REFERENCES
-from ..simulation.batch import MAX_RUN_BYTES, MAX_RUN_STEPS, RunSize, run_bytes
-from ..simulation.plant import CHANGE_FIELDS, MAX_PAYLOAD_RATIO, PlantChange
+from ..simulation.plant import CHANGE_FIELDS, PlantChange
+from .gainfile import read_gains
+from .schema import (
+    Table,
+    boolean,
+    choices,
+    integer,
+    nonneg,
+    number,
+    numbers,
+    one_of,
+    plain,
+    positive,
+    string,
+    unit_width,
+)
 
 __all__ = [
-    "BaseStudySpec",
-    "ClaimSettings",
     "ControllerSpec",
     "DisturbanceSpec",
-    "DriftSpec",
     "EffortSpec",
-    "ExperimentDefinition",
     "FuzzyRangeSpec",
     "PlantSpec",
     "ReferenceSpec",
-    "ReportSpec",
     "ScenarioSpec",
     "SearchDimension",
-    "SensitivitySpec",
-    "SweepSpec",
     "TuningSpec",
-    "load_experiment",
-    "paper_experiment_path",
-    "parse_experiment",
+    "controller_params",
+    "parse_controller",
+    "parse_dimension",
+    "parse_disturbance",
+    "parse_fuzzy_ranges",
+    "parse_plant",
+    "parse_plant_change",
+    "parse_reference",
+    "parse_scenario",
+    "parse_tuning",
 ]
 
 #: Which shared gains a controller takes: ``pd`` -> kp, kv of [gains]; ``sliding`` -> lam, a
 #: matched to that PD (see :func:`armcontrol.experiments.tuning.match_sliding_gains`).
 SHARED_GAINS: dict[str, tuple[str, ...]] = {"pd": ("kp", "kv"), "sliding": ("lam", "a"), "none": ()}
-
-#: Plant quantities a sensitivity sweep may vary, plus the trajectory amplitude.
-SWEEP_PARAMETERS = (
-    "mass_scale",
-    "inertia_scale",
-    "mass_inertia_scale",
-    "payload_mass",
-    "friction_scale",
-    "amplitude",
-    "disturbance_level",
-)
 
 #: Controller parameters whose value may be the string "auto" (rule ranges laid over the
 #: working range of the trajectory, see [fuzzy_ranges]).
@@ -85,33 +72,35 @@ AUTO_RANGE_PARAMETERS = ("q_range", "dq_range")
 #: of the tuning scenario, so the paper's 12 take seconds and this many take hours.
 MAX_TUNING_EVALUATIONS = 10_000
 
-#: The highest ``report.dpi``: a figure of the report is held as RGBA pixels while it is drawn,
-#: 4 bytes × (width × dpi) × (height × dpi); at 600 dpi the largest (the 3-joint tracking
-#: figure, 8 × 7.2 in) takes 83 MB.
-MAX_DPI = 600
-
-_MISSING: Any = object()
-
-
-def paper_experiment_path() -> Path:
-    """Path of the shipped experiment definition (the paper's study, ``piltan2011/paper.toml``)."""
-    return Path(__file__).with_name("piltan2011") / "paper.toml"
-
 
 # ------------------------------------------------------------------------------------------
-# the definition (plain, picklable data)
+# the specs (plain, picklable data)
 # ------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
 class ReferenceSpec:
-    """A reference of kind ``type`` (any of :data:`armcontrol.references.REFERENCES`, as on the
-    command line; default the paper's ramp) from ``start_deg`` to ``goal_deg`` over
-    ``move_time`` (s) from ``t_start``, then hold. For the ramp, ``blend`` (s) > 0 replaces the
-    corners by parabolic blends, 0 takes q̈_d = 0 there (the paper's Simulink ramp); a
-    sinusoid oscillates about the start with amplitude goal − start at ``frequency`` Hz. Built
-    by :func:`armcontrol.references.make_reference`. Angles in degrees in the file, radians
-    everywhere else."""
+    """A reference of kind ``type`` from ``start_deg`` to ``goal_deg``, then hold; built by
+    :func:`armcontrol.references.make_reference`. Angles in degrees in the file, radians
+    everywhere else ([reference], or a scenario's own).
+
+    Attributes
+    ----------
+    start_deg, goal_deg : tuple of float, deg
+        Start and goal configuration, one entry per joint.
+    move_time : float, s
+        Duration of the move (> 0).
+    t_start : float, s
+        When the move starts.
+    blend : float, s
+        For the ramp: > 0 replaces the corners by parabolic blends of this length; 0 takes
+        q̈_d = 0 there (the paper's Simulink ramp).
+    type : str
+        Any of :data:`armcontrol.references.REFERENCES`, as on the command line (default the
+        paper's ramp).
+    frequency : float, Hz
+        For a sinusoid, which oscillates about the start with amplitude goal − start.
+    """
 
     start_deg: tuple[float, ...]
     goal_deg: tuple[float, ...]
@@ -132,7 +121,13 @@ class ReferenceSpec:
         return np.deg2rad(np.array(self.goal_deg, dtype=float))
 
     def scaled(self, amplitude: float) -> ReferenceSpec:
-        """The same ramp with the move (goal − start) times ``amplitude``."""
+        """The same reference with the move (goal − start) times ``amplitude``.
+
+        Parameters
+        ----------
+        amplitude : float
+            Factor of the move; the start is kept.
+        """
         start, goal = np.array(self.start_deg), np.array(self.goal_deg)
         new_goal = start + amplitude * (goal - start)
         return replace(self, goal_deg=tuple(float(x) for x in new_goal))
@@ -154,10 +149,22 @@ class ReferenceSpec:
 
 @dataclass(frozen=True)
 class PlantSpec:
-    """How a plant differs from the nominal model: masses and inertias times a factor, a point
-    payload (kg) at the tool frame, and the published PUMA 560 link-side friction
-    (:func:`~armcontrol.models.puma560_friction`) times ``friction_scale`` (0 = none); with
-    ``change`` ([plants.NAME.change]), how those numbers change during the run."""
+    """How a plant differs from the nominal model ([plants.NAME]).
+
+    Attributes
+    ----------
+    name : str
+        The plant's name (its key in [plants]).
+    mass_scale, inertia_scale : float
+        Factors of the links' masses and of their inertias.
+    payload_mass : float, kg
+        A point payload at the tool frame.
+    friction_scale : float
+        The published PUMA 560 link-side friction (:func:`~armcontrol.models.puma560_friction`)
+        times this factor (0 = none).
+    change : PlantChange or None
+        How those numbers change during the run ([plants.NAME.change]); None: they do not.
+    """
 
     name: str
     mass_scale: float = 1.0
@@ -169,8 +176,15 @@ class PlantSpec:
 
 @dataclass(frozen=True)
 class DisturbanceSpec:
-    """Band-limited torque noise: per-joint std = ``level`` × RMS of the nominal torque along
-    the scenario's trajectory, each sample held for ``correlation_time`` (s)."""
+    """Band-limited torque noise ([disturbance]).
+
+    Attributes
+    ----------
+    level : float
+        Per-joint std = ``level`` × RMS of the nominal torque along the scenario's trajectory.
+    correlation_time : float, s
+        How long each sample of the noise is held.
+    """
 
     level: float = 0.4
     correlation_time: float = 0.01
@@ -178,8 +192,23 @@ class DisturbanceSpec:
 
 @dataclass(frozen=True)
 class ScenarioSpec:
-    """One test condition: a plant, with or without the disturbance; optional own seed,
-    horizon (s) and trajectory (defaults: the experiment's)."""
+    """One test condition: a plant, with or without the disturbance ([[scenarios]]).
+
+    Attributes
+    ----------
+    name : str
+        The scenario's name.
+    plant : str
+        A plant of [plants].
+    disturbance : bool
+        Whether the run has the torque noise.
+    seed : int or None
+        Its own noise seed (default: the experiment's).
+    duration : float or None, s
+        Its own horizon (default: the experiment's).
+    reference : ReferenceSpec or None
+        Its own trajectory (default: the experiment's).
+    """
 
     name: str
     plant: str
@@ -191,9 +220,22 @@ class ScenarioSpec:
 
 @dataclass(frozen=True)
 class SearchDimension:
-    """One tuned parameter: ``low``..``high`` on a ``linear`` or ``log`` scale, or a list of
-    ``choices``. With ``times_inertia`` the drawn value is in acceleration units and each
-    joint's parameter is that value times the joint's representative inertia M̂_jj."""
+    """One tuned parameter ([controllers.NAME.tune.PARAM]).
+
+    Attributes
+    ----------
+    name : str
+        The constructor parameter it sets.
+    low, high : float or None
+        The range (``low`` < ``high``), or None with ``choices``.
+    scale : str
+        ``"linear"`` or ``"log"`` (``low`` > 0).
+    choices : tuple or None
+        The values to choose from, instead of a range.
+    times_inertia : bool
+        The drawn value is in acceleration units and each joint's parameter is that value
+        times the joint's representative inertia M̂_jj.
+    """
 
     name: str
     low: float | None = None
@@ -205,9 +247,27 @@ class SearchDimension:
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """A controller of the comparison: registry ``type``, shared gains, fixed ``params``, the
-    search space ``tune`` of the gains of its own, or ``equivalent_of`` (the linear PID
-    equivalent of an adaptive controller near S = 0, IDC type only)."""
+    """A controller of the comparison ([controllers.KEY]).
+
+    Attributes
+    ----------
+    key : str
+        Its key in [controllers] (names its runs).
+    type : str
+        A name of :data:`armcontrol.controllers.CONTROLLERS`.
+    label : str
+        Its name in the report (default the key in capitals).
+    shared : str
+        The shared gains it takes (a key of :data:`SHARED_GAINS`: ``"pd"``, ``"sliding"`` or
+        ``"none"``).
+    params : mapping
+        Fixed constructor parameters (its ``gains`` file's, then its [params]).
+    tune : tuple of SearchDimension
+        The search space of the gains of its own.
+    equivalent_of : str or None
+        The key of an adaptive controller whose linear PID equivalent near S = 0 this is
+        (type ``"idc"`` only).
+    """
 
     key: str
     type: str
@@ -220,9 +280,20 @@ class ControllerSpec:
 
 @dataclass(frozen=True)
 class FuzzyRangeSpec:
-    """``"auto"`` fuzzy rule ranges: the trajectory's range of q (and q̇) widened on each side by
-    ``q_margin`` × its span, at least ``q_margin_min_deg`` (and ``dq_margin`` × span, at least
-    ``dq_margin_min`` rad/s)."""
+    """``"auto"`` fuzzy rule ranges ([fuzzy_ranges]): the trajectory's range of q (and q̇)
+    widened on each side.
+
+    Attributes
+    ----------
+    q_margin : float
+        Widening of the range of q, as a fraction of its span...
+    q_margin_min_deg : float, deg
+        ... and at least this.
+    dq_margin : float
+        Widening of the range of q̇, as a fraction of its span...
+    dq_margin_min : float, rad/s
+        ... and at least this.
+    """
 
     q_margin: float = 0.2
     q_margin_min_deg: float = 5.0
@@ -232,10 +303,17 @@ class FuzzyRangeSpec:
 
 @dataclass(frozen=True)
 class EffortSpec:
-    """The control-effort budget of the tuning, the same absolute limits for every
-    controller: a candidate is feasible if its peak |τ| (largest over joints and samples) is
-    at most ``peak_torque`` N·m and its torque total variation Σ|Δτ| (summed over the
-    joints; chattering) at most ``torque_variation`` N·m."""
+    """The control-effort budget of the tuning ([tuning.effort]), the same absolute limits for
+    every controller.
+
+    Attributes
+    ----------
+    peak_torque : float, N·m
+        A feasible candidate's peak |τ| (largest over joints and samples) is at most this...
+    torque_variation : float, N·m
+        ... and its torque total variation Σ|Δτ| (summed over the joints; chattering) at most
+        this.
+    """
 
     peak_torque: float
     torque_variation: float
@@ -243,12 +321,27 @@ class EffortSpec:
 
 @dataclass(frozen=True)
 class TuningSpec:
-    """The tuning procedure, the same for every controller with a search space:
-    ``evaluations`` points of a seeded, scrambled space-filling design (``sampler``: Latin
-    hypercube or Sobol, one ``seed`` for all), then ``refine_evaluations`` points of the same
-    design in a box ``refine_width`` wide (unit coordinates) around the first stage's winner,
-    minimising the ``objective`` (total IAE) on a tuning ``scenario`` that differs from the
-    test scenarios, within the ``effort`` budget."""
+    """The tuning procedure ([tuning]), the same for every controller with a search space.
+
+    Attributes
+    ----------
+    evaluations : int
+        Points of a seeded, scrambled space-filling design (a power of 2 for Sobol).
+    seed : int
+        One seed for every controller's design.
+    scenario : ScenarioSpec
+        The tuning scenario ([tuning.scenario]), which differs from the test scenarios.
+    objective : str
+        What is minimised: ``"iae"``, ``"ise"`` or ``"itae"`` (total over the joints).
+    sampler : str
+        ``"latin-hypercube"`` or ``"sobol"``.
+    effort : EffortSpec or None
+        The budget a candidate must keep (None: none).
+    refine_evaluations : int
+        Then this many points of the same design in a box around the first stage's winner.
+    refine_width : float
+        Width of that box, in unit coordinates, in (0, 1].
+    """
 
     evaluations: int
     seed: int
@@ -260,346 +353,27 @@ class TuningSpec:
     refine_width: float = 0.25
 
 
-@dataclass(frozen=True)
-class BaseStudySpec:
-    """AIDLC with each N̂_base on the named scenarios (same gains). Criterion: the lowest total
-    IAE summed over them; bases within ``tie`` (a fraction) of the lowest count as equal, and
-    of those the one that computes least wins (order: none, gravity, model, fuzzy)."""
-
-    controller: str
-    bases: tuple[str, ...]
-    scenarios: tuple[str, ...]
-    tie: float = 0.05
+# ------------------------------------------------------------------------------------------
+# parsing: each reads one table, checks every key and finishes the table
+# ------------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class SweepSpec:
-    """One sensitivity sweep: ``parameter`` takes each of ``values`` on ``plant``."""
+def parse_reference(t: Table) -> ReferenceSpec:
+    """A [reference] table (the experiment's or a scenario's).
 
-    name: str
-    parameter: str
-    values: tuple[float, ...]
-    plant: str
-    disturbance: bool = False
-
-
-@dataclass(frozen=True)
-class SensitivitySpec:
-    """Sweeps run with ``controllers`` over a horizon of ``duration`` s."""
-
-    controllers: tuple[str, ...]
-    duration: float
-    sweeps: tuple[SweepSpec, ...]
-
-
-@dataclass(frozen=True)
-class DriftSpec:
-    """A long noisy run of the adaptive ``controller`` with each safeguard ``variant``
-    (name -> constructor overrides, e.g. ``{"sigma": 0.1}``; ``{}`` is the plain law)."""
-
-    controller: str
-    duration: float
-    plant: str
-    disturbance: bool
-    variants: Mapping[str, Mapping[str, Any]]
-    trace_step: float = 0.05
-
-
-@dataclass(frozen=True)
-class ClaimSettings:
-    """Tolerances with which the paper's claims are judged.
-
-    ``ratio_factor``: a measured ratio "matches" the paper's if within this factor of it;
-    ``rise_time_tolerance``: "about the same rise time" means within this fraction;
-    ``zero_overshoot``: an overshoot (%) at most this counts as the paper's "0 %";
-    ``margin``: the practical margin of an ordering: A is lower than B only if A/B is below
-    1/(1 + margin) (in every noise-free run; over the seeds of a noisy scenario, the
-    median paired ratio's interval, and P(A beats B) beyond ½ — see
-    :func:`armcontrol.experiments.statistics.paired_comparison`);
-    ``confidence``: the level of those intervals;
-    ``noise_seeds``: how many noise seeds each noisy scenario runs (the scenario's seed and
-    the ones after it).
+    Parameters
+    ----------
+    t : Table
+        The table.
     """
-
-    ratio_factor: float = 1.5
-    rise_time_tolerance: float = 0.2
-    zero_overshoot: float = 0.5
-    margin: float = 0.05
-    confidence: float = 0.95
-    noise_seeds: int = 20
-
-
-@dataclass(frozen=True)
-class ReportSpec:
-    """Which plant the figures show, which controllers appear in Fig. 6–8, and their dpi."""
-
-    figures_plant: str
-    figure_controllers: tuple[str, ...]
-    dpi: int = 100
-
-
-@dataclass(frozen=True)
-class ExperimentDefinition:
-    """Everything a reproduction runs, as plain data (see ``paper.toml`` for each key)."""
-
-    name: str
-    description: str
-    robot: str
-    seed: int
-    sample_time: float
-    substeps: int
-    duration: float
-    reference: ReferenceSpec
-    disturbance: DisturbanceSpec
-    plants: Mapping[str, PlantSpec]
-    scenarios: tuple[ScenarioSpec, ...]
-    kp: tuple[float, ...]
-    kv: tuple[float, ...]
-    controllers: Mapping[str, ControllerSpec]
-    fuzzy_ranges: FuzzyRangeSpec
-    tuning: TuningSpec
-    base_study: BaseStudySpec | None
-    sensitivity: SensitivitySpec | None
-    drift: DriftSpec | None
-    claims: ClaimSettings
-    report: ReportSpec
-    source: str = "<memory>"
-    text: str = ""
-    #: ``[experiment.lock]``: joints of the robot locked at these values (rad or m).
-    robot_lock: tuple[tuple[str, float], ...] = ()
-    #: ``experiment.tip_link``: for a URDF tree, the link the kept chain ends at.
-    robot_tip_link: str | None = None
-
-    def scenario(self, name: str) -> ScenarioSpec:
-        """The scenario called ``name``."""
-        for s in self.scenarios:
-            if s.name == name:
-                return s
-        raise KeyError(name)
-
-
-# ------------------------------------------------------------------------------------------
-# reading tables with key checks
-# ------------------------------------------------------------------------------------------
-
-
-class _Table:
-    """A table of the file; every key read is remembered and :meth:`finish` rejects the rest."""
-
-    def __init__(self, data: Any, path: str, source: str) -> None:
-        self.path = path
-        self.source = source
-        if not isinstance(data, Mapping):
-            raise self.error_at(
-                path, f"must be a table, got {type(data).__name__}", wrong_type=True
-            )
-        self.data: dict[str, Any] = dict(data)
-        self._used: set[str] = set()
-
-    def key(self, name: str) -> str:
-        return f"{self.path}.{name}" if self.path else name
-
-    def error_at(
-        self, dotted: str, message: str, *, wrong_type: bool = False
-    ) -> ExperimentFileError:
-        cls = ExperimentFileTypeError if wrong_type else ExperimentFileError
-        return cls(f"{self.source}: key '{dotted}': {message}")
-
-    def error(self, name: str, message: str, *, wrong_type: bool = False) -> ExperimentFileError:
-        return self.error_at(self.key(name), message, wrong_type=wrong_type)
-
-    def has(self, name: str) -> bool:
-        return name in self.data
-
-    def get(self, name: str, conv: Callable[[Any], Any], default: Any = _MISSING) -> Any:
-        self._used.add(name)
-        if name not in self.data:
-            if default is _MISSING:
-                raise self.error(name, "is required" + self._misspelt(name))
-            return default
-        try:
-            return conv(self.data[name])
-        except ExperimentFileError:
-            raise
-        except (TypeError, ValueError) as exc:
-            raise self.error(name, str(exc), wrong_type=isinstance(exc, TypeError)) from None
-
-    def _misspelt(self, name: str) -> str:
-        """A hint naming a present key that looks like a misspelling of ``name``."""
-        close = difflib.get_close_matches(
-            name, [k for k in self.data if k not in self._used], n=1, cutoff=0.6
-        )
-        return f" (the table has '{self.key(close[0])}': misspelt?)" if close else ""
-
-    def table(self, name: str, *, required: bool = True) -> _Table | None:
-        self._used.add(name)
-        if name not in self.data:
-            if required:
-                raise self.error(name, "is required (a table)" + self._misspelt(name))
-            return None
-        return _Table(self.data[name], self.key(name), self.source)
-
-    def tables(self, name: str) -> list[_Table]:
-        """An array of tables ([[name]])."""
-        self._used.add(name)
-        raw = self.data.get(name)
-        if not isinstance(raw, list) or not raw:
-            raise self.error(
-                name,
-                "is required (an array of tables, [[" + self.key(name) + "]])",
-                wrong_type=name in self.data and not isinstance(raw, list),
-            )
-        return [_Table(item, f"{self.key(name)}[{i}]", self.source) for i, item in enumerate(raw)]
-
-    def raw(self, name: str, default: Any = _MISSING) -> Any:
-        self._used.add(name)
-        if name not in self.data:
-            if default is _MISSING:
-                raise self.error(name, "is required")
-            return default
-        return self.data[name]
-
-    def finish(self) -> None:
-        unknown = sorted(set(self.data) - self._used)
-        if unknown:
-            name = unknown[0]
-            raise self.error(name, "unknown key" + _suggest(name, sorted(self._used)))
-
-
-def _suggest(name: str, known: Sequence[str]) -> str:
-    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
-    allowed = ", ".join(known)
-    hint = f" (did you mean '{close[0]}'?)" if close else ""
-    return f"{hint}; allowed here: {allowed}" if allowed else hint
-
-
-# converters -----------------------------------------------------------------------------
-
-
-def _number(value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise TypeError(f"must be a number, got {value!r}")
-    x = float(value)
-    if not math.isfinite(x):
-        raise ValueError(f"must be finite, got {value!r}")
-    return x
-
-
-def _positive(value: Any) -> float:
-    x = _number(value)
-    if x <= 0:
-        raise ValueError(f"must be > 0, got {value!r}")
-    return x
-
-
-def _nonneg(value: Any) -> float:
-    x = _number(value)
-    if x < 0:
-        raise ValueError(f"must be >= 0, got {value!r}")
-    return x
-
-
-def _fraction(value: Any) -> float:
-    x = _number(value)
-    if not 0 < x < 1:
-        raise ValueError(f"must lie in (0, 1), got {value!r}")
-    return x
-
-
-def _integer(minimum: int) -> Callable[[Any], int]:
-    def conv(value: Any) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise TypeError(f"must be an integer, got {value!r}")
-        if value < minimum:
-            raise ValueError(f"must be an integer >= {minimum}, got {value!r}")
-        return int(value)
-
-    return conv
-
-
-def _boolean(value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise TypeError(f"must be true or false, got {value!r}")
-    return value
-
-
-def _string(value: Any) -> str:
-    if not isinstance(value, str) or not value:
-        raise TypeError(f"must be a non-empty string, got {value!r}")
-    return value
-
-
-def _unit_width(value: Any) -> float:
-    x = _number(value)
-    if not 0 < x <= 1:
-        raise ValueError(f"must lie in (0, 1], got {value!r}")
-    return x
-
-
-def _one_of(choices: Sequence[str]) -> Callable[[Any], str]:
-    def conv(value: Any) -> str:
-        if value not in choices:
-            raise ValueError(f"must be one of {list(choices)}, got {value!r}")
-        return str(value)
-
-    return conv
-
-
-def _numbers(value: Any) -> tuple[float, ...]:
-    if not isinstance(value, list) or not value:
-        raise TypeError(f"must be a non-empty list of numbers, got {value!r}")
-    return tuple(_number(v) for v in value)
-
-
-def _positives(value: Any) -> tuple[float, ...]:
-    out = _numbers(value)
-    if any(v <= 0 for v in out):
-        raise ValueError(f"must all be > 0, got {value!r}")
-    return out
-
-
-def _gain_vector(value: Any) -> tuple[float, ...]:
-    """A positive scalar or list (broadcast to the joints later)."""
-    if isinstance(value, list):
-        return _positives(value)
-    return (_positive(value),)
-
-
-def _strings(value: Any) -> tuple[str, ...]:
-    if not isinstance(value, list) or not value:
-        raise TypeError(f"must be a non-empty list of strings, got {value!r}")
-    return tuple(_string(v) for v in value)
-
-
-def _choices(value: Any) -> tuple[Any, ...]:
-    if not isinstance(value, list) or not value:
-        raise TypeError(f"must be a non-empty list, got {value!r}")
-    return tuple(_plain(v) for v in value)
-
-
-def _plain(value: Any) -> Any:
-    """TOML value as plain Python data (tables -> dicts, arrays -> lists)."""
-    if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_plain(v) for v in value]
-    return value
-
-
-# ------------------------------------------------------------------------------------------
-# parsing
-# ------------------------------------------------------------------------------------------
-
-
-def _reference(t: _Table) -> ReferenceSpec:
     spec = ReferenceSpec(
-        start_deg=t.get("start_deg", _numbers),
-        goal_deg=t.get("goal_deg", _numbers),
-        move_time=t.get("move_time", _positive),
-        t_start=t.get("t_start", _nonneg, 0.0),
-        blend=t.get("blend", _nonneg, 0.0),
-        type=t.get("type", _one_of(sorted(REFERENCES)), "ramp"),
-        frequency=t.get("frequency", _positive, 0.5),
+        start_deg=t.get("start_deg", numbers),
+        goal_deg=t.get("goal_deg", numbers),
+        move_time=t.get("move_time", positive),
+        t_start=t.get("t_start", nonneg, 0.0),
+        blend=t.get("blend", nonneg, 0.0),
+        type=t.get("type", one_of(sorted(REFERENCES)), "ramp"),
+        frequency=t.get("frequency", positive, 0.5),
     )
     t.finish()
     if len(spec.start_deg) != len(spec.goal_deg):
@@ -609,15 +383,22 @@ def _reference(t: _Table) -> ReferenceSpec:
     return spec
 
 
-def _plant_change(t: _Table) -> PlantChange:
-    """[plants.NAME.change]: when (``start``, ``ramp``, s) and the plant's numbers after."""
-    start = t.get("start", _nonneg)
-    ramp = t.get("ramp", _nonneg, 0.0)
+def parse_plant_change(t: Table) -> PlantChange:
+    """A [plants.NAME.change] table: when (``start``, ``ramp``, s) and the plant's numbers
+    after.
+
+    Parameters
+    ----------
+    t : Table
+        The table.
+    """
+    start = t.get("start", nonneg)
+    ramp = t.get("ramp", nonneg, 0.0)
     after = {
-        "mass_scale": t.get("mass_scale", _positive, None),
-        "inertia_scale": t.get("inertia_scale", _positive, None),
-        "payload_mass": t.get("payload_mass", _nonneg, None),
-        "friction_scale": t.get("friction_scale", _nonneg, None),
+        "mass_scale": t.get("mass_scale", positive, None),
+        "inertia_scale": t.get("inertia_scale", positive, None),
+        "payload_mass": t.get("payload_mass", nonneg, None),
+        "friction_scale": t.get("friction_scale", nonneg, None),
     }
     t.finish()
     if all(v is None for v in after.values()):
@@ -629,35 +410,93 @@ def _plant_change(t: _Table) -> PlantChange:
     return PlantChange(start, ramp, **after)
 
 
-def _scenario(t: _Table, default_name: str | None = None) -> ScenarioSpec:
-    ref_table = t.table("reference", required=False)
-    spec = ScenarioSpec(
-        name=t.get("name", _string) if default_name is None else default_name,
-        plant=t.get("plant", _string),
-        disturbance=t.get("disturbance", _boolean),
-        seed=t.get("seed", _integer(0), None),
-        duration=t.get("duration", _positive, None),
-        reference=None if ref_table is None else _reference(ref_table),
+def parse_plant(name: str, t: Table) -> PlantSpec:
+    """A [plants.NAME] table, with its optional [plants.NAME.change].
+
+    Parameters
+    ----------
+    name : str
+        The plant's name.
+    t : Table
+        The table.
+    """
+    change_t = t.table("change", required=False)
+    spec = PlantSpec(
+        name=name,
+        mass_scale=t.get("mass_scale", positive, 1.0),
+        inertia_scale=t.get("inertia_scale", positive, 1.0),
+        payload_mass=t.get("payload_mass", nonneg, 0.0),
+        friction_scale=t.get("friction_scale", nonneg, 0.0),
+        change=None if change_t is None else parse_plant_change(change_t),
     )
     t.finish()
     return spec
 
 
-def _dimension(name: str, t: _Table) -> SearchDimension:
+def parse_disturbance(t: Table) -> DisturbanceSpec:
+    """A [disturbance] table (``level`` and ``correlation_time`` required).
+
+    Parameters
+    ----------
+    t : Table
+        The table.
+    """
+    spec = DisturbanceSpec(
+        level=t.get("level", nonneg),
+        correlation_time=t.get("correlation_time", positive),
+    )
+    t.finish()
+    return spec
+
+
+def parse_scenario(t: Table, default_name: str | None = None) -> ScenarioSpec:
+    """A scenario table ([[scenarios]], or [tuning.scenario]).
+
+    Parameters
+    ----------
+    t : Table
+        The table.
+    default_name : str, optional
+        The scenario's name, which the table then does not have (the tuning scenario's).
+    """
+    ref_table = t.table("reference", required=False)
+    spec = ScenarioSpec(
+        name=t.get("name", string) if default_name is None else default_name,
+        plant=t.get("plant", string),
+        disturbance=t.get("disturbance", boolean),
+        seed=t.get("seed", integer(0), None),
+        duration=t.get("duration", positive, None),
+        reference=None if ref_table is None else parse_reference(ref_table),
+    )
+    t.finish()
+    return spec
+
+
+def parse_dimension(name: str, t: Table) -> SearchDimension:
+    """A [controllers.KEY.tune.NAME] table: a range (``low``, ``high``, ``scale``) or
+    ``choices``.
+
+    Parameters
+    ----------
+    name : str
+        The tuned parameter.
+    t : Table
+        The table.
+    """
     if t.has("choices"):
         dim = SearchDimension(
             name=name,
-            choices=t.get("choices", _choices),
-            times_inertia=t.get("times_inertia", _boolean, False),
+            choices=t.get("choices", choices),
+            times_inertia=t.get("times_inertia", boolean, False),
         )
         t.finish()
         return dim
     dim = SearchDimension(
         name=name,
-        low=t.get("low", _number),
-        high=t.get("high", _number),
-        scale=t.get("scale", _one_of(("linear", "log")), "linear"),
-        times_inertia=t.get("times_inertia", _boolean, False),
+        low=t.get("low", number),
+        high=t.get("high", number),
+        scale=t.get("scale", one_of(("linear", "log")), "linear"),
+        times_inertia=t.get("times_inertia", boolean, False),
     )
     t.finish()
     assert dim.low is not None and dim.high is not None
@@ -668,14 +507,21 @@ def _dimension(name: str, t: _Table) -> SearchDimension:
     return dim
 
 
-def controller_params(t: _Table, ctype: str) -> dict[str, Any]:
+def controller_params(t: Table, ctype: str) -> dict[str, Any]:
     """A controller table's parameters: those of its ``gains`` file (a path relative to the
     experiment file, as ``armcontrol tune`` writes it), then its ``params`` table, which
-    override them."""
-    from .gainfile import read_gains
+    override them.
 
+    Parameters
+    ----------
+    t : Table
+        The controller's table; its ``gains`` and ``params`` keys are read (the caller
+        finishes it).
+    ctype : str
+        The controller's registry name, which a gains file must hold.
+    """
     params: dict[str, Any] = {}
-    path = t.get("gains", _string, None)
+    path = t.get("gains", string, None)
     if path is not None:
         where = Path(t.source).parent if t.source not in ("", "<memory>") else Path.cwd()
         try:
@@ -690,12 +536,23 @@ def controller_params(t: _Table, ctype: str) -> dict[str, Any]:
         params.update(gains.params)
     params_t = t.table("params", required=False)
     if params_t is not None:
-        params.update({k: _plain(v) for k, v in params_t.data.items()})
+        params.update({k: plain(v) for k, v in params_t.data.items()})
     return params
 
 
-def _controller(key: str, t: _Table) -> ControllerSpec:
-    ctype = t.get("type", _one_of(sorted(CONTROLLERS)))
+def parse_controller(key: str, t: Table) -> ControllerSpec:
+    """A [controllers.KEY] table: ``type``, ``label``, ``shared``, the parameters (see
+    :func:`controller_params`), its search space [controllers.KEY.tune] and
+    ``equivalent_of``. The parameter names are checked against the constructor by the study.
+
+    Parameters
+    ----------
+    key : str
+        The controller's key.
+    t : Table
+        The table.
+    """
+    ctype = t.get("type", one_of(sorted(CONTROLLERS)))
     params = controller_params(t, ctype)
     tune_t = t.table("tune", required=False)
     tune: list[SearchDimension] = []
@@ -703,839 +560,71 @@ def _controller(key: str, t: _Table) -> ControllerSpec:
         for name in tune_t.data:
             sub = tune_t.table(name)
             assert sub is not None
-            tune.append(_dimension(name, sub))
+            tune.append(parse_dimension(name, sub))
     spec = ControllerSpec(
         key=key,
         type=ctype,
-        label=t.get("label", _string, key.upper()),
-        shared=t.get("shared", _one_of(tuple(SHARED_GAINS)), "none"),
+        label=t.get("label", string, key.upper()),
+        shared=t.get("shared", one_of(tuple(SHARED_GAINS)), "none"),
         params=params,
         tune=tuple(tune),
-        equivalent_of=t.get("equivalent_of", _string, None),
+        equivalent_of=t.get("equivalent_of", string, None),
     )
     t.finish()
     return spec
 
 
-def _sweep(t: _Table) -> SweepSpec:
-    spec = SweepSpec(
-        name=t.get("name", _string),
-        parameter=t.get("parameter", _one_of(SWEEP_PARAMETERS)),
-        values=t.get("values", _numbers),
-        plant=t.get("plant", _string),
-        disturbance=t.get("disturbance", _boolean, False),
-    )
-    t.finish()
-    bad = [
-        v
-        for v in spec.values
-        if v < 0
-        or (
-            v == 0 and spec.parameter not in ("payload_mass", "friction_scale", "disturbance_level")
-        )
-    ]
-    if bad:
-        raise t.error(
-            "values",
-            f"must be > 0 for {spec.parameter} (>= 0 for payload, friction "
-            f"and noise level), got {list(spec.values)}",
-        )
-    return spec
+def parse_fuzzy_ranges(t: Table) -> FuzzyRangeSpec:
+    """A [fuzzy_ranges] table (every key optional).
 
-
-def parse_experiment(
-    data: Mapping[str, Any], source: str = "<memory>", text: str = ""
-) -> ExperimentDefinition:
-    """Build an :class:`ExperimentDefinition` from a parsed file (dict), checking every key.
-
-    This checks the file's structure and the type and sign of every value; the cross-checks
-    that need the robot and the controllers (joint counts, joint limits, controller parameter
-    names and values) are done by :func:`validate_experiment`, which :func:`load_experiment`
-    calls.
+    Parameters
+    ----------
+    t : Table
+        The table.
     """
-    top = _Table(data, "", source)
-    exp = top.table("experiment")
-    assert exp is not None
-    name = exp.get("name", _string)
-    description = exp.get("description", _string, "")
-    robot = exp.get("robot", _string)
-    if robot.lower().endswith(".urdf") and source != "<memory>":
-        # A URDF path is relative to the experiment file, like any path a user writes there.
-        robot = str((Path(source).parent / robot).resolve())
-    lock_t = exp.table("lock", required=False)
-    robot_lock: tuple[tuple[str, float], ...] = ()
-    if lock_t is not None:
-        robot_lock = tuple((str(j), lock_t.get(str(j), _number)) for j in lock_t.data)
-        lock_t.finish()
-    robot_tip_link = exp.get("tip_link", _string, None)
-    exp.get("units", _one_of(("rad",)), "rad")
-    seed = exp.get("seed", _integer(0))
-    sample_time = exp.get("sample_time", _positive)
-    substeps = exp.get("substeps", _integer(1), 1)
-    duration = exp.get("duration", _positive)
-    exp.finish()
-
-    ref_t = top.table("reference")
-    assert ref_t is not None
-    reference = _reference(ref_t)
-
-    dist_t = top.table("disturbance")
-    assert dist_t is not None
-    disturbance = DisturbanceSpec(
-        level=dist_t.get("level", _nonneg),
-        correlation_time=dist_t.get("correlation_time", _positive),
+    spec = FuzzyRangeSpec(
+        q_margin=t.get("q_margin", nonneg, 0.2),
+        q_margin_min_deg=t.get("q_margin_min_deg", nonneg, 5.0),
+        dq_margin=t.get("dq_margin", nonneg, 0.5),
+        dq_margin_min=t.get("dq_margin_min", nonneg, 0.2),
     )
-    dist_t.finish()
+    t.finish()
+    return spec
 
-    plants_t = top.table("plants")
-    assert plants_t is not None
-    plants: dict[str, PlantSpec] = {}
-    for pname in plants_t.data:
-        p = plants_t.table(pname)
-        assert p is not None
-        change_t = p.table("change", required=False)
-        plants[pname] = PlantSpec(
-            name=pname,
-            mass_scale=p.get("mass_scale", _positive, 1.0),
-            inertia_scale=p.get("inertia_scale", _positive, 1.0),
-            payload_mass=p.get("payload_mass", _nonneg, 0.0),
-            friction_scale=p.get("friction_scale", _nonneg, 0.0),
-            change=None if change_t is None else _plant_change(change_t),
-        )
-        p.finish()
-    if not plants:
-        raise plants_t.error_at("plants", "must define at least one plant")
 
-    scenarios = tuple(_scenario(s) for s in top.tables("scenarios"))
+def parse_tuning(t: Table) -> TuningSpec:
+    """A [tuning] table, with its [tuning.scenario] and optional [tuning.effort].
 
-    # [gains] is needed only by controllers that take shared gains (shared = "pd"/"sliding")
-    gains_t = top.table("gains", required=False)
-    kp: tuple[float, ...] = ()
-    kv: tuple[float, ...] = ()
-    if gains_t is not None:
-        kp = gains_t.get("kp", _gain_vector)
-        kv = gains_t.get("kv", _gain_vector)
-        gains_t.finish()
-
-    ctrl_t = top.table("controllers")
-    assert ctrl_t is not None
-    controllers: dict[str, ControllerSpec] = {}
-    for key in ctrl_t.data:
-        sub = ctrl_t.table(key)
-        assert sub is not None
-        controllers[key] = _controller(key, sub)
-
-    fr_t = top.table("fuzzy_ranges", required=False)
-    fuzzy_ranges = FuzzyRangeSpec()
-    if fr_t is not None:
-        fuzzy_ranges = FuzzyRangeSpec(
-            q_margin=fr_t.get("q_margin", _nonneg, 0.2),
-            q_margin_min_deg=fr_t.get("q_margin_min_deg", _nonneg, 5.0),
-            dq_margin=fr_t.get("dq_margin", _nonneg, 0.5),
-            dq_margin_min=fr_t.get("dq_margin_min", _nonneg, 0.2),
-        )
-        fr_t.finish()
-
-    tun_t = top.table("tuning")
-    assert tun_t is not None
-    tscen_t = tun_t.table("scenario")
+    Parameters
+    ----------
+    t : Table
+        The table.
+    """
+    tscen_t = t.table("scenario")
     assert tscen_t is not None
-    eff_t = tun_t.table("effort", required=False)
+    eff_t = t.table("effort", required=False)
     effort = None
     if eff_t is not None:
         effort = EffortSpec(
-            peak_torque=eff_t.get("peak_torque", _positive),
-            torque_variation=eff_t.get("torque_variation", _positive),
+            peak_torque=eff_t.get("peak_torque", positive),
+            torque_variation=eff_t.get("torque_variation", positive),
         )
         eff_t.finish()
     tuning = TuningSpec(
-        evaluations=tun_t.get("evaluations", _integer(1)),
-        seed=tun_t.get("seed", _integer(0)),
-        objective=tun_t.get("objective", _one_of(("iae", "ise", "itae")), "iae"),
-        sampler=tun_t.get("sampler", _one_of(("latin-hypercube", "sobol")), "latin-hypercube"),
-        scenario=_scenario(tscen_t, default_name="tuning"),
+        evaluations=t.get("evaluations", integer(1)),
+        seed=t.get("seed", integer(0)),
+        objective=t.get("objective", one_of(("iae", "ise", "itae")), "iae"),
+        sampler=t.get("sampler", one_of(("latin-hypercube", "sobol")), "latin-hypercube"),
+        scenario=parse_scenario(tscen_t, default_name="tuning"),
         effort=effort,
-        refine_evaluations=tun_t.get("refine_evaluations", _integer(0), 0),
-        refine_width=tun_t.get("refine_width", _unit_width, 0.25),
+        refine_evaluations=t.get("refine_evaluations", integer(0), 0),
+        refine_width=t.get("refine_width", unit_width, 0.25),
     )
-    tun_t.finish()
+    t.finish()
     for key, count in (
         ("evaluations", tuning.evaluations),
         ("refine_evaluations", tuning.refine_evaluations),
     ):
         if tuning.sampler == "sobol" and count & (count - 1):
-            raise tun_t.error(key, f"must be a power of 2 with sampler = 'sobol', got {count}")
-
-    bs_t = top.table("base_study", required=False)
-    base_study = None
-    if bs_t is not None:
-        base_study = BaseStudySpec(
-            controller=bs_t.get("controller", _string),
-            bases=bs_t.get("bases", _strings),
-            scenarios=bs_t.get("scenarios", _strings),
-            tie=bs_t.get("tie", _nonneg, 0.05),
-        )
-        bs_t.finish()
-
-    sens_t = top.table("sensitivity", required=False)
-    sensitivity = None
-    if sens_t is not None:
-        sensitivity = SensitivitySpec(
-            controllers=sens_t.get("controllers", _strings),
-            duration=sens_t.get("duration", _positive),
-            sweeps=tuple(_sweep(s) for s in sens_t.tables("sweeps")),
-        )
-        sens_t.finish()
-
-    drift_t = top.table("drift", required=False)
-    drift = None
-    if drift_t is not None:
-        var_t = drift_t.table("variants")
-        assert var_t is not None
-        variants: dict[str, dict[str, Any]] = {}
-        for vname in var_t.data:
-            vt = var_t.table(vname)
-            assert vt is not None
-            variants[vname] = {k: _plain(v) for k, v in vt.data.items()}
-        if not variants:
-            raise drift_t.error("variants", "must name at least one variant")
-        drift = DriftSpec(
-            controller=drift_t.get("controller", _string),
-            duration=drift_t.get("duration", _positive),
-            plant=drift_t.get("plant", _string),
-            disturbance=drift_t.get("disturbance", _boolean),
-            variants=variants,
-            trace_step=drift_t.get("trace_step", _positive, 0.05),
-        )
-        drift_t.finish()
-
-    cl_t = top.table("claims", required=False)
-    claims = ClaimSettings()
-    if cl_t is not None:
-        claims = ClaimSettings(
-            ratio_factor=cl_t.get("ratio_factor", _positive, 1.5),
-            rise_time_tolerance=cl_t.get("rise_time_tolerance", _positive, 0.2),
-            zero_overshoot=cl_t.get("zero_overshoot", _nonneg, 0.5),
-            margin=cl_t.get("margin", _fraction, 0.05),
-            confidence=cl_t.get("confidence", _fraction, 0.95),
-            noise_seeds=cl_t.get("noise_seeds", _integer(1), 20),
-        )
-        if claims.ratio_factor < 1:
-            raise cl_t.error("ratio_factor", f"must be >= 1, got {claims.ratio_factor:g}")
-        cl_t.finish()
-
-    rep_t = top.table("report")
-    assert rep_t is not None
-    report = ReportSpec(
-        figures_plant=rep_t.get("figures_plant", _string),
-        figure_controllers=rep_t.get("figure_controllers", _strings),
-        dpi=rep_t.get("dpi", _integer(30), 100),
-    )
-    rep_t.finish()
-    top.finish()
-
-    defn = ExperimentDefinition(
-        name=name,
-        description=description,
-        robot=robot,
-        seed=seed,
-        sample_time=sample_time,
-        substeps=substeps,
-        duration=duration,
-        reference=reference,
-        disturbance=disturbance,
-        plants=plants,
-        scenarios=scenarios,
-        kp=kp,
-        kv=kv,
-        controllers=controllers,
-        fuzzy_ranges=fuzzy_ranges,
-        tuning=tuning,
-        base_study=base_study,
-        sensitivity=sensitivity,
-        drift=drift,
-        claims=claims,
-        report=report,
-        source=source,
-        text=text,
-        robot_lock=robot_lock,
-        robot_tip_link=robot_tip_link,
-    )
-    _check_sizes(defn)
-    return defn
-
-
-def _move_end(ref: ReferenceSpec) -> float | None:
-    """When the reference reaches its goal, s (None for a sinusoid, which never does)."""
-    if ref.type == "sinusoid":
-        return None
-    return ref.t_start + (0.0 if ref.type == "step" else ref.move_time)
-
-
-def _check_sizes(defn: ExperimentDefinition) -> None:
-    """The checks of a parsed file that need several of its keys: every horizon is whole
-    samples, holds its move and fits :data:`~armcontrol.simulation.batch.MAX_RUN_BYTES` and
-    :data:`~armcontrol.simulation.batch.MAX_RUN_STEPS`; the noise's correlation time is whole
-    RK4 steps; the tuning budget, the noise level and the dpi are within their limits. Each
-    error names the key and says what the value would cost."""
-    src = defn.source
-
-    def err(key: str, message: str) -> ExperimentFileError:
-        return ExperimentFileError(f"{src}: key '{key}': {message}")
-
-    ts, n = defn.sample_time, len(defn.reference.start_deg)
-
-    def samples(key: str, value: float, what: str = "a horizon") -> int:
-        steps = round(value / ts)
-        if steps < 1 or abs(steps * ts - value) > 1e-9 * max(1.0, value):
-            raise err(
-                key,
-                f"{what} must be a whole number of experiment.sample_time = {ts:g} s, got "
-                f"{value:.12g} s (nearest: {max(1, steps) * ts:.12g} s); nothing is rounded",
-            )
-        return int(steps)
-
-    def horizon(key: str, value: float, ref: ReferenceSpec, ref_key: str) -> int:
-        steps = samples(key, value)
-        end = _move_end(ref)
-        if end is not None and end > value * (1 + 1e-12):
-            raise err(
-                key,
-                f"the horizon of {value:g} s ends before the move of '{ref_key}' does "
-                f"(t_start + move_time = {end:g} s): its metrics and the claims would be "
-                f"those of an unfinished move; lengthen the horizon or shorten the move",
-            )
-        work = steps * defn.substeps
-        if work > MAX_RUN_STEPS:
-            raise err(
-                key,
-                f"{value:g} s is {steps:,} samples × {defn.substeps} RK4 sub-steps = "
-                f"{work:.3g} RK4 steps per run (> MAX_RUN_STEPS = {MAX_RUN_STEPS:.3g}): about "
-                f"{format_seconds(work * 10e-6)} per run at ~10 µs per step",
-            )
-        need = run_bytes(steps, n, RunSize())
-        if need > MAX_RUN_BYTES:
-            raise err(
-                key,
-                f"{value:g} s is {steps:,} samples: the reference and the logs of one run take "
-                f"at least {format_bytes(need)} (> MAX_RUN_BYTES = {format_bytes(MAX_RUN_BYTES)})",
-            )
-        return steps
-
-    horizon("experiment.duration", defn.duration, defn.reference, "reference")
-    for i, sc in enumerate(defn.scenarios):
-        key = f"scenarios[{i}].duration" if sc.duration is not None else "experiment.duration"
-        ref_key = f"scenarios[{i}].reference" if sc.reference is not None else "reference"
-        horizon(key, sc.duration or defn.duration, sc.reference or defn.reference, ref_key)
-    tsc = defn.tuning.scenario
-    tune_steps = horizon(
-        "tuning.scenario.duration" if tsc.duration is not None else "experiment.duration",
-        tsc.duration or defn.duration,
-        tsc.reference or defn.reference,
-        "tuning.scenario.reference" if tsc.reference is not None else "reference",
-    )
-    if defn.sensitivity is not None:
-        horizon("sensitivity.duration", defn.sensitivity.duration, defn.reference, "reference")
-    if defn.drift is not None:
-        horizon("drift.duration", defn.drift.duration, defn.reference, "reference")
-        samples("drift.trace_step", defn.drift.trace_step, "the trace step")
-
-    h = ts / defn.substeps
-    ratio = defn.disturbance.correlation_time / h
-    if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-6:
-        raise err(
-            "disturbance.correlation_time",
-            f"must be a whole number of RK4 steps h = sample_time / substeps = {h:g} s, "
-            f"got {defn.disturbance.correlation_time:g} s",
-        )
-    levels = [("disturbance.level", defn.disturbance.level)]
-    if defn.sensitivity is not None:
-        levels += [
-            (f"sensitivity.sweeps[{i}].values", v)
-            for i, sw in enumerate(defn.sensitivity.sweeps)
-            if sw.parameter == "disturbance_level"
-            for v in sw.values
-        ]
-    for key, level in levels:
-        if level > MAX_DISTURBANCE_LEVEL:
-            raise err(
-                key,
-                f"noise level {level:g} exceeds MAX_DISTURBANCE_LEVEL = "
-                f"{MAX_DISTURBANCE_LEVEL:g}: its std would be {level:g} times the RMS of the "
-                f"torque the move needs (the paper's is 0.4)",
-            )
-
-    evals = defn.tuning.evaluations
-    if evals > MAX_TUNING_EVALUATIONS:
-        per_eval = sum(
-            tune_steps * defn.substeps * CONTROLLERS[c.type].estimated_step_seconds({**c.params})
-            for c in defn.controllers.values()
-            if c.tune
-        )
-        raise err(
-            "tuning.evaluations",
-            f"{evals:,} exceeds MAX_TUNING_EVALUATIONS = {MAX_TUNING_EVALUATIONS:,}: one run "
-            f"of the tuning scenario per point and tuned controller, about "
-            f"{format_seconds(evals * per_eval)} of compute",
-        )
-
-    dpi = defn.report.dpi
-    if dpi > MAX_DPI:
-        sweeps = len(defn.sensitivity.sweeps) if defn.sensitivity is not None else 0
-        sizes = [(8.0, 2.2 * n + 0.6), (4.2 * sweeps, 3.6), (8.0, 5.4)]
-        w, hgt = max(sizes, key=lambda wh: wh[0] * wh[1])
-        raise err(
-            "report.dpi",
-            f"{dpi} exceeds MAX_DPI = {MAX_DPI}: the largest figure ({w:g} × {hgt:g} in) "
-            f"would be {w * dpi:,.0f} × {hgt * dpi:,.0f} px, "
-            f"{format_bytes(4 * w * hgt * dpi * dpi)} of RGBA while it is drawn",
-        )
-
-
-# ------------------------------------------------------------------------------------------
-# cross-checks against the robot and the controllers
-# ------------------------------------------------------------------------------------------
-
-
-def constructor_parameters(cls: type) -> list[str]:
-    """Keyword parameters of a controller's (or estimator's) constructor, without ``model``."""
-    sig = inspect.signature(cls.__init__)  # type: ignore[misc]
-    return [
-        name
-        for name, p in sig.parameters.items()
-        if name not in ("self", "model")
-        and p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
-    ]
-
-
-def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
-    """Cross-check a parsed definition; return the nominal robot model.
-
-    Checks: the robot exists and the trajectories match its joint count and stay within its
-    joint limits (for every amplitude of a sweep); every named plant, scenario and controller
-    exists; friction is only asked of the PUMA 560; every controller parameter (fixed, tuned,
-    drift override, ``estimator_options``) is a parameter of its constructor (by
-    :func:`inspect.signature`) and not also set by the shared gains; and every controller can be
-    built with the nominal model at its fixed parameters, at both ends of each range of its
-    search space and at each of its choices.
-
-    Raises
-    ------
-    ExperimentFileError
-        Naming the file and the key.
-    """
-    src = defn.source
-
-    def err(key: str, message: str) -> ExperimentFileError:
-        return ExperimentFileError(f"{src}: key '{key}': {message}")
-
-    if defn.robot.lower().endswith(".urdf"):
-        if not Path(defn.robot).is_file():
-            raise err("experiment.robot", f"URDF file not found: {defn.robot}")
-    elif defn.robot not in ROBOTS:
-        raise err(
-            "experiment.robot",
-            f"must be one of {sorted(ROBOTS)} or a path to a .urdf file, got {defn.robot!r}",
-        )
-    robot = _load_robot(defn, err)
-    n = robot.n_joints
-    lim = np.rad2deg(robot.joint_limits)
-
-    def check_reference(ref: ReferenceSpec, key: str, amplitudes: Sequence[float] = (1.0,)) -> None:
-        if len(ref.start_deg) != n:
-            raise err(f"{key}.start_deg", f"must have {n} entries (one per joint of {defn.robot})")
-        for amp in amplitudes:
-            r = ref.scaled(amp)
-            for what, vec in (("start_deg", r.start_deg), ("goal_deg", r.goal_deg)):
-                for j, v in enumerate(vec):
-                    if not lim[j, 0] <= v <= lim[j, 1]:
-                        scale = "" if amp == 1.0 else f" at amplitude {amp:g}"
-                        raise err(
-                            f"{key}.{what}",
-                            f"joint {j + 1} = {v:g} deg{scale} is outside "
-                            f"the joint limits [{lim[j, 0]:g}, {lim[j, 1]:g}] deg",
-                        )
-
-    amps = [1.0]
-    if defn.sensitivity is not None:
-        for sw in defn.sensitivity.sweeps:
-            if sw.parameter == "amplitude":
-                amps.extend(sw.values)
-    check_reference(defn.reference, "reference", amps)
-    sharing = [k for k, c in defn.controllers.items() if c.shared != "none"]
-    if sharing and not defn.kp:
-        raise err(
-            f"controllers.{sharing[0]}.shared",
-            "takes the shared gains of [gains], but the file has no [gains] table",
-        )
-    for gname, g in (("kp", defn.kp), ("kv", defn.kv)):
-        if len(g) not in (0, 1, n):
-            raise err(f"gains.{gname}", f"must be a number or a list of {n}, got {len(g)} values")
-
-    kp_v = np.broadcast_to(np.array(defn.kp or (1.0,)), (n,))
-    kv_v = np.broadcast_to(np.array(defn.kv or (2.0,)), (n,))
-    if any(c.shared == "sliding" for c in defn.controllers.values()) and np.any(
-        kv_v**2 < 4 * kp_v - 1e-12
-    ):
-        raise err(
-            "gains.kv",
-            "λ and A are matched to the PD only if kv² >= 4 kp (real poles); "
-            f"got kp = {list(defn.kp)}, kv = {list(defn.kv)}",
-        )
-    is_puma = defn.robot.startswith("puma")
-    heaviest = MAX_PAYLOAD_RATIO * float(np.sum(robot.link_masses()))
-    payloads = [
-        (f"plants.{pname}.payload_mass", p.payload_mass) for pname, p in defn.plants.items()
-    ] + [
-        (f"plants.{pname}.change.payload_mass", p.change.payload_mass)
-        for pname, p in defn.plants.items()
-        if p.change is not None and p.change.payload_mass is not None
-    ]
-    if defn.sensitivity is not None:
-        payloads += [
-            (f"sensitivity.sweeps[{i}].values", v)
-            for i, sw in enumerate(defn.sensitivity.sweeps)
-            if sw.parameter == "payload_mass"
-            for v in sw.values
-        ]
-    for key, mass in payloads:
-        if mass > heaviest:
-            raise err(
-                key,
-                f"payload {mass:g} kg exceeds MAX_PAYLOAD_RATIO × the mass of {defn.robot} = "
-                f"{heaviest:.4g} kg",
-            )
-    for pname, p in defn.plants.items():
-        frictions = [(f"plants.{pname}.friction_scale", p.friction_scale)]
-        if p.change is not None and p.change.friction_scale is not None:
-            frictions.append((f"plants.{pname}.change.friction_scale", p.change.friction_scale))
-        for key, scale in frictions:
-            if scale > 0 and not is_puma:
-                raise err(
-                    key, "plant friction uses the PUMA 560 data; it must be 0 for " + defn.robot
-                )
-            if scale > 0 and defn.robot_lock:
-                # The published friction is per joint of the unlocked arm; after a lock the
-                # joints it would be given to are not those.
-                raise err(
-                    key,
-                    "plant friction uses the PUMA 560 data of the unlocked arm; it must be 0 "
-                    'with [experiment.lock] (use robot = "puma560-3dof" for the arm of the '
-                    "paper)",
-                )
-
-    def check_plant(name: str, key: str) -> None:
-        if name not in defn.plants:
-            raise err(key, f"unknown plant {name!r}; defined: {sorted(defn.plants)}")
-
-    names = [s.name for s in defn.scenarios]
-    if len(set(names)) != len(names):
-        raise err("scenarios", f"scenario names must be unique, got {names}")
-    for i, s in enumerate(defn.scenarios):
-        check_plant(s.plant, f"scenarios[{i}].plant")
-        if s.reference is not None:
-            check_reference(s.reference, f"scenarios[{i}].reference")
-    check_plant(defn.tuning.scenario.plant, "tuning.scenario.plant")
-    if defn.tuning.scenario.reference is not None:
-        check_reference(defn.tuning.scenario.reference, "tuning.scenario.reference")
-
-    # a change must happen in every run on its plant: it must start by the run's last sample
-    uses = [
-        (s.plant, s.duration or defn.duration, f"scenarios[{i}]")
-        for i, s in enumerate(defn.scenarios)
-    ] + [(defn.tuning.scenario.plant, defn.tuning.scenario.duration or defn.duration, "tuning")]
-    if defn.sensitivity is not None:
-        uses += [
-            (sw.plant, defn.sensitivity.duration, f"sensitivity.sweeps[{i}]")
-            for i, sw in enumerate(defn.sensitivity.sweeps)
-        ]
-    if defn.drift is not None:
-        uses.append((defn.drift.plant, defn.drift.duration, "drift"))
-    for pname, horizon, where in uses:
-        change = defn.plants[pname].change
-        last = horizon - defn.sample_time
-        if change is not None and change.start > last + 1e-9 * max(1.0, last):
-            raise err(
-                f"plants.{pname}.change.start",
-                f"the change starts at {change.start:g} s, after the last sample instant "
-                f"({last:g} s) of the {horizon:g} s run of {where} on plant {pname!r}: it "
-                f"would not happen in it",
-            )
-
-    ctrls = defn.controllers
-    if not ctrls:
-        raise err("controllers", "must define at least one controller")
-    for c in ctrls.values():
-        _check_controller(defn, c, robot, err)
-
-    def check_ctrl(name: str, key: str, ctype: str | None = None) -> None:
-        if name not in ctrls:
-            raise err(key, f"unknown controller {name!r}; defined: {sorted(ctrls)}")
-        if ctype is not None and ctrls[name].type != ctype:
-            raise err(
-                key, f"controller {name!r} must be of type {ctype!r}, is {ctrls[name].type!r}"
-            )
-
-    def integral(c: ControllerSpec) -> bool:
-        return "ki" in c.params or any(d.name == "ki" for d in c.tune)
-
-    if not any(
-        c.type == "idc" and not integral(c) and c.equivalent_of is None for c in ctrls.values()
-    ):
-        raise err("controllers", "the comparison needs a plain IDC (type 'idc', no ki)")
-    if not any(c.type == "aidlc" for c in ctrls.values()):
-        raise err("controllers", "the comparison needs a controller of type 'aidlc'")
-
-    rep = defn.report
-    check_plant(rep.figures_plant, "report.figures_plant")
-    for k in rep.figure_controllers:
-        check_ctrl(k, "report.figure_controllers")
-    if not any(
-        s.plant == rep.figures_plant and not s.disturbance for s in defn.scenarios
-    ) or not any(s.plant == rep.figures_plant and s.disturbance for s in defn.scenarios):
-        raise err(
-            "report.figures_plant",
-            f"needs a scenario on plant {rep.figures_plant!r} without and one with disturbance",
-        )
-
-    if defn.base_study is not None:
-        bs = defn.base_study
-        check_ctrl(bs.controller, "base_study.controller", "aidlc")
-        from ..controllers.aidlc import BASES
-
-        for b in bs.bases:
-            if b not in BASES:
-                raise err("base_study.bases", f"must be among {list(BASES)}, got {b!r}")
-        for sname in bs.scenarios:
-            if sname not in names:
-                raise err("base_study.scenarios", f"unknown scenario {sname!r}; defined: {names}")
-        if "fuzzy" in bs.bases and not any(c.type == "fidlc" for c in ctrls.values()):
-            raise err("base_study.bases", "base 'fuzzy' uses the FIDLC estimator: define a fidlc")
-
-    if defn.sensitivity is not None:
-        for k in defn.sensitivity.controllers:
-            check_ctrl(k, "sensitivity.controllers")
-        for i, sw in enumerate(defn.sensitivity.sweeps):
-            check_plant(sw.plant, f"sensitivity.sweeps[{i}].plant")
-            if sw.parameter == "disturbance_level" and not sw.disturbance:
-                raise err(
-                    f"sensitivity.sweeps[{i}].disturbance",
-                    "a sweep of disturbance_level needs disturbance = true",
-                )
-            if sw.parameter == "friction_scale" and not is_puma and any(sw.values):
-                raise err(f"sensitivity.sweeps[{i}].values", "friction needs the PUMA 560")
-
-    if defn.drift is not None:
-        d = defn.drift
-        check_ctrl(d.controller, "drift.controller", "aidlc")
-        check_plant(d.plant, "drift.plant")
-        allowed = constructor_parameters(CONTROLLERS["aidlc"])
-        base_params = _fixed_params(ctrls[d.controller], robot)
-        for vname, over in d.variants.items():
-            for pk in over:
-                if pk not in allowed:
-                    raise err(
-                        f"drift.variants.{vname}.{pk}",
-                        f"unknown parameter of AdaptiveFuzzySlidingControl{_suggest(pk, allowed)}",
-                    )
-            _try_build(
-                ctrls[d.controller], {**base_params, **over}, robot, err, f"drift.variants.{vname}"
-            )
-    return robot
-
-
-def _load_robot(
-    defn: ExperimentDefinition, err: Callable[[str, str], ExperimentFileError]
-) -> Manipulator:
-    """The nominal robot with ``[experiment.lock]`` and ``experiment.tip_link`` applied."""
-    try:
-        return load_robot(
-            defn.robot, lock_joints=dict(defn.robot_lock) or None, tip_link=defn.robot_tip_link
-        )
-    except JointLockError as exc:
-        # The key the error is about, without the Python argument the message starts with.
-        message = str(exc)
-        if exc.joint is not None:
-            key, prefix = f"experiment.lock.{exc.joint}", f"lock_joints[{exc.joint!r}]: "
-        elif exc.argument == "tip_link":
-            key, prefix = "experiment.tip_link", "tip_link: "
-        else:
-            key, prefix = "experiment.lock", "lock_joints: "
-        raise err(key, message.removeprefix(prefix)) from exc
-    except ValueError as exc:
-        raise err("experiment.robot", str(exc)) from exc
-
-
-def _fixed_params(c: ControllerSpec, robot: Manipulator) -> dict[str, Any]:
-    """Fixed params with placeholder shared gains and ranges, for a trial build."""
-    n = robot.n_joints
-    out: dict[str, Any] = {k: v for k, v in c.params.items()}
-    for k in SHARED_GAINS[c.shared]:
-        out[k] = 10.0
-    for k in AUTO_RANGE_PARAMETERS:
-        if out.get(k) == "auto":
-            out[k] = np.column_stack([-np.ones(n), np.ones(n)])
-    est = out.get("estimator_options")
-    if isinstance(est, dict):
-        est = dict(est)
-        for k in AUTO_RANGE_PARAMETERS:
-            if est.get(k) == "auto":
-                est[k] = np.column_stack([-np.ones(n), np.ones(n)])
-        est.setdefault("sets_per_input", 2)
-        out["estimator_options"] = est
-    return out
-
-
-def _try_build(
-    c: ControllerSpec,
-    params: dict[str, Any],
-    robot: Manipulator,
-    err: Callable[[str, str], ExperimentFileError],
-    key: str,
-) -> None:
-    """Build the controller once with the nominal model; a rejection names ``key``."""
-    try:
-        CONTROLLERS[c.type](robot, **params)
-    except (ArmControlError, TypeError, ValueError) as exc:
-        message = f"controller {c.type!r} rejects these values: {exc}"
-        if isinstance(exc, TypeError):
-            raise _type_error(err(key, message)) from None
-        raise err(key, message) from None
-
-
-def _check_controller(
-    defn: ExperimentDefinition,
-    c: ControllerSpec,
-    robot: Manipulator,
-    err: Callable[[str, str], ExperimentFileError],
-) -> None:
-    key = f"controllers.{c.key}"
-    cls = CONTROLLERS[c.type]
-    allowed = constructor_parameters(cls)
-    shared = SHARED_GAINS[c.shared]
-    if c.type in ("idc", "fidlc") and c.shared == "sliding":
-        raise err(f"{key}.shared", f"type {c.type!r} takes the PD gains: use shared = 'pd'")
-    if c.type in ("smc", "aidlc") and c.shared == "pd":
-        raise err(f"{key}.shared", f"type {c.type!r} takes lam and a: use shared = 'sliding'")
-    for pk in list(c.params) + [d.name for d in c.tune]:
-        where = f"{key}.params.{pk}" if pk in c.params else f"{key}.tune.{pk}"
-        if pk not in allowed:
-            raise err(where, f"unknown parameter of {cls.__name__}{_suggest(pk, allowed)}")
-        if pk in shared:
-            raise err(where, f"{pk} is set by [gains] (shared = {c.shared!r}); remove it here")
-    tuned = [d.name for d in c.tune]
-    both = sorted(set(tuned) & set(c.params))
-    if both:
-        raise err(f"{key}.tune.{both[0]}", "is also fixed in params; keep one of the two")
-    for pk, v in c.params.items():
-        if v == "auto" and pk not in AUTO_RANGE_PARAMETERS:
-            raise _type_error(err(f"{key}.params.{pk}", "only q_range and dq_range may be 'auto'"))
-    est = c.params.get("estimator_options")
-    if est is not None:
-        if not isinstance(est, dict):
-            raise _type_error(err(f"{key}.params.estimator_options", "must be a table"))
-        eallowed = constructor_parameters(FuzzyNonlinearEstimator)
-        for ek in est:
-            if ek not in eallowed:
-                raise err(
-                    f"{key}.params.estimator_options.{ek}",
-                    f"unknown parameter of FuzzyNonlinearEstimator{_suggest(ek, eallowed)}",
-                )
-    if c.equivalent_of is not None:
-        if c.type != "idc":
-            raise err(f"{key}.equivalent_of", "only an 'idc' controller can be a PID equivalent")
-        if (
-            c.equivalent_of not in defn.controllers
-            or defn.controllers[c.equivalent_of].type != "aidlc"
-        ):
-            raise err(
-                f"{key}.equivalent_of",
-                f"must name a controller of type 'aidlc', got {c.equivalent_of!r}",
-            )
-        if c.tune or c.shared != "none" or any(k in c.params for k in ("kp", "kv", "ki")):
-            raise err(
-                f"{key}.equivalent_of",
-                "an equivalent PID takes kp, kv, ki from the adaptive "
-                "law: no tune, shared = 'none', no kp/kv/ki in params",
-            )
-    elif (
-        c.type == "idc"
-        and c.shared != "pd"
-        and not {"kp", "kv"} <= set(c.params) | {d.name for d in c.tune}
-    ):
-        raise err(
-            f"{key}.shared", "an IDC needs kp and kv: tune them, fix them or use shared = 'pd'"
-        )
-
-    base = _fixed_params(c, robot)
-    if c.equivalent_of is not None:
-        base.update(kp=10.0, kv=10.0, ki=1.0)
-
-    def middle(d: SearchDimension) -> Any:
-        if d.choices is not None:
-            return d.choices[0]
-        assert d.low is not None and d.high is not None
-        return math.sqrt(d.low * d.high) if d.scale == "log" else 0.5 * (d.low + d.high)
-
-    mid = {d.name: middle(d) for d in c.tune}
-    _try_build(c, {**base, **mid}, robot, err, f"{key}.params")
-    for d in c.tune:
-        # every choice (the search may draw any), or both ends of a range
-        ends = list(d.choices) if d.choices is not None else [d.low, d.high]
-        for v in ends:
-            _try_build(c, {**base, **mid, d.name: v}, robot, err, f"{key}.tune.{d.name}")
-
-
-def _type_error(exc: ExperimentFileError) -> ExperimentFileTypeError:
-    """The same error, as the subclass that is also a TypeError."""
-    return ExperimentFileTypeError(str(exc))
-
-
-# ------------------------------------------------------------------------------------------
-# loading
-# ------------------------------------------------------------------------------------------
-
-
-def _read(path: Path) -> tuple[dict[str, Any], str]:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ExperimentFileError(f"{path}: cannot read the experiment file: {exc}") from None
-    suffix = path.suffix.lower()
-    if suffix in (".yaml", ".yml"):
-        try:
-            import yaml  # type: ignore[import-untyped]
-        except ImportError:
-            raise DependencyNotInstalled(
-                f"{path}: reading a YAML experiment needs PyYAML (pip install pyyaml); "
-                "or write the experiment in TOML"
-            ) from None
-        try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise ExperimentFileError(f"{path}: not valid YAML: {exc}") from None
-        if not isinstance(data, dict):
-            raise ExperimentFileTypeError(f"{path}: the top level must be a mapping")
-        return data, text
-    if suffix != ".toml":
-        raise ExperimentFileError(f"{path}: experiment files are .toml (or .yaml with PyYAML)")
-    try:
-        return tomllib.loads(text), text
-    except tomllib.TOMLDecodeError as exc:
-        raise ExperimentFileError(f"{path}: not valid TOML: {exc}") from None
-
-
-def load_experiment(path: str | Path | None = None) -> ExperimentDefinition:
-    """Read, parse and validate an experiment file (default: the shipped ``paper.toml``).
-
-    Raises
-    ------
-    ExperimentFileError
-        For an unreadable file, invalid TOML/YAML, or an unknown, missing or invalid key; the
-        message names the file and the key.
-    """
-    p = paper_experiment_path() if path is None else Path(path)
-    data, text = _read(p)
-    defn = parse_experiment(data, source=str(p), text=text)
-    validate_experiment(defn)
-    return defn
+            raise t.error(key, f"must be a power of 2 with sampler = 'sobol', got {count}")
+    return tuning

@@ -1,22 +1,20 @@
-"""The plain data an experiment passes around: run, tuning and figure tasks, run outputs, the
-design (inertias, shared gains), and the whole reproduction (what the report is written from)."""
+"""The plain data an experiment passes around: run, tuning and figure tasks, run outputs and
+the design (inertias, shared gains). What a study produced as a whole is the study's own record
+(:class:`~armcontrol.experiments.piltan2011.reproduction.Reproduction`)."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
-from pathlib import Path
 from typing import Any
 
 from .._types import Array
-from .definition import EffortSpec, ExperimentDefinition, PlantSpec, ReferenceSpec, SearchDimension
-from .tuning import EquivalentPID, TuningResult
+from .definition import EffortSpec, PlantSpec, ReferenceSpec, SearchDimension
 
 __all__ = [
     "BatchOutput",
     "Design",
     "FigureTask",
-    "Reproduction",
     "RunOutput",
     "RunTask",
     "TuneTask",
@@ -154,29 +152,3 @@ class Design:
     def as_dict(self) -> dict[str, list[float]]:
         """Every field as a list of floats (for JSON)."""
         return {f.name: [float(x) for x in getattr(self, f.name)] for f in fields(self)}
-
-
-@dataclass
-class Reproduction:
-    """Everything a reproduction produced: the definition, the design, tuning, every run.
-
-    ``runs`` maps a task key (``main/<scenario>/<controller>``, ``base/<scenario>/<base>``,
-    ``sweep/<sweep>/<i>/<controller>``, ``drift/<variant>``, ``check/<controller>``) to its
-    :class:`RunOutput`; ``seeds`` maps ``<scenario>/<controller>`` of every noisy scenario to
-    its :class:`BatchOutput` over the noise seeds; ``figures`` maps a figure name to its file.
-    """
-
-    definition: ExperimentDefinition
-    design: Design
-    tuning: dict[str, TuningResult]
-    equivalents: dict[str, EquivalentPID]
-    runs: dict[str, RunOutput]
-    seeds: dict[str, BatchOutput]
-    figures: dict[str, Path]
-    noise_std: dict[str, list[float]]
-    out: Path
-    jobs: int
-    duration_scale: float
-    runtime: float
-    params: dict[str, dict[str, Any]]
-    report: dict[str, Any] = field(default_factory=dict)

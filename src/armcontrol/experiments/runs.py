@@ -21,7 +21,7 @@ from .definition import PlantSpec
 from .records import BatchOutput, FigureTask, RunOutput, RunTask, TuneTask
 from .tuning import Budget, TuningResult
 
-__all__ = ["build_plant", "execute"]
+__all__ = ["build_plant", "execute", "param_arrays"]
 
 
 @lru_cache(maxsize=4)
@@ -54,12 +54,20 @@ def build_plant(
     )
 
 
-def _arrays(params: Mapping[str, Any]) -> dict[str, Any]:
-    """Lists of lists (ranges) as arrays; everything else as given."""
+def param_arrays(params: Mapping[str, Any]) -> dict[str, Any]:
+    """A controller's parameters as a file gives them, for its constructor: lists of lists
+    (rule ranges) as float arrays, nested tables (``estimator_options``) likewise, everything
+    else as given.
+
+    Parameters
+    ----------
+    params : mapping
+        The parameters, as plain data.
+    """
     out: dict[str, Any] = {}
     for k, v in params.items():
         if isinstance(v, dict):
-            out[k] = _arrays(v)
+            out[k] = param_arrays(v)
         elif isinstance(v, list) and v and isinstance(v[0], list):
             out[k] = np.array(v, dtype=float)
         else:
@@ -81,7 +89,7 @@ def _seeds(task: RunTask) -> BatchOutput:
     nominal = _robot(task.robot, task.robot_lock, task.robot_tip_link)
     n = len(task.seeds)
     try:
-        controller = CONTROLLERS[task.controller_type](nominal, **_arrays(task.params))
+        controller = CONTROLLERS[task.controller_type](nominal, **param_arrays(task.params))
         controller.check_sample_time(task.sample_time)
     except InvalidParameterError as exc:
         return BatchOutput(
@@ -139,7 +147,7 @@ def _tune(task: TuneTask) -> TuningResult:
         duration=task.duration,
         evaluations=task.evaluations,
         seed=task.seed,
-        fixed=_arrays(task.fixed),
+        fixed=param_arrays(task.fixed),
         disturbance=_noise(task.noise_std, task.correlation_time),
         noise_seed=task.noise_seed,
         sample_time=task.sample_time,
@@ -161,7 +169,7 @@ def _run(task: RunTask) -> RunOutput:
     nominal = _robot(task.robot, task.robot_lock, task.robot_tip_link)
     plant = build_plant(task.robot, task.plant, lock=task.robot_lock, tip_link=task.robot_tip_link)
     try:
-        controller = CONTROLLERS[task.controller_type](nominal, **_arrays(task.params))
+        controller = CONTROLLERS[task.controller_type](nominal, **param_arrays(task.params))
         # reset() runs the controller's own checks against the sample time
         controller.reset(task.sample_time)
     except InvalidParameterError as exc:

@@ -636,7 +636,7 @@ def _with_estimator(
     ``fits`` by its kind and options) if the controller takes one as ``estimator``: the
     points that differ only in their gains share one fit."""
     from ..controllers import DecomposedNonlinearEstimator, FuzzyNonlinearEstimator
-    from .definition import constructor_parameters
+    from .schema import constructor_parameters
 
     if "estimator" not in constructor_parameters(cls):
         return params

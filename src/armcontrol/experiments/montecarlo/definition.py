@@ -21,17 +21,23 @@ from ...models import ROBOTS, load_robot
 from ..definition import (
     DisturbanceSpec,
     ReferenceSpec,
-    _integer,
-    _nonneg,
-    _number,
-    _one_of,
-    _positive,
-    _read,
-    _reference,
-    _string,
-    _Table,
-    constructor_parameters,
     controller_params,
+    parse_disturbance,
+    parse_reference,
+)
+from ..schema import (
+    Table,
+    boolean,
+    bounded_integer,
+    constructor_parameters,
+    fraction,
+    integer,
+    nonneg,
+    number,
+    one_of,
+    positive,
+    read_file,
+    string,
 )
 from .sampling import (
     CHANGE_PREFIX,
@@ -124,15 +130,15 @@ class MonteCarloDefinition:
     change: ChangeSpec | None = None
 
 
-def _distribution(name: str, t: _Table, quantities: Mapping[str, Any] = QUANTITIES) -> Distribution:
-    kind = t.get("distribution", _one_of(sorted(DISTRIBUTIONS)))
-    params = {p: t.get(p, _number) for p in DISTRIBUTIONS[kind]}
+def _distribution(name: str, t: Table, quantities: Mapping[str, Any] = QUANTITIES) -> Distribution:
+    kind = t.get("distribution", one_of(sorted(DISTRIBUTIONS)))
+    params = {p: t.get(p, number) for p in DISTRIBUTIONS[kind]}
     shape = quantities[name][1]
     independent = False
     if shape == "link":
-        independent = t.get("per_link", _boolean_flag, False)
+        independent = t.get("per_link", boolean, False)
     elif shape == "axis":
-        independent = t.get("per_axis", _boolean_flag, True)
+        independent = t.get("per_axis", boolean, True)
     t.finish()
     try:
         dist = Distribution(kind, params, independent)
@@ -142,7 +148,7 @@ def _distribution(name: str, t: _Table, quantities: Mapping[str, Any] = QUANTITI
     return dist
 
 
-def _change(t: _Table, duration: float) -> ChangeSpec:
+def _change(t: Table, duration: float) -> ChangeSpec:
     """[change]: ``start`` and ``ramp`` (a number of seconds or a distribution table) and the
     numbers after the change (distribution tables, as in [plants])."""
     dists: dict[str, Distribution] = {}
@@ -154,7 +160,7 @@ def _change(t: _Table, duration: float) -> ChangeSpec:
             assert sub is not None
             dists[name] = _distribution(name, sub, CHANGE_QUANTITIES)
         else:
-            dists[name] = Distribution("constant", {"value": t.get(name, _nonneg)})
+            dists[name] = Distribution("constant", {"value": t.get(name, nonneg)})
     for name in list(CHANGE_QUANTITIES)[2:]:
         if isinstance(t.data.get(name), (int, float)) and not isinstance(t.data[name], bool):
             raise t.error(
@@ -190,16 +196,10 @@ def _change(t: _Table, duration: float) -> ChangeSpec:
     return ChangeSpec(dists)
 
 
-def _boolean_flag(value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise TypeError(f"must be true or false, got {value!r}")
-    return value
-
-
-def _controller(key: str, t: _Table) -> McControllerSpec:
-    ctype = t.get("type", _one_of(sorted(CONTROLLERS)))
+def _controller(key: str, t: Table) -> McControllerSpec:
+    ctype = t.get("type", one_of(sorted(CONTROLLERS)))
     params = controller_params(t, ctype)
-    spec = McControllerSpec(key, ctype, t.get("label", _string, key.upper()), params)
+    spec = McControllerSpec(key, ctype, t.get("label", string, key.upper()), params)
     t.finish()
     allowed = constructor_parameters(CONTROLLERS[ctype])
     for name in params:
@@ -225,21 +225,21 @@ def parse_montecarlo(
     text : str
         The file's text, kept to fingerprint finished work (``--resume``).
     """
-    top = _Table(data, "", source)
+    top = Table(data, "", source)
     exp = top.table("experiment")
     assert exp is not None
-    name = exp.get("name", _string)
-    robot = exp.get("robot", _one_of(sorted(ROBOTS)))
-    duration = exp.get("duration", _positive)
-    sample_time = exp.get("sample_time", _positive, 1e-3)
-    seed = exp.get("seed", _integer(0))
+    name = exp.get("name", string)
+    robot = exp.get("robot", one_of(sorted(ROBOTS)))
+    duration = exp.get("duration", positive)
+    sample_time = exp.get("sample_time", positive, 1e-3)
+    seed = exp.get("seed", integer(0))
     exp.finish()
     steps = duration / sample_time
     if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
         raise exp.error("duration", f"must be whole samples of {sample_time:g} s, got {duration:g}")
     ref_t = top.table("reference")
     assert ref_t is not None
-    reference = _reference(ref_t)
+    reference = parse_reference(ref_t)
     if reference.t_start + reference.move_time > duration:
         raise ref_t.error(
             "move_time",
@@ -249,18 +249,14 @@ def parse_montecarlo(
     dist_t = top.table("disturbance", required=False)
     disturbance = None
     if dist_t is not None:
-        disturbance = DisturbanceSpec(
-            level=dist_t.get("level", _nonneg),
-            correlation_time=dist_t.get("correlation_time", _positive),
-        )
-        dist_t.finish()
+        disturbance = parse_disturbance(dist_t)
         if disturbance.level > 10:
             raise dist_t.error(
                 "level", f"must be <= 10 (× the nominal torque RMS), got {disturbance.level:g}"
             )
     plants = top.table("plants")
     assert plants is not None
-    count = plants.get("count", _integer(1), 1000)
+    count = plants.get("count", integer(1), 1000)
     distributions: dict[str, Distribution] = {}
     for qname in QUANTITIES:
         sub = plants.table(qname, required=False)
@@ -283,21 +279,21 @@ def parse_montecarlo(
     comparison = ComparisonSpec()
     if cmp_t is not None:
         comparison = ComparisonSpec(
-            metric=cmp_t.get("metric", _one_of(RANKED_METRICS), "iae"),
-            confidence=cmp_t.get("confidence", _open_unit, 0.95),
+            metric=cmp_t.get("metric", one_of(RANKED_METRICS), "iae"),
+            confidence=cmp_t.get("confidence", fraction, 0.95),
             margin=cmp_t.get("margin", _margin, 0.05),
-            n_resamples=cmp_t.get("n_resamples", _bounded_int(100, 100_000), 2000),
+            n_resamples=cmp_t.get("n_resamples", bounded_integer(100, 100_000), 2000),
         )
         cmp_t.finish()
     run_t = top.table("run", required=False)
     run = RunSpec()
     if run_t is not None:
-        run = RunSpec(chunk_size=run_t.get("chunk_size", _bounded_int(1, 100_000), 100))
+        run = RunSpec(chunk_size=run_t.get("chunk_size", bounded_integer(1, 100_000), 100))
         run_t.finish()
     rep_t = top.table("report", required=False)
     dpi = 110
     if rep_t is not None:
-        dpi = rep_t.get("dpi", _bounded_int(20, 600), 110)
+        dpi = rep_t.get("dpi", bounded_integer(20, 600), 110)
         rep_t.finish()
     top.finish()
     return MonteCarloDefinition(
@@ -320,30 +316,11 @@ def parse_montecarlo(
     )
 
 
-def _open_unit(value: Any) -> float:
-    x = _number(value)
-    if not 0 < x < 1:
-        raise ValueError(f"must lie in (0, 1), got {value!r}")
-    return x
-
-
 def _margin(value: Any) -> float:
-    x = _number(value)
+    x = number(value)
     if not 0 <= x < 1:
         raise ValueError(f"must lie in [0, 1), got {value!r}")
     return x
-
-
-def _bounded_int(low: int, high: int) -> Any:
-    base = _integer(low)
-
-    def conv(value: Any) -> int:
-        x = base(value)
-        if x > high:
-            raise ValueError(f"must be an integer <= {high}, got {value!r}")
-        return x
-
-    return conv
 
 
 def validate_montecarlo(defn: MonteCarloDefinition) -> None:
@@ -410,7 +387,7 @@ def load_montecarlo(path: str | Path | None = None) -> MonteCarloDefinition:
         For an unreadable file or an unknown, missing or invalid key (named with the file).
     """
     p = montecarlo_experiment_path() if path is None else Path(path)
-    data, text = _read(p)
+    data, text = read_file(p)
     defn = parse_montecarlo(data, source=str(p), text=text)
     validate_montecarlo(defn)
     return defn

@@ -269,17 +269,17 @@ def _worst_runs(res: StudyResult) -> dict[str, tuple[int, Any]]:
     from ...controllers import CONTROLLERS
     from ...disturbances import BandLimitedNoise
     from ...errors import SimulationError
+    from ...models import load_robot
     from ...simulation import simulate
-    from ..runs import _arrays
-    from .study import _robot
+    from ..runs import param_arrays
 
     d = res.definition
-    nominal = _robot(d.robot)
+    nominal = load_robot(d.robot)
     out: dict[str, tuple[int, Any]] = {}
     for key, spec in d.controllers.items():
         i = int(np.argmax(res.metrics[key][d.comparison.metric]))
         (plant,) = build_plants(nominal, res.samples.rows(i, i + 1))
-        ctrl = CONTROLLERS[spec.type](nominal, **_arrays(spec.params))
+        ctrl = CONTROLLERS[spec.type](nominal, **param_arrays(spec.params))
         dist = None
         if res.noise_std is not None and d.disturbance is not None:
             dist = BandLimitedNoise(res.noise_std, d.disturbance.correlation_time)

@@ -242,7 +242,7 @@ def run_chunk(chunk: Chunk) -> ChunkResult:
     from ...controllers.compiled import CompiledController
     from ...disturbances import BandLimitedNoise
     from ...simulation import simulate_batch
-    from ..runs import _arrays
+    from ..runs import param_arrays
 
     nominal = _robot(chunk.robot)
     raw = chunk.samples
@@ -251,7 +251,7 @@ def run_chunk(chunk: Chunk) -> ChunkResult:
         np.array(raw["seeds"], dtype=np.int64),
     )
     plants = build_plants(nominal, samples)
-    controller = CONTROLLERS[chunk.controller_type](nominal, **_arrays(chunk.params))
+    controller = CONTROLLERS[chunk.controller_type](nominal, **param_arrays(chunk.params))
     if not isinstance(controller, CompiledController):
         raise InvalidTypeError(
             f"controller {chunk.controller!r}: the Monte Carlo study runs compiled controllers "

@@ -1,5 +1,7 @@
-"""The study of Piltan et al. (2011), Section 4: its plan of runs (:mod:`.plan`), its claims,
-numbers and report (:mod:`.report`), and its experiment file (``paper.toml``)."""
+"""The study of Piltan et al. (2011), Section 4: its file's own sections and checks
+(:mod:`.definition`), its plan of runs (:mod:`.plan`), what a reproduction produced
+(:mod:`.reproduction`), its claims, numbers and report (:mod:`.claims`, :mod:`.report`), and
+its experiment file (``paper.toml``)."""
 
 from pathlib import Path
 

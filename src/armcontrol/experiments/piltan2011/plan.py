@@ -33,13 +33,8 @@ from ..._types import Array
 from ...controllers import CONTROLLERS, suggest_gains
 from ...errors import InvalidParameterError
 from ...models import Manipulator
-from ..definition import (
-    ExperimentDefinition,
-    PlantSpec,
-    ReferenceSpec,
-    ScenarioSpec,
-)
-from ..records import BatchOutput, Design, FigureTask, Reproduction, RunOutput, RunTask, TuneTask
+from ..definition import PlantSpec, ReferenceSpec, ScenarioSpec
+from ..records import BatchOutput, Design, FigureTask, RunOutput, RunTask, TuneTask
 from ..runs import execute
 from ..tasks import Task, Workers, run_tasks, start_workers, worker_count
 from ..tuning import (
@@ -52,6 +47,8 @@ from ..tuning import (
     match_sliding_gains,
     representative_inertia,
 )
+from .definition import ExperimentDefinition
+from .reproduction import Reproduction
 
 __all__ = ["make_design", "run_experiment"]
 
@@ -194,7 +191,7 @@ class _Planner:
     def fidlc_estimator_options(self, values: Mapping[str, Any]) -> dict[str, Any]:
         """The FIDLC estimator's settings (fixed and tuned), for AIDLC with base = "fuzzy"."""
         from ...controllers import FuzzyNonlinearEstimator
-        from ..definition import constructor_parameters
+        from ..schema import constructor_parameters
 
         fk = _fidlc_key(self.defn)
         if fk is None:
@@ -667,7 +664,7 @@ def run_experiment(
     -------
     Reproduction
     """
-    from ..definition import validate_experiment
+    from .definition import validate_experiment
     from .report import estimated_size, write_report
 
     t0 = time.perf_counter()

@@ -21,7 +21,7 @@ from ...simulation.plant import CHANGE_FIELDS
 from .claims import PAPER, compare, evaluate_claims, evaluate_findings, ordering, sample
 
 if TYPE_CHECKING:
-    from ..records import Reproduction
+    from .reproduction import Reproduction
 
 __all__ = ["PAPER", "evaluate_claims", "evaluate_findings", "write_report"]
 
