@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import importlib
 import inspect
 import json
@@ -275,3 +276,73 @@ def test_readme_python_examples_run(tmp_path: Path, monkeypatch: pytest.MonkeyPa
     assert isinstance(tau, np.ndarray) and tau.shape == (3,) and np.all(np.isfinite(tau))
     batch = namespace["batch"]
     assert batch.completed.all() and batch.metrics.totals["iae"].shape == (4,)
+
+
+# --------------------------------------------------------------------------------------------
+# the experiment layer's imports, read from the source with ast
+# --------------------------------------------------------------------------------------------
+
+EXPERIMENTS = ROOT / "src" / "armcontrol" / "experiments"
+#: The study folders on top of the generic layer.
+STUDIES = ("piltan2011", "montecarlo")
+
+
+def _experiment_imports() -> list[tuple[str, str, str, bool]]:
+    """Every ``from X import name`` in ``src/armcontrol/experiments``, X resolved to its
+    absolute module: (importing module, X, name, at module level)."""
+    found = []
+    for path in sorted(EXPERIMENTS.rglob("*.py")):
+        parts = list(path.relative_to(ROOT / "src").with_suffix("").parts)
+        if parts[-1] == "__init__":  # a package: relative imports start at itself
+            parts = parts[:-1]
+            package = parts
+        else:
+            package = parts[:-1]
+        module = ".".join(parts)
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        top = {id(n) for n in tree.body}
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.ImportFrom):
+                continue
+            base = package[: len(package) - node.level + 1] if node.level else []
+            target = ".".join(base + ([node.module] if node.module else []))
+            for alias in node.names:
+                found.append((module, target, alias.name, id(node) in top))
+    return found
+
+
+def test_no_module_of_the_experiments_imports_a_private_name_of_another() -> None:
+    imports = _experiment_imports()
+    inside = [i for i in imports if i[1].startswith("armcontrol.experiments")]
+    assert len(inside) >= 40  # the walk finds the layer's imports (it is not vacuous)
+    private = [
+        f"{module}: from {target} import {name}"
+        for module, target, name, _ in inside
+        if name.startswith("_") and not name.startswith("__") and target != module
+    ]
+    assert not private, private
+
+
+def test_the_generic_experiment_layer_imports_no_study_and_has_no_cycle() -> None:
+    import graphlib
+
+    def study(module: str) -> bool:
+        return any(module.startswith(f"armcontrol.experiments.{s}") for s in STUDIES)
+
+    imports = _experiment_imports()
+    # the package's __init__ is the facade that names the studies' entry points
+    generic = [(m, t) for m, t, _, _ in imports if m != "armcontrol.experiments" and not study(m)]
+    assert len(generic) >= 20
+    up = [f"{m} imports {t}" for m, t in generic if study(t)]
+    assert not up, up
+    # module-level imports between the package's modules form no cycle (a submodule named in
+    # "from package import submodule" counts as an import of the submodule)
+    modules = {m for m, _, _, _ in imports}
+    graph: dict[str, set[str]] = {m: set() for m in modules}
+    for m, t, name, top in imports:
+        if top and f"{t}.{name}" in modules:
+            graph[m].add(f"{t}.{name}")
+        elif top and t in modules and t != m:
+            graph[m].add(t)
+    assert sum(len(v) for v in graph.values()) >= 30
+    graphlib.TopologicalSorter(graph).prepare()  # raises CycleError on a cycle
