@@ -176,15 +176,23 @@ def test_montecarlo_leaves_no_process_behind_and_resumes(
     code, err, _ = _end(proc, tag)
     assert code == status, err
     assert (out / MARKER).exists() and not (out / "report.md").exists()
-    assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]  # nothing half-written
+    unfinished = [p for p in out.iterdir() if p.name.endswith(".tmp")]
+    # no chunk file is half-written: every one loads whole
+    for chunk in out.glob("chunk-*.npz"):
+        with np.load(chunk) as data:
+            assert all(data[k].size >= 0 for k in data.files)
     if how != "SIGKILL":
+        assert not unfinished  # the write in progress was cleaned up
         return
+    # a kill in the middle of a write leaves at most its hidden temporary file
+    assert all(p.name.startswith(".") for p in unfinished)
     # resuming gives the numbers of an uninterrupted run, without redoing finished chunks
     defn = load_montecarlo(study)
     kept = len(list(out.glob("chunk-*.npz")))
     resumed = run_study(defn, out, jobs=1, count=40, chunk_size=4, resume=True)
     fresh = run_study(defn, tmp_path / "fresh", jobs=1, count=40, chunk_size=4)
     assert resumed.chunks_loaded >= min(kept, 1)
+    assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]  # resume removed them
     for key in defn.controllers:
         for m, v in fresh.metrics[key].items():
             assert np.array_equal(v, resumed.metrics[key][m]), (key, m)

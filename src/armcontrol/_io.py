@@ -146,6 +146,24 @@ def atomic_write(
             fh.write(data)
 
 
+def remove_unfinished(folder: str | os.PathLike[str]) -> list[str]:
+    """Remove the temporary files of writes that never finished in ``folder`` (left only by a
+    process killed with SIGKILL, or a power cut, in the middle of a write) and return their
+    names. The files they would have replaced are whole: either the earlier version or none.
+
+    Parameters
+    ----------
+    folder : path
+        The folder.
+    """
+    removed = []
+    for e in os.scandir(folder):
+        if e.is_file(follow_symlinks=False) and _TEMPORARY.match(e.name):
+            os.unlink(e.path)
+            removed.append(e.name)
+    return removed
+
+
 def format_size(n_bytes: float) -> str:
     """``n_bytes`` as a short human-readable size (``"2.6 MB"``).
 

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ... import __version__
-from ..._io import MARKER, atomic_open, atomic_write, prepare_folder
+from ..._io import MARKER, atomic_open, atomic_write, prepare_folder, remove_unfinished
 from ..._types import Array
 from ...errors import ArmControlError, ExperimentFileError, InvalidParameterError, InvalidTypeError
 from ...models import Manipulator, load_robot
@@ -553,6 +553,7 @@ def _prepare(out: Path, *, resume: bool, replace: bool, needed_bytes: int) -> No
         f"This folder is being written by `armcontrol montecarlo --resume` (process "
         f"{os.getpid()}).\nWhile this file exists the folder is incomplete.\n",
     )
+    remove_unfinished(out)  # a chunk whose write a kill cut short is run again
     for p in out.iterdir():
         if p.is_file() and not p.name.startswith((CHUNK_PREFIX, ".")) and p.name != MARKER:
             p.unlink()
