@@ -202,23 +202,13 @@ def _raise_sites() -> list[tuple[str, int, str]]:
     return sites
 
 
-#: Raise sites for a wrong type still raising a ValueError, in modules this check does not
-#: cover yet: the compiled dynamics (``models/kernels.py``: editing it recompiles every
-#: kernel), the fuzzy package, the fuzzy estimator's rule base and two model writers/loaders.
+#: Modules whose ``isinstance`` guards raise something other than a TypeError on purpose.
 NOT_YET = {
     "cli.py",  # not an API: it turns every error into one line and exit code 2
-    # not reviewed yet: an OSError wrapped (_io), a file's content (result), a lock's value
-    # (manipulator) and the additive rule base's checks
+    # not an argument's type: which exception an OSError became (_io), and what a loaded
+    # file holds (result: a .npy where an .npz of a result is expected)
     "_io.py",
     "simulation/result.py",
-    "models/manipulator.py",
-    "fuzzy/additive.py",
-    "fuzzy/fit.py",
-    "controllers/fidlc.py",
-    "fuzzy/rulebase.py",
-    "models/kernels.py",
-    "models/mjcf.py",
-    "models/urdf.py",
 }
 
 

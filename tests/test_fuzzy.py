@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import RegularGridInterpolator
 
-from armcontrol.errors import InvalidParameterError
+from armcontrol.errors import InvalidParameterError, InvalidTypeError
 from armcontrol.fuzzy import (
     AdditiveRuleBase,
     GaussianMF,
@@ -733,7 +733,6 @@ _T = np.zeros((2, 3))
         (lambda: AdditiveRuleBase(2, [((0, 2), GridRuleBase(_C, _W, _T))]), "terms[0] inputs"),
         (lambda: AdditiveRuleBase(2, [((1, 1), GridRuleBase(_C, _W, _T))]), "terms[0] inputs"),
         (lambda: AdditiveRuleBase(2, [((0,), GridRuleBase(_C, _W, _T))]), "terms[0] inputs"),
-        (lambda: AdditiveRuleBase(2, [((0, 1), "grid")]), "terms[0]"),
         (
             lambda: AdditiveRuleBase(
                 2,
@@ -759,3 +758,8 @@ def test_bad_parameters_raise_named_error(make, name):
         make()
     assert name in str(info.value)
     assert isinstance(info.value, ValueError)
+
+
+def test_a_wrong_type_of_term_is_a_type_error() -> None:
+    with pytest.raises(InvalidTypeError, match=r"terms\[0\] must pair .* GridRuleBase, got str"):
+        AdditiveRuleBase(2, [((0, 1), "grid")])

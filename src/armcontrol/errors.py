@@ -135,3 +135,10 @@ class ExperimentFileTypeError(ExperimentFileError, TypeError):
     Still an :class:`ExperimentFileError` (so everything wrong in a file is caught by one
     ``except``), and a TypeError as well; names the key and the file.
     """
+
+
+class JointLockTypeError(JointLockError, TypeError):
+    """``lock_joints`` is not a mapping of joint name to value, or a value is not a number.
+
+    Still a :class:`JointLockError` (with its ``argument`` and ``joint``), and a TypeError.
+    """

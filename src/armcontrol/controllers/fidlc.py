@@ -92,7 +92,7 @@ class _NominalEstimator:
         max_bytes: int,
     ) -> None:
         if not isinstance(model, Manipulator):
-            raise InvalidParameterError(f"model must be a Manipulator, got {type(model).__name__}")
+            raise InvalidTypeError(f"model must be a Manipulator, got {type(model).__name__}")
         n = model.n_joints
         self.model = model
         self.seed = as_int("seed", seed, minimum=0)
@@ -284,7 +284,7 @@ class FuzzyNonlinearEstimator(_NominalEstimator):
         self.refined = bool(refine)
         if rule_base is not None:
             if not isinstance(rule_base, GridRuleBase):
-                raise InvalidParameterError(
+                raise InvalidTypeError(
                     f"rule_base must be a GridRuleBase, got {type(rule_base).__name__}"
                 )
             if rule_base.n_inputs != 2 * n or rule_base.output_shape != (n,):

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import as_int
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, InvalidTypeError
 from .membership import MembershipFunction
 from .rulebase import GridRuleBase, RuleBase, _as_points, _finish, _triangular_partition
 
@@ -60,7 +60,7 @@ class AdditiveRuleBase:
         checked: list[tuple[tuple[int, ...], GridRuleBase]] = []
         for t, (inputs, grid) in enumerate(items):
             if not isinstance(grid, GridRuleBase):
-                raise InvalidParameterError(
+                raise InvalidTypeError(
                     f"terms[{t}] must pair an index tuple with a GridRuleBase, got "
                     f"{type(grid).__name__}"
                 )

@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike
 
 from .._types import Array
 from .._validation import as_int, as_vector
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, InvalidTypeError
 from .additive import AdditiveRuleBase
 from .membership import evenly_spaced_gaussians
 from .rulebase import GridRuleBase
@@ -107,7 +107,7 @@ def _ints(name: str, m: int | Sequence[int], p: int, minimum: int) -> list[int]:
     try:
         ms = list(m)  # type: ignore[arg-type]
     except TypeError as exc:
-        raise InvalidParameterError(f"{name} must be an int or {p} ints, got {m!r}") from exc
+        raise InvalidTypeError(f"{name} must be an int or {p} ints, got {m!r}") from exc
     if len(ms) != p:
         raise InvalidParameterError(f"{name} must be an int or {p} ints (one per input), got {m!r}")
     return [as_int(f"{name}[{i}]", k, minimum=minimum) for i, k in enumerate(ms)]

@@ -54,7 +54,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._types import Array
 from .._validation import as_int, as_vector, one_of
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, InvalidTypeError
 from .membership import (
     _D_MAX,
     GaussianMF,
@@ -372,7 +372,7 @@ class GridRuleBase:
         try:
             p = len(centers)
         except TypeError as exc:
-            raise InvalidParameterError(
+            raise InvalidTypeError(
                 f"centers must be a sequence of per-input arrays, got {centers!r}"
             ) from exc
         if p < 1:
@@ -391,7 +391,7 @@ class GridRuleBase:
             try:
                 n_w = len(widths)
             except TypeError as exc:
-                raise InvalidParameterError(
+                raise InvalidTypeError(
                     f"widths must be a sequence of per-input arrays, got {widths!r}"
                 ) from exc
             if n_w != p:
@@ -745,7 +745,7 @@ class RuleBase:
         try:
             rules = [tuple(rule) for rule in antecedents]
         except TypeError as exc:
-            raise InvalidParameterError(
+            raise InvalidTypeError(
                 "antecedents must be a sequence of rules, each a sequence of membership "
                 f"functions or None, got {antecedents!r}"
             ) from exc

@@ -68,7 +68,7 @@ from numpy.typing import ArrayLike
 
 from .._borrowed import borrow
 from .._types import Array
-from ..errors import InvalidParameterError, ModelError
+from ..errors import InvalidParameterError, InvalidTypeError, ModelError
 from .urdf import check_serial, joint_axis
 
 __all__ = [
@@ -901,7 +901,7 @@ def _batch_kernel(op, kin, inert, gravity, x1, x2, x3, x4, with_gravity, vec, ma
 # -- packing -----------------------------------------------------------------------------------
 def _check_chain(pm: pin.Model, what: str) -> int:
     if not isinstance(pm, pin.Model):
-        raise InvalidParameterError(f"{what}: expected a pinocchio.Model, got {type(pm)}")
+        raise InvalidTypeError(f"{what}: expected a pinocchio.Model, got {type(pm)}")
     check_serial(pm, what)
     n = pm.njoints - 1
     if pm.nq != n or pm.nv != n:
@@ -1046,7 +1046,7 @@ class ChainDynamics:
         for k, model in enumerate(models):
             pm = getattr(model, "pinocchio_model", None)
             if not isinstance(pm, pin.Model):
-                raise InvalidParameterError(
+                raise InvalidTypeError(
                     f"models[{k}] must be an armcontrol.models.Manipulator, got {type(model)}"
                 )
             pms.append(pm)

@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike
 
 from .._types import Array
 from .._validation import as_positive, as_vector
-from ..errors import InvalidParameterError, JointLockError, ModelError
+from ..errors import InvalidParameterError, JointLockError, JointLockTypeError, ModelError
 from .inertia import body_link_name, refuse_unphysical
 
 #: M(0) counts as singular when its smallest eigenvalue is below this fraction of its largest
@@ -428,7 +428,7 @@ class Manipulator:
 
         names = self.joint_names
         if not isinstance(lock_joints, Mapping):
-            raise JointLockError(
+            raise JointLockTypeError(
                 f"lock_joints must be a mapping of joint name -> value, got "
                 f"{type(lock_joints).__name__}",
                 argument="lock_joints",
@@ -492,7 +492,11 @@ def check_lock_value(joint: str, value: Any, limits: Array | None, unit: str) ->
     except (TypeError, ValueError):
         x = float("nan")
     if not np.isfinite(x) or isinstance(value, bool):
-        raise JointLockError(
+        # a string or a bool is a wrong type; nan or inf a wrong value
+        wrong_type = isinstance(value, (str, bytes, bool)) or not isinstance(
+            value, (int, float, np.number)
+        )
+        raise (JointLockTypeError if wrong_type else JointLockError)(
             f"{what}: the value must be a finite number ({unit}), got {value!r}",
             argument="lock_joints",
             joint=joint,

@@ -20,7 +20,7 @@ import pinocchio as pin
 
 from .._types import Array
 from .._validation import as_positive, one_of
-from ..errors import InvalidParameterError, ModelError
+from ..errors import InvalidParameterError, InvalidTypeError, ModelError
 from .inertia import check_physical_inertials, make_inertials_physical
 from .manipulator import JointFriction, Manipulator
 from .urdf import check_serial, joint_axis
@@ -111,7 +111,7 @@ def to_mjcf(
         every failing link and condition), or if no exact repair exists.
     """
     if not isinstance(model, Manipulator):
-        raise InvalidParameterError(f"model must be a Manipulator, got {type(model).__name__}")
+        raise InvalidTypeError(f"model must be a Manipulator, got {type(model).__name__}")
     one_of("integrator", integrator, MUJOCO_INTEGRATORS)
     ts = as_positive("timestep", timestep)
     problems = check_physical_inertials(model)

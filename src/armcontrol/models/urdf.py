@@ -37,7 +37,13 @@ from numpy.typing import ArrayLike
 
 from .._types import Array
 from .._validation import as_vector
-from ..errors import InvalidParameterError, JointLockError, ModelError, ModelWarning
+from ..errors import (
+    InvalidParameterError,
+    InvalidTypeError,
+    JointLockError,
+    ModelError,
+    ModelWarning,
+)
 from .inertia import make_inertials_physical, repair_hint, rigid_body_problems
 from .manipulator import Manipulator, check_lock_value
 
@@ -65,7 +71,7 @@ def _read_source(path_or_string: str | pathlib.Path) -> tuple[str, str]:
     if isinstance(path_or_string, str) and path_or_string.lstrip().startswith("<"):
         return path_or_string, "URDF string"
     if not isinstance(path_or_string, (str, pathlib.Path)):
-        raise InvalidParameterError(
+        raise InvalidTypeError(
             f"path_or_string must be a path or a URDF XML string, got {type(path_or_string)}"
         )
     path = pathlib.Path(path_or_string)
