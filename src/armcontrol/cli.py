@@ -458,7 +458,9 @@ def _describe(args: argparse.Namespace) -> int:
         f"Parameters, set with armcontrol simulate --controller {args.controller} "
         "-p NAME=VALUE (per-joint values as a comma list, e.g. 100,80,60; arrays as JSON) or "
         f"from Python as CONTROLLERS[{args.controller!r}](model, NAME=VALUE, ...), where model "
-        "is the nominal robot (--robot). Units in [ ]:"
+        "is the nominal robot (--robot). The gains not given are, in simulate, suggested "
+        "for the arm and the move at --bandwidth (default 10 rad/s; "
+        "armcontrol.controllers.suggest_gains) and, in Python, the defaults below. Units in [ ]:"
     )
     print(textwrap.fill(how, 98))
     for param in constructor_parameters(cls, skip=("self", "model")):
@@ -471,7 +473,10 @@ def _describe(args: argparse.Namespace) -> int:
             continue
         if doc.type:
             print(f"      {doc.type}")
-        for paragraph in doc.description.replace("``", "").split("\n\n"):
+        text = re.sub(
+            r":\w+:`~?([\w.]+)`", lambda m: m.group(1).rsplit(".", 1)[-1] + "()", doc.description
+        )
+        for paragraph in text.replace("``", "").split("\n\n"):
             print(textwrap.fill(paragraph, 98, initial_indent=" " * 6, subsequent_indent=" " * 6))
     return 0
 
