@@ -449,19 +449,28 @@ def test_the_limits_of_a_file_are_inclusive(tmp_path: Path) -> None:
 
 
 def test_the_dpi_estimate_is_the_size_of_the_drawn_figure() -> None:
-    """The largest figure of the 3-joint report (tracking, 8 × 7.2 in) drawn at 100 dpi: its
-    RGBA buffer is 4 × 800 × 720 bytes, what the message's formula says."""
+    """The largest figure of the 3-joint report (the torque figure, a column per compared
+    controller) drawn at 100 dpi: its size is the one the dpi check assumes and its RGBA
+    buffer is 4 × width × height bytes, what the message's formula says."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     from armcontrol import plotting
+    from armcontrol.experiments.figures import report_figure_sizes
 
-    res = simulate(Plant(M3), make_controller("idc", M3), R3, duration=0.5)
-    fig = plotting.plot_tracking(res)
-    assert tuple(fig.get_size_inches()) == pytest.approx((8.0, 2.2 * 3 + 0.6))
+    d = load_experiment()
+    k = len(d.report.figure_controllers)
+    runs = {
+        f"IDC {i}": simulate(Plant(M3), make_controller("idc", M3, kp=100.0 + i), R3, duration=0.5)
+        for i in range(k)
+    }
+    sizes = report_figure_sizes(3, k, len(d.sensitivity.sweeps) if d.sensitivity else 0)
+    w, h = max(sizes.values(), key=lambda wh: wh[0] * wh[1])
+    fig = plotting.plot_torque(runs)
+    assert tuple(fig.get_size_inches()) == pytest.approx((w, h))
     fig.set_dpi(100)
     canvas = FigureCanvasAgg(fig)
     canvas.draw()
-    assert np.asarray(canvas.buffer_rgba()).nbytes == 4 * 800 * 720
+    assert np.asarray(canvas.buffer_rgba()).nbytes == 4 * round(w * 100) * round(h * 100)
 
 
 @pytest.mark.parametrize(

@@ -86,8 +86,8 @@ AUTO_RANGE_PARAMETERS = ("q_range", "dq_range")
 MAX_TUNING_EVALUATIONS = 10_000
 
 #: The highest ``report.dpi``: a figure of the report is held as RGBA pixels while it is drawn,
-#: 4 bytes × (width × dpi) × (height × dpi); at 600 dpi the largest (the 3-joint tracking
-#: figure, 8 × 7.2 in) takes 83 MB.
+#: 4 bytes × (width × dpi) × (height × dpi); at 600 dpi the largest of the shipped report (the
+#: torque figure, a column per compared controller: 11.2 × 7.4 in) takes 119 MB.
 MAX_DPI = 600
 
 _MISSING: Any = object()
@@ -1032,8 +1032,10 @@ def _check_sizes(defn: ExperimentDefinition) -> None:
 
     dpi = defn.report.dpi
     if dpi > MAX_DPI:
+        from .figures import report_figure_sizes
+
         sweeps = len(defn.sensitivity.sweeps) if defn.sensitivity is not None else 0
-        sizes = [(8.0, 2.2 * n + 0.6), (4.2 * sweeps, 3.6), (8.0, 5.4)]
+        sizes = report_figure_sizes(n, len(defn.report.figure_controllers), sweeps).values()
         w, hgt = max(sizes, key=lambda wh: wh[0] * wh[1])
         raise err(
             "report.dpi",

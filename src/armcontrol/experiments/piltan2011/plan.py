@@ -506,47 +506,85 @@ class _Planner:
         )
         return equivalent_pid(lam, a, gamma, self.design.inertia, c, d)
 
+    # -- the figures' words -----------------------------------------------------------------
+    def plant_text(self, name: str) -> str:
+        """The plant ``name`` and how it differs from the model, e.g. "uncertain plant (masses
+        and inertias ×1.2, 1 kg payload, friction ×0.5)"."""
+        p = self.defn.plants[name]
+        parts = []
+        if p.mass_scale == p.inertia_scale != 1:
+            parts.append(f"masses and inertias ×{p.mass_scale:g}")
+        else:
+            if p.mass_scale != 1:
+                parts.append(f"masses ×{p.mass_scale:g}")
+            if p.inertia_scale != 1:
+                parts.append(f"inertias ×{p.inertia_scale:g}")
+        if p.payload_mass:
+            parts.append(f"{p.payload_mass:g} kg payload")
+        if p.friction_scale:
+            parts.append(f"friction ×{p.friction_scale:g}")
+        return f"{name} plant ({', '.join(parts) or 'the exact model'})"
+
+    def scenario_text(
+        self, s: ScenarioSpec, *, plant: bool = True, trajectory: bool = False
+    ) -> str:
+        """Plant (with how it differs from the model if ``plant``), noise and, if
+        ``trajectory``, the trajectory of a scenario in words, for a figure's title."""
+        defn = self.defn
+        seed = s.seed if s.seed is not None else defn.seed
+        level = f"{defn.disturbance.level * 100:g} %"
+        noise = f"{level} torque noise (seed {seed})" if s.disturbance else "no noise"
+        text = f"{self.plant_text(s.plant) if plant else s.plant + ' plant'}, {noise}"
+        if trajectory:
+            text += f", {_reference_text(s.reference or defn.reference)}"
+        return text
+
+    def plant_is_model(self, name: str) -> bool:
+        p = self.defn.plants[name]
+        return (p.mass_scale, p.inertia_scale, p.payload_mass, p.friction_scale) == (1, 1, 0, 0)
+
     def plan_figures(self) -> None:
         defn = self.defn
         fp = defn.report.figures_plant
         clean = next(s for s in defn.scenarios if s.plant == fp and not s.disturbance)
         noisy = next(s for s in defn.scenarios if s.plant == fp and s.disturbance)
         label = {k: c.label for k, c in defn.controllers.items()}
+        # one look per controller in every figure: the figures' controllers first (the most
+        # distinct styles), then the others in the file's order
+        order = list(dict.fromkeys([*defn.report.figure_controllers, *defn.controllers]))
+        styles = {label[k]: i for i, k in enumerate(order)}
+        robot = defn.robot
 
         def runs(s: ScenarioSpec, keys: Iterable[str]) -> dict[str, str]:
             return {label[k]: f"main/{s.name}/{k}" for k in keys}
 
+        def who(keys: Iterable[str]) -> str:
+            return f"{', '.join(label[k] for k in keys)} on {robot}"
+
+        style_data = _constant({"styles": styles})
+
         figs = defn.report.figure_controllers
-        self.figure(
-            "fig6_tracking",
-            "tracking",
-            f"Fig. 6: tracking without disturbance ({fp} plant)",
-            runs(clean, figs),
-        )
-        self.figure(
-            "fig7_tracking_disturbance",
-            "tracking",
-            f"Fig. 7: tracking with disturbance ({fp} plant)",
-            runs(noisy, figs),
-        )
-        self.figure(
-            "fig8_error_disturbance",
-            "error",
-            f"Fig. 8: tracking error with disturbance ({fp} plant)",
-            runs(noisy, figs),
-        )
-        self.figure(
-            "torque_disturbance",
-            "torque",
-            f"Joint torque with disturbance ({fp} plant)",
-            runs(noisy, figs),
-        )
+        for key, kind, what, s in (
+            ("fig6_tracking", "tracking", "Fig. 6, tracking without disturbance", clean),
+            ("fig7_tracking_disturbance", "tracking", "Fig. 7, tracking with disturbance", noisy),
+            ("fig8_error_disturbance", "error", "Fig. 8, tracking error with disturbance", noisy),
+            ("torque_disturbance", "torque", "Joint torque with disturbance", noisy),
+        ):
+            self.figure(
+                key,
+                kind,
+                f"{what}: {who(figs)}\n{self.scenario_text(s)}",
+                runs(s, figs),
+                style_data,
+            )
         pid_keys = [k for k, c in defn.controllers.items() if c.type == "idc" or c.type == "aidlc"]
         self.figure(
             "error_pid_comparison",
             "error",
-            f"AIDLC against IDC, IDC-PID and its PID equivalent ({noisy.name})",
+            f"AIDLC against IDC, IDC-PID and its PID equivalent on {robot}\n"
+            f"{self.scenario_text(noisy)}",
             runs(noisy, pid_keys),
+            style_data,
         )
         tuned = [k for k, c in defn.controllers.items() if c.tune]
         if tuned:
@@ -571,23 +609,35 @@ class _Planner:
                     "controllers": out,
                     "peak_limit": None if eff is None else eff.peak_torque,
                     "objective": defn.tuning.objective.upper(),
+                    "styles": styles,
                 }
 
             self.figure(
                 "tuning_tradeoff",
                 "tradeoff",
-                "Tuning: best IAE against peak torque (the trade-off front of each controller)",
+                f"Tuning of {who(tuned)}: IAE against peak torque\n"
+                "tuning scenario: "
+                + self.scenario_text(defn.tuning.scenario, plant=False, trajectory=True),
                 {},
                 tradeoff_data,
                 [f"tuned/{k}" for k in tuned],
             )
         for k, c in defn.controllers.items():
             if c.type == "aidlc":
+                seed = noisy.seed if noisy.seed is not None else defn.seed
+                plant_is_model = self.plant_is_model(fp)
                 self.figure(
                     f"{k}_theta_lyapunov",
                     "signals",
-                    f"{c.label}: adapted θ(t) and V(t) ({noisy.name})",
-                    {c.label: f"main/{noisy.name}/{k}"},
+                    f"{c.label} on {robot}: adapted θ(t) and Lyapunov function V(t)\n"
+                    f"{self.plant_text(fp)}, with and without noise",
+                    {
+                        f"{c.label}, {defn.disturbance.level * 100:g} % noise (seed {seed})": (
+                            f"main/{noisy.name}/{k}"
+                        ),
+                        f"{c.label}, no noise": f"main/{clean.name}/{k}",
+                    },
+                    _constant({"plant_is_model": plant_is_model}),
                 )
         if defn.sensitivity is not None:
             sens = defn.sensitivity
@@ -600,10 +650,13 @@ class _Planner:
 
             def sweep_data(values: Mapping[str, Any]) -> dict[str, Any]:
                 return {
+                    "styles": styles,
                     "sweeps": [
                         {
                             "name": sw.name,
                             "parameter": sw.parameter,
+                            "plant": sw.plant,
+                            "disturbance": sw.disturbance,
                             "values": list(sw.values),
                             "iae": {
                                 label[k]: [
@@ -614,24 +667,64 @@ class _Planner:
                             },
                         }
                         for sw in sens.sweeps
-                    ]
+                    ],
                 }
 
-            self.figure("sensitivity", "sweeps", "Sensitivity of total IAE", {}, sweep_data, keys)
+            self.figure(
+                "sensitivity",
+                "sweeps",
+                f"Sensitivity of total IAE: {who(sens.controllers)}\n"
+                f"{sens.duration * self.scale:g} s runs of the {_reference_text(defn.reference)}",
+                {},
+                sweep_data,
+                keys,
+            )
         if defn.drift is not None:
-            dkeys = [f"drift/{v}" for v in defn.drift.variants]
+            dr = defn.drift
+            dkeys = [f"drift/{v}" for v in dr.variants]
+            names = {
+                v: f"{v.replace('_', ' ')} ("
+                + (", ".join(f"{p} = {x:g}" for p, x in over.items()) or "no safeguard")
+                + ")"
+                for v, over in dr.variants.items()
+            }
 
             def drift_data(values: Mapping[str, Any]) -> dict[str, Any]:
-                return {"traces": {k.split("/", 1)[1]: values[k].trace for k in dkeys}}
+                return {
+                    "traces": {k.split("/", 1)[1]: values[k].trace for k in dkeys},
+                    "labels": names,
+                }
 
+            level = f"{defn.disturbance.level * 100:g} %"
+            noise = f"{level} torque noise" if dr.disturbance else "no noise"
             self.figure(
                 "drift_theta",
                 "drift",
-                f"Parameter drift: max |θ|(t), {defn.drift.duration * self.scale:g} s with noise",
+                f"Parameter drift of {label[dr.controller]} on {robot}: max |θ|(t) with each "
+                f"safeguard\n{self.plant_text(dr.plant)}, {noise}, "
+                f"{dr.duration * self.scale:g} s",
                 {},
                 drift_data,
                 dkeys,
             )
+
+
+def _reference_text(r: ReferenceSpec) -> str:
+    """A trajectory in words, e.g. "ramp to (45°, 60°, −60°) in 2 s"."""
+
+    def angles(x: Iterable[float]) -> str:
+        return "(" + ", ".join(f"{v:g}°".replace("-", "−") for v in x) + ")"
+
+    if r.type == "sinusoid":
+        amp = [g - s for g, s in zip(r.goal_deg, r.start_deg, strict=True)]
+        return f"sinusoid of amplitude {angles(amp)} at {r.frequency:g} Hz"
+    start = f" from {angles(r.start_deg)}" if any(r.start_deg) else ""
+    return f"{r.type}{start} to {angles(r.goal_deg)} in {r.move_time:g} s"
+
+
+def _constant(data: Mapping[str, Any]) -> Callable[[Mapping[str, Any]], Mapping[str, Any]]:
+    """A figure's data that does not depend on the finished tasks."""
+    return lambda _: data
 
 
 def _total(o: RunOutput, name: str) -> float:

@@ -743,7 +743,7 @@ def tables(res: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
 def estimated_size(figures: int, dpi: int) -> int:
     """A generous estimate of the bytes a reproduction writes, for the free-space check.
 
-    Measured on the shipped experiment at 100 dpi: 48–106 kB per figure and 210 kB for the
+    Measured on the shipped experiment at 100 dpi: 70–190 kB per figure and 0.82 MB for the
     report, the tables, ``results.json`` and the copy of the file; this allows about twice that.
 
     Parameters
@@ -753,7 +753,7 @@ def estimated_size(figures: int, dpi: int) -> int:
     dpi : int
         Their resolution (the size grows with its square).
     """
-    return int(figures * 220e3 * (dpi / 100) ** 2 + 500e3)
+    return int(figures * 400e3 * (dpi / 100) ** 2 + 1.6e6)
 
 
 def _write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
