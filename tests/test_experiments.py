@@ -576,6 +576,38 @@ def test_same_seed_same_numbers_with_one_or_two_workers(quick_runs: tuple[Path, 
     assert (quick_runs[0] / "metrics.csv").read_text().count("\n") > 100
 
 
+def test_the_report_opens_with_its_bottom_line(quick_runs: tuple[Path, Path]) -> None:
+    """The first paragraph after the title is a short bottom line whose numbers are those of
+    results.json (recomputed here from the per-seed numbers)."""
+    out, _ = quick_runs
+    md = (out / "report.md").read_text(encoding="utf-8")
+    res = json.loads((out / "results.json").read_text())
+    blocks = [b.strip() for b in md.split("\n\n") if b.strip()]
+    assert blocks[0].startswith("# ")
+    first = blocks[1]
+    assert first.startswith("**Bottom line.**")
+    assert md.index(first) < md.index("\n## ") < md.index("| ")  # before every section, table
+    assert len(first) < 900
+    counted = [c for c in res["claims"] if not c.get("construction")]
+    held = sum(bool(c["holds"]) for c in counted)
+    assert f"{held} of the paper's {len(counted)} claims" in first
+    assert "Quick check" in first  # a scaled run says so where the reader starts
+    for scen, text in res["ranking"].items():
+        lead = text.split(" < ")[0].replace(" ≈ ", " and ")
+        assert lead in first and scen in first, (scen, lead)
+    st = res["claim_settings"]
+    for s in res["main"]:
+        a, b = _values(res, s, "aidlc", "iae"), _values(res, s, "idc", "iae")
+        ratio = (
+            a[0] / b[0]
+            if a.size == 1
+            else paired_comparison(
+                a, b, confidence=st["confidence"], margin=st["margin"]
+            ).median_ratio.estimate
+        )
+        assert f"{ratio:.2g}" in first, (s, ratio)
+
+
 # -- the claims, recomputed from the numbers -------------------------------------------------
 
 

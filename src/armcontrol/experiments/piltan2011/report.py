@@ -22,7 +22,7 @@ from .claims import PAPER, compare, evaluate_claims, evaluate_findings, ordering
 if TYPE_CHECKING:
     from ..records import Reproduction
 
-__all__ = ["PAPER", "evaluate_claims", "evaluate_findings", "write_report"]
+__all__ = ["PAPER", "bottom_line", "evaluate_claims", "evaluate_findings", "write_report"]
 
 #: Metrics of the full per-scenario table: (name in Metrics.totals, header).
 _TABLE_METRICS = (
@@ -902,6 +902,71 @@ def _advantage_text(res: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def _names(items: Sequence[str]) -> str:
+    """ "a", "a and b", "a, b and c"."""
+    items = list(items)
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def bottom_line(res: Mapping[str, Any]) -> str:
+    """The report's opening paragraph: who has the lowest IAE in each scenario, AIDLC/IDC
+    against the paper's ratio, and how many of the paper's claims hold, from the numbers.
+
+    Parameters
+    ----------
+    res : mapping
+        What :func:`collect` returns (``results.json``).
+    """
+    parts = []
+    if res["duration_scale"] != 1:
+        parts.append(
+            f"Quick check (every horizon ×{res['duration_scale']:g}): these are not the "
+            "reproduction's numbers."
+        )
+    best: dict[str, list[str]] = {}
+    for scen, text in res.get("ranking", {}).items():
+        if text:
+            best.setdefault(text.split(" < ")[0], []).append(scen)
+    if best:
+        where = "; ".join(
+            (f"{lead.replace(' ≈ ', ' and ')} (tied)" if " ≈ " in lead else lead)
+            + f" on {_names(scens)}"
+            for lead, scens in best.items()
+        )
+        lead_in = (
+            "Of the tuned controllers (one procedure, one effort budget), the lowest total IAE is: "
+        )
+        parts.append(lead_in + where + ".")
+    role, main, seeds = res["roles"], res["main"], res.get("seeds", {})
+    if "aidlc" in role and "idc" in role:
+        ratios = [
+            compare(
+                sample(main, seeds, scen, role["aidlc"], "iae"),
+                sample(main, seeds, scen, role["idc"], "iae"),
+                res["claim_settings"],
+                ("aidlc", "idc"),
+            )["ratio"]
+            for scen in main
+        ]
+        paper = PAPER["iae"]["aidlc"] / PAPER["iae"]["idc"]
+        parts.append(
+            f"AIDLC/IDC total IAE is {_names([_fmt(r, 2) for r in ratios])} on "
+            f"{_names(list(main))} (the paper: {paper:.2f})."
+        )
+    counted = [c for c in res["claims"] if not c.get("construction")]
+    held = sum(bool(c["holds"]) for c in counted)
+    text = f"{held} of the paper's {len(counted)} claims checked here hold"
+    order = [c for c in counted if c["id"].startswith("iae_order")]
+    if order:
+        ok = sum(bool(c["holds"]) for c in order)
+        text += (
+            f"; its IAE ordering AIDLC < FIDLC < IDC holds in {ok or 'none'} of the "
+            f"{len(order)} scenarios"
+        )
+    parts.append(text + ".")
+    return "**Bottom line.** " + " ".join(parts)
+
+
 def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> str:
     """The report as Markdown (figures linked relatively)."""
     exp = res["experiment"]
@@ -916,6 +981,7 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
             add(f"*{caption}*\n")
 
     add(f"# Reproduction of Piltan et al. (2011), Section 4 — `{exp['name']}`\n")
+    add(bottom_line(res) + "\n")
     add(f"{exp['description']}\n")
     add(
         f"Experiment file: `{Path(exp['source']).name}` (copied to `experiment.toml` here). "
