@@ -608,6 +608,30 @@ def test_the_report_opens_with_its_bottom_line(quick_runs: tuple[Path, Path]) ->
         assert f"{ratio:.2g}" in first, (s, ratio)
 
 
+def test_timing_columns_give_the_median_and_spread_of_repeats(
+    quick_runs: tuple[Path, Path],
+) -> None:
+    from armcontrol.experiments.runs import TIMING_REPEATS
+
+    out, _ = quick_runs
+    res = json.loads((out / "results.json").read_text())
+    md = (out / "report.md").read_text(encoding="utf-8")
+    assert f"time/call [µs], median [min–max] of {TIMING_REPEATS} |" in md
+    section = md[md.index("## All metrics") : md.index("## Tuning")]
+    for s, runs in res["main"].items():
+        for e in runs.values():
+            t = e["controller_time"]
+            assert len(t["repeats"]) == TIMING_REPEATS and min(t["repeats"]) > 0
+            assert t["min"] <= t["median"] <= t["max"]
+            assert t["median"] == pytest.approx(float(np.median(t["repeats"])))
+            cell = f"| {t['median'] * 1e6:.3g} [{t['min'] * 1e6:.3g}–{t['max'] * 1e6:.3g}] |"
+            assert cell in section, (s, e["label"], cell)
+    bs = res["base_study"]
+    k = TIMING_REPEATS * len(bs["scenarios"])  # the repeats of every scenario's run
+    assert f"time/call [µs], median [min–max] of {k} |" in md
+    assert all(len(r["controller_time"]["repeats"]) == k for r in bs["rows"])
+
+
 # -- the claims, recomputed from the numbers -------------------------------------------------
 
 

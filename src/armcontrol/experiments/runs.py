@@ -152,6 +152,26 @@ def _tune(task: TuneTask) -> TuningResult:
     )
 
 
+#: Repeated measurements of a compiled law's time per call in a run, each the mean over about
+#: :data:`TIMING_BURST` s of calls: short bursts, so that few of them are interrupted by other
+#: processes on a busy machine, and several, so that a table can show their median and spread.
+TIMING_REPEATS = 7
+TIMING_BURST = 0.5e-3
+
+
+def _law_time_repeats(controller: CompiledController, task: RunTask, result: Any) -> list[float]:
+    """The law's time per call (s), :data:`TIMING_REPEATS` measurements at the run's first
+    state (see :func:`armcontrol.simulation.simulator.law_seconds_per_call`)."""
+    from ..simulation.simulator import law_seconds_per_call
+
+    reference = task.reference.build()
+    q0, dq0 = np.array(result.q[0]), np.array(result.dq[0])
+    return [
+        law_seconds_per_call(controller, task.sample_time, q0, dq0, reference, budget=TIMING_BURST)
+        for _ in range(TIMING_REPEATS)
+    ]
+
+
 def _run(task: RunTask) -> RunOutput:
     from ..metrics import compute_metrics
     from ..simulation import simulate
@@ -199,6 +219,8 @@ def _run(task: RunTask) -> RunOutput:
     except SimulationError as exc:
         result, completed, message = exc.result, False, str(exc)
     metrics = compute_metrics(result).as_dict() if result is not None and len(result.t) > 2 else {}
+    if metrics and isinstance(controller, CompiledController):
+        metrics["controller_time"]["repeats"] = _law_time_repeats(controller, task, result)
     theta = result.controller_state.get("theta") if result is not None else None
     if theta is not None:
         info["theta_final_max_abs"] = float(np.max(np.abs(theta)))

@@ -145,6 +145,41 @@ def _run_total(o: Any, metric: str) -> float:
     return _num((o.metrics or {}).get("total", {}).get(metric))
 
 
+def _timing(ct: Mapping[str, Any]) -> dict[str, Any]:
+    """The measurements of a run's time per controller call (s), their median, min and max:
+    the run's repeats if it has them, else its one mean."""
+    reps = [float(x) for x in ct.get("repeats") or [] if x is not None]
+    if not reps and ct.get("mean") is not None:
+        reps = [float(ct["mean"])]
+    if not reps:
+        return {"repeats": [], "median": None, "min": None, "max": None}
+    return {
+        "repeats": reps,
+        "median": float(np.median(reps)),
+        "min": min(reps),
+        "max": max(reps),
+    }
+
+
+def _fmt_timing(t: Mapping[str, Any] | None, counts: bool = False) -> str:
+    """A time per call in µs as "median [min–max]" (and "(k)" measurements if ``counts``)."""
+    if not t or t.get("median") is None:
+        return "n/a"
+    k = len(t["repeats"])
+    med, lo, hi = (_fmt(t[x] * 1e6) for x in ("median", "min", "max"))
+    text = med if k == 1 else f"{med} [{lo}–{hi}]"
+    return f"{text} ({k})" if counts else text
+
+
+def _timing_header(entries: Iterable[Mapping[str, Any] | None]) -> tuple[str, bool]:
+    """The header of a time-per-call column, and whether each cell must give its count."""
+    counts = {len(t["repeats"]) for t in entries if t and t.get("repeats")}
+    if len(counts) == 1:
+        k = counts.pop()
+        return (f"time/call [µs], median [min–max] of {k}" if k > 1 else "time/call [µs]"), False
+    return "time/call [µs], median [min–max] (measurements)", True
+
+
 def _run_entry(o: Any) -> dict[str, Any]:
     m = o.metrics or {}
     return {
@@ -154,6 +189,8 @@ def _run_entry(o: Any) -> dict[str, Any]:
         "total": m.get("total", {}),
         "per_joint": m.get("per_joint", {}),
         "controller_time_mean": m.get("controller_time", {}).get("mean"),
+        # every measurement of the time per call (its spread is shown with the median)
+        "controller_time": _timing(m.get("controller_time", {})),
         "info": o.info,
         "wall_time": o.wall_time,
     }
@@ -337,10 +374,12 @@ def _base_study(repro: Reproduction) -> dict[str, Any] | None:
     for base in bs.bases:
         per: dict[str, float] = {}
         times = []
+        repeats: list[float] = []
         for s in bs.scenarios:
             o = repro.runs[f"main/{s}/{bs.controller}" if base == default else f"base/{s}/{base}"]
             per[s] = _run_total(o, "iae")
             times.append(_num((o.metrics or {}).get("controller_time", {}).get("mean")))
+            repeats += _timing((o.metrics or {}).get("controller_time", {}))["repeats"]
         total = float(sum(per.values()))
         rows.append(
             {
@@ -348,6 +387,7 @@ def _base_study(repro: Reproduction) -> dict[str, Any] | None:
                 "iae": per,
                 "iae_sum": total if math.isfinite(total) else None,
                 "controller_time_mean": float(np.nanmean(times)) if times else None,
+                "controller_time": _timing({"repeats": repeats}),
             }
         )
     return {
@@ -1201,24 +1241,28 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
     add("## All metrics\n")
     add(
         f"One run per scenario; on a noisy scenario the run with seed {exp['seed']} (one of "
-        "the seeds of the tables and claims).\n"
+        "the seeds of the tables and claims). Time per call of the compiled law: the median "
+        "and the range of repeated measurements after the run, each the mean over about "
+        "0.5 ms of calls at the run's first state; the machine may run other jobs, which "
+        "lengthen a measurement and never shorten one (the minimum is the closest to the "
+        "law's own cost).\n"
     )
     for s, runs in res["main"].items():
         add(f"### {s}\n")
         rows = []
-        for k, e in runs.items():
+        order = [k for k in res["controllers"] if k in runs]  # the file's order
+        head, counts = _timing_header(runs[k].get("controller_time") for k in order)
+        for k in order:
+            e = runs[k]
             tot = e["total"]
             rows.append(
                 [
                     label[k] + ("" if e["completed"] else " (failed)"),
                     *[_fmt(tot.get(m)) for m, _ in _TABLE_METRICS],
-                    _fmt(_num(e["controller_time_mean"]) * 1e6),
+                    _fmt_timing(e.get("controller_time"), counts),
                 ]
             )
-        add(
-            _md_table(["controller", *[h for _, h in _TABLE_METRICS], "time/call [µs]"], rows)
-            + "\n"
-        )
+        add(_md_table(["controller", *[h for _, h in _TABLE_METRICS], head], rows) + "\n")
     rules = [
         (label[k], e["info"])
         for s, runs in res["main"].items()
@@ -1339,21 +1383,17 @@ def markdown(res: Mapping[str, Any], tabs: Mapping[str, Mapping[str, Any]]) -> s
             f"Every base on {', '.join(bs['scenarios'])}, with the gains tuned for the configured "
             f"default `{bs['default']}`. Criterion: {bs['criterion']}.\n"
         )
+        head, counts = _timing_header(r.get("controller_time") for r in bs["rows"])
         rows = [
             [
                 r["base"],
                 *[_fmt(r["iae"][s]) for s in bs["scenarios"]],
                 _fmt(r["iae_sum"]),
-                _fmt(_num(r["controller_time_mean"]) * 1e6),
+                _fmt_timing(r.get("controller_time"), counts),
             ]
             for r in bs["rows"]
         ]
-        add(
-            _md_table(
-                ["base", *[f"IAE {s}" for s in bs["scenarios"]], "sum", "time/call [µs]"], rows
-            )
-            + "\n"
-        )
+        add(_md_table(["base", *[f"IAE {s}" for s in bs["scenarios"]], "sum", head], rows) + "\n")
         verdict = "meets" if bs["default_meets_criterion"] else "does **not** meet"
         add(
             f"Lowest IAE: `{bs['lowest']}`; equal within {bs['tie']:.0%}: "
@@ -1473,6 +1513,8 @@ def write_report(repro: Reproduction) -> dict[str, Any]:
                 for j, v in enumerate(vals):
                     rows.append([s, k, m, j + 1, v])
             rows.append([s, k, "controller_time_mean", "total", e["controller_time_mean"]])
+            for stat in ("median", "min", "max"):
+                rows.append([s, k, f"controller_time_{stat}", "total", e["controller_time"][stat]])
     _write_csv(out / "metrics.csv", ["scenario", "controller", "metric", "joint", "value"], rows)
     _write_csv(
         out / "claims.csv",
@@ -1562,13 +1604,22 @@ def write_report(repro: Reproduction) -> dict[str, Any]:
         bs = res["base_study"]
         _write_csv(
             out / "base_study.csv",
-            ["base", *bs["scenarios"], "iae_sum", "controller_time_mean"],
+            [
+                "base",
+                *bs["scenarios"],
+                "iae_sum",
+                "controller_time_mean",
+                "controller_time_median",
+                "controller_time_min",
+                "controller_time_max",
+            ],
             [
                 [
                     r["base"],
                     *[r["iae"][s] for s in bs["scenarios"]],
                     r["iae_sum"],
                     r["controller_time_mean"],
+                    *(r["controller_time"][x] for x in ("median", "min", "max")),
                 ]
                 for r in bs["rows"]
             ],
