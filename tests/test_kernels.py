@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from armcontrol.errors import InvalidParameterError, ModelError
+from armcontrol.errors import InvalidParameterError, InvalidTypeError, ModelError
 from armcontrol.models import ROBOTS, Manipulator
 from armcontrol.models import kernels as K
 from armcontrol.models.urdf import joint_axis
@@ -442,7 +442,7 @@ def test_from_models_refuses_branched_model():
 def test_from_models_refuses_non_models():
     with pytest.raises(InvalidParameterError, match="models"):
         K.ChainDynamics.from_models([])
-    with pytest.raises(InvalidParameterError, match=r"models\[1\]"):
+    with pytest.raises(InvalidTypeError, match=r"models\[1\]"):
         K.ChainDynamics.from_models([ROBOTS["two-link"](), "two-link"])
 
 
