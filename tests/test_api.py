@@ -77,12 +77,7 @@ def _documented(obj: object) -> str:
     return doc
 
 
-#: The engine's public callables (everything but the experiment layer, whose file-schema
-#: dataclasses document their keys in docs/reproduction.md rather than one by one).
-ENGINE = sorted(k for k in PUBLIC if not k.startswith("armcontrol.experiments."))
-
-
-@pytest.mark.parametrize("name", ENGINE)
+@pytest.mark.parametrize("name", sorted(PUBLIC))
 def test_every_parameter_is_documented(name: str) -> None:
     obj = PUBLIC[name]
     target = obj.__init__ if inspect.isclass(obj) else obj  # type: ignore[misc]

@@ -37,7 +37,17 @@ __all__ = ["GainsFile", "read_gains", "write_gains"]
 
 class GainsFile:
     """What a gains file holds: the controller's registry name, its parameters and the
-    information tables (``robot``, ``[tuning]``, ...)."""
+    information tables (``robot``, ``[tuning]``, ...).
+
+    Parameters
+    ----------
+    controller : str
+        A name of :data:`armcontrol.controllers.CONTROLLERS` (the file's ``controller``).
+    params : mapping
+        The constructor parameters (the file's ``[params]``), kept as a dict.
+    info : mapping
+        Every other top-level key and table of the file, kept as a dict.
+    """
 
     def __init__(self, controller: str, params: Mapping[str, Any], info: Mapping[str, Any]):
         self.controller = controller

@@ -47,7 +47,17 @@ PERCENTILES = (5.0, 25.0, 50.0, 75.0, 95.0)
 
 @dataclass(frozen=True)
 class Interval:
-    """A point estimate and its two-sided confidence interval at ``confidence``."""
+    """A point estimate and its two-sided confidence interval at ``confidence``.
+
+    Attributes
+    ----------
+    estimate : float
+        The point estimate (in the unit of the estimated quantity).
+    low, high : float
+        The interval's lower and upper end.
+    confidence : float
+        Its two-sided confidence level (e.g. 0.95).
+    """
 
     estimate: float
     low: float
@@ -126,7 +136,23 @@ def bootstrap_interval(
 
 
 def proportion_interval(successes: float, trials: int, *, confidence: float = 0.95) -> Interval:
-    """A proportion with its Wilson score interval (ties may add halves to ``successes``)."""
+    """A proportion with its Wilson score interval (ties may add halves to ``successes``).
+
+    Parameters
+    ----------
+    successes : float in [0, trials]
+        Successes, a whole number or a half (a tie counts half).
+    trials : int, >= 1
+        Trials.
+    confidence : float in (0, 1)
+        Two-sided confidence level; with half a success the interval covers those of both
+        neighbouring whole counts.
+
+    Returns
+    -------
+    Interval
+        ``successes / trials`` with its interval.
+    """
     from scipy.stats import binomtest
 
     conf = _check_confidence(confidence)

@@ -109,6 +109,16 @@ class Task:
 def check_tasks(tasks: Mapping[str, Task]) -> graphlib.TopologicalSorter[str]:
     """The graph's sorter, prepared; raises :class:`TaskGraphError` before any work.
 
+    Parameters
+    ----------
+    tasks : mapping of str to Task
+        The graph: each task by its key.
+
+    Returns
+    -------
+    graphlib.TopologicalSorter
+        Prepared (``prepare()`` called), ready for ``get_ready()`` / ``done()``.
+
     Raises
     ------
     TaskGraphError

@@ -178,6 +178,17 @@ def inertia_coupling(
     """(M̂⁻¹)_jj · M̂_jj averaged along the trajectory: 1 for a joint that is not coupled to the
     others; the larger, the coarser the per-joint (diagonal) gain equivalences.
 
+    Parameters
+    ----------
+    model : Manipulator
+        The controller's model.
+    reference : ReferenceSpec or Reference
+        The trajectory (a file's spec or any object with ``evaluate(t)``).
+    duration : float [s]
+        Horizon of the average.
+    step : float [s]
+        Spacing of the averaged instants.
+
     Returns
     -------
     (n,) array
@@ -194,6 +205,15 @@ def match_sliding_gains(
     Solves kv = λ + a/M̂_jj and kp = λ a/M̂_jj per joint: λ and a/M̂_jj are the roots of
     x² − kv x + kp = 0; λ is the slower one, so the S-loop (rate a/M̂_jj) is at least as fast as
     the sliding surface. Needs kv² >= 4 kp (a PD with real poles).
+
+    Parameters
+    ----------
+    kp : float or (n,) array [1/s²]
+        Stiffness of the PD, in acceleration units.
+    kv : float or (n,) array [1/s]
+        Damping of the PD, in acceleration units.
+    inertia : (n,) array [kg·m²]
+        The representative M̂_jj (:func:`representative_inertia`) that turns a/M̂_jj into a.
 
     Returns
     -------
@@ -221,6 +241,21 @@ class EquivalentPID:
     ``kp``, ``kv``, ``ki`` are in acceleration units (1/s², 1/s, 1/s³); ``c`` and ``d`` are the
     basis's Σζ(0)² and Σζ'(0)²; the law also has a proportional gain on S that grows as
     ``gamma * d * ∫S² dt`` (N·m·s/rad), see :func:`equivalent_pid`.
+
+    Attributes
+    ----------
+    lam : (n,) array [1/s]
+        Λ of the sliding surface.
+    a : (n,) array [N·m·s/rad]
+        A, the linear feedback on S.
+    gamma : (n,) array [N·m/rad]
+        γ, the adaptation rate.
+    inertia : (n,) array [kg·m²]
+        The M̂_jj the gains are divided by.
+    c, d : (n,) arrays
+        Σ_i ζ_ji(0)² and Σ_i ζ_ji'(0)² [1/(rad/s)²] of the basis on S_j.
+    kp, kv, ki : (n,) arrays [1/s², 1/s, 1/s³]
+        Kp_eq, Kv_eq, Ki_eq.
     """
 
     lam: Array
@@ -238,7 +273,13 @@ class EquivalentPID:
         return {f.name: [float(x) for x in getattr(self, f.name)] for f in fields(self)}
 
     def growing_gain(self, integral_s2: Array) -> Array:
-        """The second-order gain on S, γ_j d_j ∫S_j² dt (N·m·s/rad), for a run's ∫S² dt."""
+        """The second-order gain on S, γ_j d_j ∫S_j² dt (N·m·s/rad), for a run's ∫S² dt.
+
+        Parameters
+        ----------
+        integral_s2 : (n,) array [(rad/s)²·s]
+            ∫S_j² dt of the run, per joint (a run's ``info["integral_S2"]``).
+        """
         return self.gamma * self.d * np.asarray(integral_s2, dtype=float)
 
 
@@ -250,6 +291,25 @@ def equivalent_pid(
     To second order the law adds γ_j d_j (∫S_j² dt) S_j: θ_i = γ∫Sζ_i(S) has the part
     γζ_i'(0)∫S² dt, and Σ_i θ_i ζ_i'(0) S then gives a gain on S that only grows (under
     persistent noise, without bound: the parameter drift of the plain law).
+
+    Parameters
+    ----------
+    lam : (n,) array [1/s]
+        Λ of the sliding surface.
+    a : (n,) array [N·m·s/rad]
+        A, the linear feedback on S.
+    gamma : (n,) array [N·m/rad]
+        γ_j, the adaptation rate (AIDLC's ``adaptation_rate``).
+    inertia : (n,) array [kg·m²]
+        The representative M̂_jj (:func:`representative_inertia`).
+    c : (n,) array
+        c_j = Σ_i ζ_ji(0)² of the basis (:func:`basis_energy`).
+    d : (n,) array, optional [1/(rad/s)²]
+        d_j = Σ_i ζ_ji'(0)² of the basis, for the growing gain (default 0).
+
+    Returns
+    -------
+    EquivalentPID
     """
     lam, a, gamma, inertia, c = (np.asarray(x, dtype=float) for x in (lam, a, gamma, inertia, c))
     dd = np.zeros_like(c) if d is None else np.asarray(d, dtype=float)
@@ -419,6 +479,13 @@ class Budget:
 
     ``peak_torque``: the largest |τ_j| over joints and samples, N·m; ``torque_variation``: the
     torque's total variation Σ_k |τ_{k+1} − τ_k| summed over the joints (chattering), N·m.
+
+    Attributes
+    ----------
+    peak_torque : float, > 0 [N·m]
+        Limit of the peak |τ_j|.
+    torque_variation : float, > 0 [N·m]
+        Limit of the torque variation Σ|Δτ|.
     """
 
     peak_torque: float
@@ -431,7 +498,20 @@ class Budget:
                 raise InvalidParameterError(f"{name} must be a number > 0 (N·m), got {v!r}")
 
     def violations(self, peak_torque: float, torque_variation: float) -> tuple[str, ...]:
-        """Names of the limits a run's effort exceeds (an undefined effort exceeds both)."""
+        """Names of the limits a run's effort exceeds (an undefined effort exceeds both).
+
+        Parameters
+        ----------
+        peak_torque : float [N·m]
+            The run's peak |τ_j| (NaN if undefined).
+        torque_variation : float [N·m]
+            The run's torque variation Σ|Δτ| (NaN if undefined).
+
+        Returns
+        -------
+        tuple of str
+            Some of "peak_torque", "torque_variation", in that order.
+        """
         out = []
         if not peak_torque <= self.peak_torque:
             out.append("peak_torque")
@@ -440,7 +520,13 @@ class Budget:
         return tuple(out)
 
     def admits(self, peak_torque: float, torque_variation: float) -> bool:
-        """Whether a run's effort is within both limits."""
+        """Whether a run's effort is within both limits.
+
+        Parameters
+        ----------
+        peak_torque, torque_variation : float [N·m]
+            The run's effort, as in :meth:`violations`.
+        """
         return not self.violations(peak_torque, torque_variation)
 
     def as_dict(self) -> dict[str, float]:
@@ -452,7 +538,31 @@ class Budget:
 class Evaluation:
     """One point of the search: its parameters, unit coordinates, the stage that drew it (1 or
     2), the objective (inf if the run failed), the control effort and the budget limits it
-    violates; ``feasible`` if it completed within the budget."""
+    violates; ``feasible`` if it completed within the budget.
+
+    Attributes
+    ----------
+    index : int
+        Position among all the evaluations of the tuning (the second stage follows the first).
+    params : mapping
+        The point's parameters (:func:`point_params`).
+    units : tuple of float
+        Its unit coordinates in [0, 1), one per dimension.
+    objective : float
+        The minimised total metric; inf if the run failed.
+    completed : bool
+        Whether the run reached the end of the horizon.
+    feasible : bool
+        Completed, with a finite objective and within the budget.
+    peak_torque, torque_variation : float [N·m]
+        The run's effort (NaN if undefined).
+    violations : tuple of str
+        The budget limits it exceeds (:meth:`Budget.violations`).
+    stage : int
+        The stage that drew it (1 or 2).
+    message : str or None
+        Why the run failed (None if it completed).
+    """
 
     index: int
     params: Mapping[str, Any]
@@ -473,7 +583,9 @@ class TuningResult:
 
     ``budget``: the effort budget (None: none); ``feasible_found``: False if no point met it
     (then the best completed point is used); ``space``: the search space; ``stage_sizes``:
-    the evaluations of each stage.
+    the evaluations of each stage; ``objective``: the name of the minimised total metric
+    (:data:`OBJECTIVES`); ``controller``: the tuned controller's name; ``evaluations``: every
+    evaluation, by index; ``best``: the index of the winner.
     """
 
     controller: str
@@ -612,7 +724,17 @@ def select_best(
 
 @dataclass(frozen=True)
 class PointRun:
-    """One point's closed-loop run: completed or not (with why) and its total metrics."""
+    """One point's closed-loop run: completed or not (with why) and its total metrics.
+
+    Attributes
+    ----------
+    completed : bool
+        Whether the run reached the end of the horizon.
+    totals : mapping of str to float
+        Its total metrics (up to the failure for a failed run; empty if it was rejected).
+    message : str or None
+        Why it failed or was rejected (None if it completed).
+    """
 
     completed: bool
     totals: Mapping[str, float]

@@ -59,7 +59,38 @@ def run_montecarlo_file(
 ) -> dict[str, Any]:
     """Load a study, run it (local pool, or Dask with ``scheduler`` / ``dask_workers``) and
     write its report; returns the summary. The arguments are those of :func:`run_study` and
-    :meth:`Executor.dask`; the file is checked before any worker starts."""
+    :meth:`Executor.dask`; the file is checked before any worker starts.
+
+    Parameters
+    ----------
+    path : path or None
+        The study file (None: the shipped ``puma560.toml``).
+    out : path
+        Output folder.
+    count : int, optional
+        Number of plants (default the file's ``plants.count``).
+    chunk_size : int, optional
+        Plants per task (default the file's ``run.chunk_size``).
+    jobs : int
+        Workers of the local pool (0: every core; 1: this process); unused on Dask.
+    scheduler : str, optional
+        Address of a Dask scheduler to run on (e.g. ``tcp://10.0.0.5:8786``).
+    dask_workers : int, optional
+        Without ``scheduler``: worker processes of a local Dask cluster.
+    resume : bool
+        Load the finished chunks of an earlier run of the study in ``out``, run only the rest.
+    replace : bool
+        Replace another result in ``out`` instead of refusing the folder.
+    figures : bool
+        Draw the figures (see :func:`write_report`).
+    progress : bool
+        A progress bar over chunks.
+
+    Returns
+    -------
+    dict
+        The summary, as in ``summary.json``.
+    """
     defn = load_montecarlo(path)
 
     def run(executor: Executor | None) -> StudyResult:

@@ -110,7 +110,48 @@ class ChangeSpec:
 
 @dataclass(frozen=True)
 class MonteCarloDefinition:
-    """A parsed and checked Monte Carlo study (plain, picklable data)."""
+    """A parsed and checked Monte Carlo study (plain, picklable data).
+
+    The fields mirror the keys of the study file (docs/montecarlo.md, "The study file").
+
+    Attributes
+    ----------
+    name : str
+        The study's name (``[experiment] name``).
+    robot : str
+        A shipped robot (``[experiment] robot``).
+    duration : float, s
+        Horizon of every run, a whole number of samples.
+    sample_time : float, s
+        Control period.
+    seed : int, >= 0
+        The study's seed: the plants' random streams and their noise seeds
+        (:func:`~.sampling.draw_plants`).
+    count : int
+        Number of plants N (``[plants] count``).
+    reference : ReferenceSpec
+        The move ([reference], as in the reproduction's file).
+    disturbance : DisturbanceSpec or None
+        The band-limited torque noise ([disturbance]); None: no noise.
+    distributions : mapping of str to Distribution
+        The distribution of each uncertain quantity given in [plants]; the others keep their
+        defaults.
+    controllers : mapping of str to McControllerSpec
+        The compared controllers by key ([controllers.KEY]), in the file's order.
+    comparison : ComparisonSpec
+        How they are compared ([compare]).
+    run : RunSpec
+        How the work is split ([run]).
+    dpi : int
+        Resolution of the figures ([report] dpi).
+    source : str
+        The file's name, used in error messages.
+    text : str
+        The file's text as read ("" when parsed from memory); the fingerprint of finished
+        chunks leaves it out.
+    change : ChangeSpec or None
+        How every plant changes during the run ([change]); None: it does not.
+    """
 
     name: str
     robot: str

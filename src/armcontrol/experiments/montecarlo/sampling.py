@@ -138,7 +138,15 @@ class Distribution:
         }[self.kind]()
 
     def sample(self, rng: np.random.Generator, size: tuple[int, ...]) -> Array:
-        """``size`` independent draws."""
+        """``size`` independent draws.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The random stream to draw from.
+        size : tuple of int
+            Shape of the returned array.
+        """
         p = self.parameters
         if self.kind == "constant":
             return np.full(size, p["value"])

@@ -58,7 +58,31 @@ class ResumeError(ArmControlError, ValueError):
 
 @dataclass(frozen=True)
 class Chunk:
-    """One task: plants ``start`` .. ``stop − 1`` under one controller (plain data)."""
+    """One task: plants ``start`` .. ``stop − 1`` under one controller (plain data).
+
+    Attributes
+    ----------
+    controller : str
+        The controller's key in the study ([controllers.KEY]).
+    controller_type : str
+        A name of :data:`armcontrol.controllers.CONTROLLERS`.
+    params : dict
+        Its constructor parameters, as plain data.
+    robot : str
+        The study's robot (a shipped name).
+    reference : ReferenceSpec
+        The move.
+    duration, sample_time : float, s
+        Horizon and control period.
+    noise_std : tuple of float, N·m, or None
+        Per-joint std of the torque noise (:func:`noise_std_of`); None: no noise.
+    correlation_time : float, s
+        How long each sample of the noise is held (0 without noise).
+    start, stop : int
+        The chunk's first plant and the one after its last.
+    samples : dict
+        ``PlantSamples.as_dict()`` of these plants: their drawn values and noise seeds.
+    """
 
     controller: str
     controller_type: str
@@ -83,7 +107,23 @@ class Chunk:
 class ChunkResult:
     """Per-plant numbers of one chunk: ``metrics`` name -> (b,) totals (+inf where the plant
     failed before the end), ``iae_joint`` (b, n), and each failure's time (NaN if none),
-    joint (−1) and reason ('')."""
+    joint (−1) and reason ('').
+
+    Attributes
+    ----------
+    key : str
+        The :attr:`Chunk.key` of the chunk.
+    metrics : dict of str to (b,) array
+        Each total of :data:`METRICS` per plant, +inf where the plant failed.
+    iae_joint : (b, n) array [rad·s]
+        IAE per plant and joint, +inf where the plant failed.
+    failure_time : (b,) array [s]
+        When each plant failed; NaN if it did not.
+    failure_joint : (b,) int array
+        The 0-based joint that failed; −1 if none.
+    failure_reason : list of str
+        Why each plant failed; '' if it did not.
+    """
 
     key: str
     metrics: dict[str, Array]
@@ -93,7 +133,15 @@ class ChunkResult:
     failure_reason: list[str]
 
     def save(self, path: Path, fingerprint: str) -> None:
-        """Write atomically (:func:`armcontrol._io.atomic_open`)."""
+        """Write atomically (:func:`armcontrol._io.atomic_open`).
+
+        Parameters
+        ----------
+        path : Path
+            The ``.npz`` file.
+        fingerprint : str
+            The study's :func:`fingerprint`, saved with the arrays.
+        """
         with atomic_open(path, "wb") as fh:
             arrays: dict[str, Any] = {
                 "fingerprint": np.array(fingerprint),
@@ -110,6 +158,13 @@ class ChunkResult:
     def load(cls, path: Path, fingerprint: str) -> ChunkResult | None:
         """The saved chunk; None if there is none or it is unreadable (a chunk cut short is
         never left: files are renamed into place whole).
+
+        Parameters
+        ----------
+        path : Path
+            The ``.npz`` file.
+        fingerprint : str
+            The running study's :func:`fingerprint`; the saved one must equal it.
 
         Raises
         ------
@@ -292,7 +347,28 @@ def run_chunk(chunk: Chunk) -> ChunkResult:
 @dataclass
 class StudyResult:
     """Everything the report needs: the definition, the plants, and per controller the
-    per-plant metrics (N,), joint IAE (N, n) and failures."""
+    per-plant metrics (N,), joint IAE (N, n) and failures.
+
+    Attributes
+    ----------
+    definition : MonteCarloDefinition
+        The study.
+    samples : PlantSamples
+        The N drawn plants (parameters and noise seeds).
+    noise_std : (n,) array [N·m] or None
+        Per-joint std of the torque noise (:func:`noise_std_of`); None: no noise.
+    metrics : dict of str to dict of str to (N,) array
+        Per controller key, each total of :data:`METRICS` per plant (+inf where it failed).
+    iae_joint : dict of str to (N, n) array [rad·s]
+        Per controller key, IAE per plant and joint.
+    failures : dict of str to list of dict
+        Per controller key, each failed plant: ``plant`` (index), ``time`` (s), ``joint``
+        (1-based), ``reason``.
+    chunks_run : int
+        Chunks run by this call.
+    chunks_loaded : int
+        Chunks loaded from an earlier run (``resume``).
+    """
 
     definition: MonteCarloDefinition
     samples: PlantSamples
@@ -357,6 +433,19 @@ class Executor:
     ``jobs = 1`` runs in this process; otherwise the local pool of
     :func:`armcontrol.experiments.tasks.start_workers`, or a Dask client (its futures are
     awaited with ``distributed.as_completed``).
+
+    Parameters
+    ----------
+    submit : callable
+        ``submit(fn, item)`` starts ``fn(item)`` and returns its future.
+    completed : callable
+        ``completed(futures)`` iterates over the futures as they finish.
+    close : callable
+        ``close(failed)`` releases the workers; ``failed`` stops them at once.
+    workers : int
+        How many workers run the chunks (kept as ``workers``, for the caller).
+    name : str
+        Where the chunks run, in words (e.g. "local pool", "Dask (tcp://...)").
     """
 
     def __init__(

@@ -63,7 +63,24 @@ _FIGURE_COST = 0.7
 
 def make_design(defn: ExperimentDefinition, nominal: Manipulator) -> Design:
     """The nominal inertias along the trajectory, and the shared gains of the definition with
-    λ, A matched to them if it has any (from the unscaled horizon)."""
+    λ, A matched to them if it has any (from the unscaled horizon).
+
+    Parameters
+    ----------
+    defn : ExperimentDefinition
+        The validated experiment (its main reference and horizon, and its [gains]).
+    nominal : Manipulator
+        The controllers' model (:func:`~.definition.validate_experiment` returns it).
+
+    Returns
+    -------
+    Design
+
+    Raises
+    ------
+    ExperimentFileError
+        When the shared gains cannot be matched (kv² < 4 kp), naming the key ``gains``.
+    """
     n = nominal.n_joints
     inertia = representative_inertia(nominal, defn.reference, defn.duration)
     kp = kv = lam = a = np.zeros(0)
