@@ -264,7 +264,8 @@ def parse_montecarlo(
     source : str
         The file's name, used in error messages.
     text : str
-        The file's text, kept to fingerprint finished work (``--resume``).
+        The file's text as read, held on the definition; the fingerprint of finished chunks
+        leaves it out, so an edited comment does not void ``--resume``.
     """
     top = Table(data, "", source)
     exp = top.table("experiment")

@@ -563,7 +563,7 @@ def run_study(
     defn : MonteCarloDefinition
         The study (from :func:`load_montecarlo`).
     out : path
-        Output folder; finished chunks go to ``out/chunks``.
+        Output folder; each finished chunk is written to it as ``chunk-*.npz``.
     executor : Executor, optional
         Where to run (default: the local pool of ``jobs`` workers, closed at the end).
     jobs : int
