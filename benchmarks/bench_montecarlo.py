@@ -28,7 +28,7 @@ from armcontrol.controllers import CONTROLLERS
 from armcontrol.disturbances import BandLimitedNoise
 from armcontrol.experiments.montecarlo import Executor, load_montecarlo, run_study
 from armcontrol.experiments.montecarlo.study import build_plants, noise_std_of
-from armcontrol.experiments.runs import _arrays
+from armcontrol.experiments.runs import param_arrays
 from armcontrol.models import load_robot
 from armcontrol.simulation import simulate
 
@@ -44,7 +44,7 @@ def sequential_seconds_per_run(defn, samples, count: int) -> float:
         for c in defn.controllers.values():
             simulate(
                 plant,
-                CONTROLLERS[c.type](nominal, **_arrays(c.params)),
+                CONTROLLERS[c.type](nominal, **param_arrays(c.params)),
                 defn.reference.build(),
                 duration=defn.duration,
                 sample_time=defn.sample_time,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import importlib
+import importlib.util
 import inspect
 import json
 import pkgutil
@@ -341,3 +342,37 @@ def test_the_generic_experiment_layer_imports_no_study_and_has_no_cycle() -> Non
             graph[m].add(t)
     assert sum(len(v) for v in graph.values()) >= 30
     graphlib.TopologicalSorter(graph).prepare()  # raises CycleError on a cycle
+
+
+def _script_imports() -> list[tuple[str, str, str]]:
+    """Every ``from armcontrol... import name`` in the benchmarks, examples and tools:
+    (file, module, name)."""
+    found = []
+    for folder in ("benchmarks", "examples", "tools"):
+        for path in sorted((ROOT / folder).glob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(
+                    "armcontrol"
+                ):
+                    found += [(f"{folder}/{path.name}", node.module, a.name) for a in node.names]
+    return found
+
+
+def _is_submodule(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(name) is not None
+    except ModuleNotFoundError:  # the parent is a module, not a package
+        return False
+
+
+def test_the_scripts_import_only_names_that_exist() -> None:
+    # the scripts outside the package are not run by the suite; a renamed or moved name
+    # would break them silently
+    imports = _script_imports()
+    assert len(imports) >= 20
+    missing = []
+    for where, module, name in imports:
+        mod = importlib.import_module(module)
+        if not hasattr(mod, name) and not _is_submodule(f"{module}.{name}"):
+            missing.append(f"{where}: from {module} import {name}")
+    assert not missing, missing

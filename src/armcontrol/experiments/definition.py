@@ -420,7 +420,7 @@ def parse_plant(name: str, t: Table) -> PlantSpec:
     t : Table
         The table.
     """
-    change_t = t.table("change", required=False)
+    change_t = t.optional_table("change")
     spec = PlantSpec(
         name=name,
         mass_scale=t.get("mass_scale", positive, 1.0),
@@ -459,7 +459,7 @@ def parse_scenario(t: Table, default_name: str | None = None) -> ScenarioSpec:
     default_name : str, optional
         The scenario's name, which the table then does not have (the tuning scenario's).
     """
-    ref_table = t.table("reference", required=False)
+    ref_table = t.optional_table("reference")
     spec = ScenarioSpec(
         name=t.get("name", string) if default_name is None else default_name,
         plant=t.get("plant", string),
@@ -534,7 +534,7 @@ def controller_params(t: Table, ctype: str) -> dict[str, Any]:
                 f"{path} holds gains of {gains.controller!r}, this controller is {ctype!r}",
             )
         params.update(gains.params)
-    params_t = t.table("params", required=False)
+    params_t = t.optional_table("params")
     if params_t is not None:
         params.update({k: plain(v) for k, v in params_t.data.items()})
     return params
@@ -554,12 +554,11 @@ def parse_controller(key: str, t: Table) -> ControllerSpec:
     """
     ctype = t.get("type", one_of(sorted(CONTROLLERS)))
     params = controller_params(t, ctype)
-    tune_t = t.table("tune", required=False)
+    tune_t = t.optional_table("tune")
     tune: list[SearchDimension] = []
     if tune_t is not None:
         for name in tune_t.data:
             sub = tune_t.table(name)
-            assert sub is not None
             tune.append(parse_dimension(name, sub))
     spec = ControllerSpec(
         key=key,
@@ -601,8 +600,7 @@ def parse_tuning(t: Table) -> TuningSpec:
         The table.
     """
     tscen_t = t.table("scenario")
-    assert tscen_t is not None
-    eff_t = t.table("effort", required=False)
+    eff_t = t.optional_table("effort")
     effort = None
     if eff_t is not None:
         effort = EffortSpec(

@@ -239,20 +239,29 @@ class Table:
         )
         return f" (the table has '{self.key(close[0])}': misspelt?)" if close else ""
 
-    def table(self, name: str, *, required: bool = True) -> Table | None:
-        """The sub-table ``name`` (``[path.name]``), or None when it is absent and not required.
+    def table(self, name: str) -> Table:
+        """The sub-table ``name`` (``[path.name]``), which must be present.
 
         Parameters
         ----------
         name : str
             The key.
-        required : bool
-            Refuse a missing table.
+        """
+        table = self.optional_table(name)
+        if table is None:
+            raise self.error(name, "is required (a table)" + self._misspelt(name))
+        return table
+
+    def optional_table(self, name: str) -> Table | None:
+        """The sub-table ``name`` (``[path.name]``), or None when it is absent.
+
+        Parameters
+        ----------
+        name : str
+            The key.
         """
         self._used.add(name)
         if name not in self.data:
-            if required:
-                raise self.error(name, "is required (a table)" + self._misspelt(name))
             return None
         return Table(self.data[name], self.key(name), self.source)
 

@@ -198,7 +198,6 @@ def _change(t: Table, duration: float) -> ChangeSpec:
             continue
         if isinstance(t.data.get(name), Mapping):
             sub = t.table(name)
-            assert sub is not None
             dists[name] = _distribution(name, sub, CHANGE_QUANTITIES)
         else:
             dists[name] = Distribution("constant", {"value": t.get(name, nonneg)})
@@ -211,9 +210,9 @@ def _change(t: Table, duration: float) -> ChangeSpec:
                 f"{t.data[name]!r}",
                 wrong_type=True,
             )
-        sub = t.table(name, required=False)
-        if sub is not None:
-            dists[name] = _distribution(name, sub, CHANGE_QUANTITIES)
+        optional = t.optional_table(name)
+        if optional is not None:
+            dists[name] = _distribution(name, optional, CHANGE_QUANTITIES)
     t.finish()
     if len(set(dists) - {"start", "ramp"}) == 0:
         raise t.error_at(
@@ -269,7 +268,6 @@ def parse_montecarlo(
     """
     top = Table(data, "", source)
     exp = top.table("experiment")
-    assert exp is not None
     name = exp.get("name", string)
     robot = exp.get("robot", one_of(sorted(ROBOTS)))
     duration = exp.get("duration", positive)
@@ -280,7 +278,6 @@ def parse_montecarlo(
     if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
         raise exp.error("duration", f"must be whole samples of {sample_time:g} s, got {duration:g}")
     ref_t = top.table("reference")
-    assert ref_t is not None
     reference = parse_reference(ref_t)
     if reference.t_start + reference.move_time > duration:
         raise ref_t.error(
@@ -288,7 +285,7 @@ def parse_montecarlo(
             f"the move ends at {reference.t_start + reference.move_time:g} s, after the "
             f"horizon of {duration:g} s",
         )
-    dist_t = top.table("disturbance", required=False)
+    dist_t = top.optional_table("disturbance")
     disturbance = None
     if dist_t is not None:
         disturbance = parse_disturbance(dist_t)
@@ -297,27 +294,24 @@ def parse_montecarlo(
                 "level", f"must be <= 10 (× the nominal torque RMS), got {disturbance.level:g}"
             )
     plants = top.table("plants")
-    assert plants is not None
     count = plants.get("count", integer(1), 1000)
     distributions: dict[str, Distribution] = {}
     for qname in QUANTITIES:
-        sub = plants.table(qname, required=False)
+        sub = plants.optional_table(qname)
         if sub is not None:
             distributions[qname] = _distribution(qname, sub)
     plants.finish()
-    change_t = top.table("change", required=False)
+    change_t = top.optional_table("change")
     change = None if change_t is None else _change(change_t, duration)
     ctrl_t = top.table("controllers")
-    assert ctrl_t is not None
     if not ctrl_t.data:
         raise ctrl_t.error_at("controllers", "must name at least one controller")
     controllers = {}
     for key in ctrl_t.data:
         sub = ctrl_t.table(key)
-        assert sub is not None
         controllers[key] = _controller(key, sub)
     ctrl_t.finish()
-    cmp_t = top.table("compare", required=False)
+    cmp_t = top.optional_table("compare")
     comparison = ComparisonSpec()
     if cmp_t is not None:
         comparison = ComparisonSpec(
@@ -327,12 +321,12 @@ def parse_montecarlo(
             n_resamples=cmp_t.get("n_resamples", bounded_integer(100, 100_000), 2000),
         )
         cmp_t.finish()
-    run_t = top.table("run", required=False)
+    run_t = top.optional_table("run")
     run = RunSpec()
     if run_t is not None:
         run = RunSpec(chunk_size=run_t.get("chunk_size", bounded_integer(1, 100_000), 100))
         run_t.finish()
-    rep_t = top.table("report", required=False)
+    rep_t = top.optional_table("report")
     dpi = 110
     if rep_t is not None:
         dpi = rep_t.get("dpi", bounded_integer(20, 600), 110)

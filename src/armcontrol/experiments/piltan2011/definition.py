@@ -418,14 +418,13 @@ def parse_experiment(
     """
     top = Table(data, "", source)
     exp = top.table("experiment")
-    assert exp is not None
     name = exp.get("name", string)
     description = exp.get("description", string, "")
     robot = exp.get("robot", string)
     if robot.lower().endswith(".urdf") and source != "<memory>":
         # A URDF path is relative to the experiment file, like any path a user writes there.
         robot = str((Path(source).parent / robot).resolve())
-    lock_t = exp.table("lock", required=False)
+    lock_t = exp.optional_table("lock")
     robot_lock: tuple[tuple[str, float], ...] = ()
     if lock_t is not None:
         robot_lock = tuple((str(j), lock_t.get(str(j), number)) for j in lock_t.data)
@@ -439,19 +438,15 @@ def parse_experiment(
     exp.finish()
 
     ref_t = top.table("reference")
-    assert ref_t is not None
     reference = parse_reference(ref_t)
 
     dist_t = top.table("disturbance")
-    assert dist_t is not None
     disturbance = parse_disturbance(dist_t)
 
     plants_t = top.table("plants")
-    assert plants_t is not None
     plants: dict[str, PlantSpec] = {}
     for pname in plants_t.data:
         p = plants_t.table(pname)
-        assert p is not None
         plants[pname] = parse_plant(pname, p)
     if not plants:
         raise plants_t.error_at("plants", "must define at least one plant")
@@ -459,7 +454,7 @@ def parse_experiment(
     scenarios = tuple(parse_scenario(s) for s in top.tables("scenarios"))
 
     # [gains] is needed only by controllers that take shared gains (shared = "pd"/"sliding")
-    gains_t = top.table("gains", required=False)
+    gains_t = top.optional_table("gains")
     kp: tuple[float, ...] = ()
     kv: tuple[float, ...] = ()
     if gains_t is not None:
@@ -468,21 +463,18 @@ def parse_experiment(
         gains_t.finish()
 
     ctrl_t = top.table("controllers")
-    assert ctrl_t is not None
     controllers: dict[str, ControllerSpec] = {}
     for key in ctrl_t.data:
         sub = ctrl_t.table(key)
-        assert sub is not None
         controllers[key] = parse_controller(key, sub)
 
-    fr_t = top.table("fuzzy_ranges", required=False)
+    fr_t = top.optional_table("fuzzy_ranges")
     fuzzy_ranges = FuzzyRangeSpec() if fr_t is None else parse_fuzzy_ranges(fr_t)
 
     tun_t = top.table("tuning")
-    assert tun_t is not None
     tuning = parse_tuning(tun_t)
 
-    bs_t = top.table("base_study", required=False)
+    bs_t = top.optional_table("base_study")
     base_study = None
     if bs_t is not None:
         base_study = BaseStudySpec(
@@ -493,7 +485,7 @@ def parse_experiment(
         )
         bs_t.finish()
 
-    sens_t = top.table("sensitivity", required=False)
+    sens_t = top.optional_table("sensitivity")
     sensitivity = None
     if sens_t is not None:
         sensitivity = SensitivitySpec(
@@ -503,15 +495,13 @@ def parse_experiment(
         )
         sens_t.finish()
 
-    drift_t = top.table("drift", required=False)
+    drift_t = top.optional_table("drift")
     drift = None
     if drift_t is not None:
         var_t = drift_t.table("variants")
-        assert var_t is not None
         variants: dict[str, dict[str, Any]] = {}
         for vname in var_t.data:
             vt = var_t.table(vname)
-            assert vt is not None
             variants[vname] = {k: plain(v) for k, v in vt.data.items()}
         if not variants:
             raise drift_t.error("variants", "must name at least one variant")
@@ -525,7 +515,7 @@ def parse_experiment(
         )
         drift_t.finish()
 
-    cl_t = top.table("claims", required=False)
+    cl_t = top.optional_table("claims")
     claims = ClaimSettings()
     if cl_t is not None:
         claims = ClaimSettings(
@@ -541,7 +531,6 @@ def parse_experiment(
         cl_t.finish()
 
     rep_t = top.table("report")
-    assert rep_t is not None
     report = ReportSpec(
         figures_plant=rep_t.get("figures_plant", string),
         figure_controllers=rep_t.get("figure_controllers", strings),
