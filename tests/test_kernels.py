@@ -21,7 +21,7 @@ import pytest
 from armcontrol.errors import InvalidParameterError, InvalidTypeError, ModelError
 from armcontrol.models import ROBOTS, Manipulator
 from armcontrol.models import kernels as K
-from armcontrol.models.urdf import joint_axis
+from armcontrol.models.joints import joint_axis
 
 N_STATES = 1000
 N_DIRECT = 50

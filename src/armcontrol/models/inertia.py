@@ -33,6 +33,7 @@ import pinocchio as pin
 from .._types import Array
 from .._validation import as_positive
 from ..errors import ModelError
+from .joints import check_serial, joint_axis
 
 if TYPE_CHECKING:
     from .manipulator import Manipulator
@@ -383,17 +384,12 @@ def make_inertials_physical(
     as_positive("root_mass", root_mass)
     if isinstance(model, pin.Model):
         return _repaired(model, str(model.name), margin, root_mass)
-    from .manipulator import Manipulator
-
     out = _repaired(model.pinocchio_model, model.name, margin, root_mass)
-    return Manipulator(out, model.name, **model._extras())
+    return type(model)(out, model.name, **model._extras())
 
 
 def _repaired(pm: pin.Model, name: str, margin: float, root_mass: float) -> pin.Model:
     """The exact repair of :func:`make_inertials_physical` on a Pinocchio model (a copy)."""
-    # Imported here: urdf imports the Manipulator, whose construction uses this module.
-    from .urdf import check_serial, joint_axis
-
     check_serial(pm, name)
     n = pm.nv
     kinds, axes = zip(*(joint_axis(pm, i) for i in range(1, n + 1)), strict=True)

@@ -69,7 +69,7 @@ from numpy.typing import ArrayLike
 from .._borrowed import borrow
 from .._types import Array
 from ..errors import InvalidParameterError, InvalidTypeError, ModelError
-from .urdf import check_serial, joint_axis
+from .joints import check_serial, joint_axis
 
 __all__ = [
     "INERT_COLS",

@@ -17,6 +17,7 @@ from .._types import Array
 from .._validation import as_positive, as_vector
 from ..errors import InvalidParameterError, JointLockError, JointLockTypeError, ModelError
 from .inertia import body_link_name, refuse_unphysical
+from .joints import joint_axis
 
 #: M(0) counts as singular when its smallest eigenvalue is below this fraction of its largest
 #: (forward dynamics would then lose every digit; real arms are above 1e-7).
@@ -424,8 +425,6 @@ class Manipulator:
             Naming the entry: an unknown joint (the message lists the joint names), a value
             outside the range, or every joint locked.
         """
-        from .urdf import joint_axis  # urdf imports this module
-
         names = self.joint_names
         if not isinstance(lock_joints, Mapping):
             raise JointLockTypeError(

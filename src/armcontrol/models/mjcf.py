@@ -22,8 +22,8 @@ from .._types import Array
 from .._validation import as_positive, one_of
 from ..errors import InvalidParameterError, InvalidTypeError, ModelError
 from .inertia import check_physical_inertials, make_inertials_physical
+from .joints import check_serial, joint_axis
 from .manipulator import JointFriction, Manipulator
-from .urdf import check_serial, joint_axis
 
 __all__ = ["MUJOCO_INTEGRATORS", "friction_to_mujoco", "to_mjcf"]
 

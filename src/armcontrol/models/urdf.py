@@ -45,6 +45,7 @@ from ..errors import (
     ModelWarning,
 )
 from .inertia import make_inertials_physical, repair_hint, rigid_body_problems
+from .joints import check_serial, joint_axis
 from .manipulator import Manipulator, check_lock_value
 
 __all__ = ["SHIPPED_URDF", "from_urdf", "joint_axis", "shipped_urdf", "to_urdf"]
@@ -726,43 +727,6 @@ def _is_serial(model: pin.Model) -> bool:
 
 
 # -- writing -------------------------------------------------------------------------------------
-def joint_axis(model: pin.Model, joint_id: int) -> tuple[str, Array]:
-    """Kind (``"revolute"`` or ``"prismatic"``) and unit axis of joint ``joint_id`` of
-    ``model`` (a Pinocchio model), in the joint's frame.
-
-    Raises
-    ------
-    ModelError
-        If the joint is not a one-coordinate revolute or prismatic joint.
-    """
-    jmodel = model.joints[joint_id]
-    name = model.names[joint_id]
-    if jmodel.nq != 1 or jmodel.nv != 1:
-        raise ModelError(
-            f"joint {name!r} ({jmodel.shortname()}) is not a one-coordinate revolute or "
-            f"prismatic joint"
-        )
-    jdata = jmodel.createData()
-    jmodel.calc(jdata, np.zeros(1))
-    s = np.array(jdata.S, dtype=float).reshape(6)
-    lin, ang = s[:3], s[3:]
-    if np.linalg.norm(lin) < 1e-15 and np.linalg.norm(ang) > 0:
-        return "revolute", ang / np.linalg.norm(ang)
-    if np.linalg.norm(ang) < 1e-15 and np.linalg.norm(lin) > 0:
-        return "prismatic", lin / np.linalg.norm(lin)
-    raise ModelError(f"joint {name!r} ({jmodel.shortname()}) is neither revolute nor prismatic")
-
-
-def check_serial(model: pin.Model, what: str) -> None:
-    """Raise :class:`ModelError` unless joint i's parent is joint i − 1 for every joint."""
-    for i in range(1, model.njoints):
-        if model.parents[i] != i - 1:
-            raise ModelError(
-                f"{what}: joint {model.names[i]!r} hangs off joint "
-                f"{model.names[model.parents[i]]!r}, not the previous joint: not a serial chain"
-            )
-
-
 def _fmt(x: float) -> str:
     """Shortest round-trip text of a float (``repr``), with −0 written as 0."""
     return repr(float(x) + 0.0)
