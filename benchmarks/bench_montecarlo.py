@@ -10,8 +10,8 @@ It prints
 1. the wall time of ``run_study`` for N plants on the embedded local pool (every core), with
    plant-steps per second, beside the same N plants run one ``simulate`` call at a time for a
    sample of them (the reference: a straightforward loop over plants, extrapolated);
-2. the wall time of M plants on a Dask ``LocalCluster`` of 1 and of 2 worker processes (cluster
-   start-up not included), and the speed-up;
+2. the wall time of M plants on a Dask ``LocalCluster`` of 1 and of 2 single-threaded worker
+   processes (cluster start-up not included), and the speed-up;
 3. whether every run gave the same numbers.
 """
 
@@ -82,7 +82,9 @@ def main() -> None:
         times = {}
         results = {}
         for workers in (1, 2):
-            ex = Executor.dask(workers=workers)
+            # one thread per worker, as on a cluster of single-threaded workers, so that the
+            # figure is the gain of a second worker and not of a second thread
+            ex = Executor.dask(workers=workers, threads=1)
             try:
                 run_study(defn, f"{tmp}/dwarm{workers}", executor=ex, count=2 * workers)
                 t0 = time.perf_counter()

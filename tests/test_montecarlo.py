@@ -218,6 +218,12 @@ def test_dask_local_cluster_gives_the_local_pools_numbers(small: tuple[Any, Any,
             assert np.array_equal(v, dres.metrics[key][m]), (key, m)
 
 
+def test_dask_threads_are_checked_before_a_cluster_starts() -> None:
+    pytest.importorskip("distributed")
+    with pytest.raises(InvalidParameterError, match="threads"):
+        Executor.dask(workers=1, threads=0)
+
+
 def test_resume_runs_only_what_is_missing(small: tuple[Any, Any, Path]) -> None:
     defn, res, out = small
     run = out / "resume"

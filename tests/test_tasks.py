@@ -59,6 +59,26 @@ def test_a_real_pool_of_two_workers_gives_the_same_values() -> None:
     assert values == run_tasks(_graph(), _square, start_workers(1), 1)
 
 
+def _compiled_threads(_: object) -> int:
+    import numba
+
+    return int(numba.get_num_threads())
+
+
+def test_the_workers_share_the_cores_for_compiled_code() -> None:
+    # each of the pool's workers gives its compiled batches its share of the cores, so that
+    # two workers do not run four threads on two cores
+    import numba
+
+    pool = start_workers(2)
+    try:
+        threads = [pool.submit(_compiled_threads, i).result() for i in range(4)]
+    finally:
+        pool.shutdown(wait=True)
+    cap = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
+    assert threads == [min(cap, max(1, (os.cpu_count() or 1) // 2))] * 4
+
+
 def test_a_cycle_is_refused_before_any_task_is_built() -> None:
     ran: list[str] = []
     tasks = _graph(ran)

@@ -171,10 +171,16 @@ class _Inline:
         pass
 
 
-def _worker_init(parent_pid: int, main_thread: bool) -> None:
-    """First call in every worker (most of it already done when ``import armcontrol`` ran)."""
+def _worker_init(parent_pid: int, main_thread: bool, threads: int) -> None:
+    """First call in every worker (most of it already done when ``import armcontrol`` ran):
+    tie it to its parent, and give its compiled batches ``threads`` threads, so that the
+    pool's workers together use the cores once."""
     _lifeline.tie_to_parent(parent_pid, death_signal=main_thread)
     _lifeline.watch_parent(parent_pid)
+    import numba
+
+    # per calling thread: the worker runs its tasks in this one
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
 
 
 @contextmanager
@@ -216,7 +222,7 @@ class WorkerPool(ProcessPoolExecutor):
             max_workers=count,
             mp_context=multiprocessing.get_context("spawn"),
             initializer=_worker_init,
-            initargs=(os.getpid(), self._main_thread),
+            initargs=(os.getpid(), self._main_thread, max(1, (os.cpu_count() or 1) // count)),
         )
 
     def terminate(self) -> None:

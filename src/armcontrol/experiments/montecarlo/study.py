@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from ... import __version__
 from ..._io import MARKER, atomic_open, atomic_write, prepare_folder, remove_unfinished
 from ..._types import Array
+from ..._validation import as_int
 from ...errors import ArmControlError, ExperimentFileError, InvalidParameterError, InvalidTypeError
 from ...models import Manipulator, load_robot
 from .definition import MonteCarloDefinition, RunSpec
@@ -82,6 +83,9 @@ class Chunk:
         The chunk's first plant and the one after its last.
     samples : dict
         ``PlantSamples.as_dict()`` of these plants: their drawn values and noise seeds.
+    threads : int
+        Threads of the compiled batch in the worker (``numba.set_num_threads``); 0 leaves the
+        worker's setting. The numbers do not depend on it.
     """
 
     controller: str
@@ -96,6 +100,7 @@ class Chunk:
     start: int
     stop: int
     samples: dict[str, Any]  # PlantSamples.as_dict() of these plants
+    threads: int = 0
 
     @property
     def key(self) -> str:
@@ -305,6 +310,11 @@ def run_chunk(chunk: Chunk) -> ChunkResult:
         {k: np.array(x, dtype=float) for k, x in raw["values"].items()},
         np.array(raw["seeds"], dtype=np.int64),
     )
+    if chunk.threads:
+        # Numba's thread count is per calling thread; one worker per core wants 1
+        import numba
+
+        numba.set_num_threads(min(chunk.threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
     plants = build_plants(nominal, samples)
     controller = CONTROLLERS[chunk.controller_type](nominal, **param_arrays(chunk.params))
     if not isinstance(controller, CompiledController):
@@ -446,6 +456,9 @@ class Executor:
         How many workers run the chunks (kept as ``workers``, for the caller).
     name : str
         Where the chunks run, in words (e.g. "local pool", "Dask (tcp://...)").
+    threads : int
+        Threads of each chunk's compiled batch (:attr:`Chunk.threads`; 0: the worker's own
+        setting).
     """
 
     def __init__(
@@ -455,12 +468,14 @@ class Executor:
         close: Callable[[bool], None],
         workers: int,
         name: str,
+        threads: int = 0,
     ) -> None:
         self.submit = submit
         self.completed = completed
         self._close = close
         self.workers = workers
         self.name = name
+        self.threads = threads
 
     def close(self, *, failed: bool = False) -> None:
         """Release the workers: after the work submitted, or at once when ``failed``."""
@@ -489,12 +504,31 @@ class Executor:
             else:
                 pool.shutdown(wait=True)
 
+        # the pool's workers share the cores (tasks.WorkerPool sets their threads)
         return cls(submit, lambda fs: as_completed(fs), close, count, "local pool")
 
     @classmethod
-    def dask(cls, scheduler: str | None = None, workers: int = 2) -> Executor:
-        """A Dask cluster: the scheduler at ``scheduler`` (e.g. ``tcp://10.0.0.5:8786``), or a
-        ``LocalCluster`` of ``workers`` single-threaded worker processes."""
+    def dask(
+        cls, scheduler: str | None = None, workers: int = 2, threads: int | None = None
+    ) -> Executor:
+        """A Dask cluster: the scheduler at ``scheduler``, or a ``LocalCluster`` of
+        ``workers`` single-threaded worker processes on this machine.
+
+        Parameters
+        ----------
+        scheduler : str, optional
+            Address of a running scheduler (e.g. ``tcp://10.0.0.5:8786``); None starts a
+            local cluster.
+        workers : int
+            Worker processes of the local cluster.
+        threads : int, optional
+            Threads of each chunk's compiled batch (:attr:`Chunk.threads`). The default shares
+            this machine's cores among a local cluster's workers, and gives one thread on a
+            scheduler's workers (one single-threaded worker per core, as docs/montecarlo.md
+            describes).
+        """
+        if threads is not None:
+            threads = as_int("threads", threads, minimum=1)
         try:
             from distributed import Client, LocalCluster
             from distributed import as_completed as dask_completed
@@ -515,6 +549,10 @@ class Executor:
         else:
             client = Client(scheduler)
         count = len(client.scheduler_info().get("workers", {})) or workers
+        # A local cluster shares this machine's cores among its workers; on a cluster of one
+        # single-threaded worker per core (the documented set-up) each chunk takes one.
+        if threads is None:
+            threads = max(1, (os.cpu_count() or 1) // workers) if cluster is not None else 1
 
         def close(failed: bool) -> None:
             if failed:
@@ -529,6 +567,7 @@ class Executor:
             close,
             count,
             f"Dask ({scheduler or f'local cluster of {workers}'})",
+            threads,
         )
 
 
@@ -661,7 +700,7 @@ def _run_chunks(
     by_key = {c.key: c for c in todo}
     bar = tqdm(total=len(todo), desc="montecarlo", unit="chunk", disable=not progress)
     try:
-        futures = [ex.submit(run_chunk, c) for c in todo]
+        futures = [ex.submit(run_chunk, replace(c, threads=ex.threads)) for c in todo]
         for f in ex.completed(futures):
             r: ChunkResult = f.result()
             r.save(_chunk_path(out, by_key[r.key]), fp)
