@@ -428,6 +428,25 @@ def test_an_experiment_file_is_bounded_before_work(
     assert time.perf_counter() - t0 < 2.0
 
 
+@pytest.mark.parametrize(
+    ("parameter", "value", "needle"),
+    [("disturbance_level", "1e6", "MAX_DISTURBANCE_LEVEL"), ("payload_mass", "1e9", "244.5 kg")],
+)
+def test_a_swept_value_is_bounded_like_the_key_it_sweeps(
+    tmp_path: Path, parameter: str, value: str, needle: str
+) -> None:
+    text = paper_experiment_path().read_text()
+    old = 'parameter = "friction_scale"\nvalues = [0.0, 0.5, 1.0]'
+    assert old in text
+    new = f'parameter = "{parameter}"\nvalues = [0.0, {value}]\ndisturbance = true'
+    path = tmp_path / "swept.toml"
+    path.write_text(text.replace(old, new))
+    with pytest.raises(ExperimentFileError, match=re.escape("key 'sensitivity.sweeps[2].values'")):
+        load_experiment(path)
+    with pytest.raises(ExperimentFileError, match=needle):
+        load_experiment(path)
+
+
 def test_the_limits_of_a_file_are_inclusive(tmp_path: Path) -> None:
     load_experiment(_file(tmp_path, "report", "dpi", str(MAX_DPI)))
     load_experiment(_file(tmp_path, "tuning", "evaluations", str(MAX_TUNING_EVALUATIONS)))

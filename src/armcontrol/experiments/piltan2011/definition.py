@@ -577,6 +577,18 @@ def _move_end(ref: ReferenceSpec) -> float | None:
     return ref.t_start + (0.0 if ref.type == "step" else ref.move_time)
 
 
+def _swept_values(defn: ExperimentDefinition, parameter: str) -> list[tuple[str, float]]:
+    """(dotted key, value) of every value the sensitivity sweeps give ``parameter``."""
+    if defn.sensitivity is None:
+        return []
+    return [
+        (f"sensitivity.sweeps[{i}].values", v)
+        for i, sw in enumerate(defn.sensitivity.sweeps)
+        if sw.parameter == parameter
+        for v in sw.values
+    ]
+
+
 def _check_sizes(defn: ExperimentDefinition) -> None:
     """The checks of a parsed file that need several of its keys: every horizon is whole
     samples, holds its move and fits :data:`~armcontrol.simulation.batch.MAX_RUN_BYTES` and
@@ -654,14 +666,7 @@ def _check_sizes(defn: ExperimentDefinition) -> None:
             f"got {defn.disturbance.correlation_time:g} s",
         )
     levels = [("disturbance.level", defn.disturbance.level)]
-    if defn.sensitivity is not None:
-        levels += [
-            (f"sensitivity.sweeps[{i}].values", v)
-            for i, sw in enumerate(defn.sensitivity.sweeps)
-            if sw.parameter == "disturbance_level"
-            for v in sw.values
-        ]
-    for key, level in levels:
+    for key, level in levels + _swept_values(defn, "disturbance_level"):
         if level > MAX_DISTURBANCE_LEVEL:
             raise err(
                 key,
@@ -792,14 +797,7 @@ def validate_experiment(defn: ExperimentDefinition) -> Manipulator:
         for pname, p in defn.plants.items()
         if p.change is not None and p.change.payload_mass is not None
     ]
-    if defn.sensitivity is not None:
-        payloads += [
-            (f"sensitivity.sweeps[{i}].values", v)
-            for i, sw in enumerate(defn.sensitivity.sweeps)
-            if sw.parameter == "payload_mass"
-            for v in sw.values
-        ]
-    for key, mass in payloads:
+    for key, mass in payloads + _swept_values(defn, "payload_mass"):
         if mass > heaviest:
             raise err(
                 key,
