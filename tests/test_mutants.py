@@ -466,9 +466,14 @@ def test_a_sample_on_the_band_edge_is_inside() -> None:
 
 
 def test_rise_time_with_an_explicit_start() -> None:
-    """The move goes from ``start``, not y[0]: y = t from 0 to 1, start = -1: 10 % of the move
-    is at y = -0.8 (before the record, so t_10 = t_0), 90 % at y = 0.8."""
-    assert rise_time(T11, T11, 1.0, start=-1.0) == pytest.approx(0.8, rel=1e-12)
+    """The move goes from ``start``, not y[0]. y = 0.5 + t²/2 towards 1: from start = 0 the
+    10 % level is passed at the first sample and the 90 % level at t = √0.8; from y[0] = 0.5
+    the levels are t² = 0.1 and t² = 0.9. (A straight line would not tell them apart: its rise
+    time is the same from any start.)"""
+    t = np.linspace(0.0, 1.0, 100_001)
+    y = 0.5 + 0.5 * t**2
+    assert rise_time(t, y, 1.0, start=0.0) == pytest.approx(math.sqrt(0.8), abs=1e-8)
+    assert rise_time(t, y, 1.0) == pytest.approx(math.sqrt(0.9) - math.sqrt(0.1), abs=1e-8)
 
 
 def test_compute_metrics_on_a_tracked_reference_and_uneven_samples() -> None:
