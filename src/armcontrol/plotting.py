@@ -213,18 +213,12 @@ def _styles(
     return {label: line_style(styles[label]) for label in runs}
 
 
-def _scenario(info: Mapping[str, Any]) -> str:
-    """The scenario part of :attr:`SimulationResult.title`."""
-    if info.get("scenario"):
-        return str(info["scenario"])
-    parts = []
-    if info.get("reference"):
-        parts.append(f"{info['reference']} reference")
-    if info.get("plant") and info.get("plant") != info.get("robot"):
-        parts.append(f"plant {info['plant']}")
-    if info.get("disturbance"):
-        parts.append(f"{info['disturbance']} disturbance")
-    return ", ".join(parts)
+def _compared(
+    results: Results, styles: Mapping[str, int] | None
+) -> tuple[dict[str, SimulationResult], int, int, dict[str, dict[str, Any]]]:
+    """The runs by label, their joint count n, their number k and each label's line style."""
+    runs = _runs(results)
+    return runs, next(iter(runs.values())).n_joints, len(runs), _styles(runs, styles)
 
 
 def _title(results: Results, what: str) -> str:
@@ -236,7 +230,7 @@ def _title(results: Results, what: str) -> str:
     robots = {r.info.get("robot") for r in runs.values()}
     if len(robots) == 1 and None not in robots:
         text += f" on {robots.pop()}"
-    scenarios = {_scenario(r.info) for r in runs.values()}
+    scenarios = {r.scenario for r in runs.values()}
     if len(scenarios) == 1 and "" not in scenarios:
         text += f"; {scenarios.pop()}"
     return text
@@ -337,10 +331,8 @@ def plot_tracking(
         The :func:`line_style` index of each label (e.g. the controller's position in an
         experiment, so that it looks the same in every figure); default: the runs' order.
     """
-    runs = _runs(results)
+    runs, n, k, st = _compared(results, styles)
     first = next(iter(runs.values()))
-    n, k = first.n_joints, len(runs)
-    st = _styles(runs, styles)
     with_error = k > 1 if error is None else bool(error)
     title = title or _title(results, "Joint tracking")
     if not with_error:
@@ -392,10 +384,7 @@ def plot_error(
     styles : mapping of str to int, optional
         The :func:`line_style` index of each label; default: the runs' order.
     """
-    runs = _runs(results)
-    first = next(iter(runs.values()))
-    n, k = first.n_joints, len(runs)
-    st = _styles(runs, styles)
+    runs, n, k, st = _compared(results, styles)
     fig, axes = _joint_axes(
         n, title or _title(results, "Tracking error"), figure_size("error", n, k)
     )
@@ -433,10 +422,7 @@ def plot_torque(
     styles : mapping of str to int, optional
         The :func:`line_style` index of each label; default: the runs' order.
     """
-    runs = _runs(results)
-    first = next(iter(runs.values()))
-    n, k = first.n_joints, len(runs)
-    st = _styles(runs, styles)
+    runs, n, k, st = _compared(results, styles)
     title = title or _title(results, "Joint torque")
     if not (k > 1 if separate is None else separate):
         fig, axes = _joint_axes(n, title, figure_size("torque", n, 1))

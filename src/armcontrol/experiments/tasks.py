@@ -66,6 +66,7 @@ __all__ = [
     "check_tasks",
     "critical_paths",
     "run_tasks",
+    "set_compiled_threads",
     "start_workers",
     "warm_up",
     "worker_count",
@@ -177,9 +178,14 @@ def _worker_init(parent_pid: int, main_thread: bool, threads: int) -> None:
     pool's workers together use the cores once."""
     _lifeline.tie_to_parent(parent_pid, death_signal=main_thread)
     _lifeline.watch_parent(parent_pid)
+    set_compiled_threads(threads)  # the worker runs its tasks in this thread
+
+
+def set_compiled_threads(threads: int) -> None:
+    """Run the compiled batches started from the calling thread on ``threads`` threads (at most
+    Numba's ``NUMBA_NUM_THREADS``); Numba keeps the count per calling thread."""
     import numba
 
-    # per calling thread: the worker runs its tasks in this one
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
 
 

@@ -172,22 +172,28 @@ class SimulationResult:
         return self.t[:-1]
 
     @property
+    def scenario(self) -> str:
+        """The run's scenario in words ("" if ``info`` names none): ``info["scenario"]``, or
+        its reference, plant (when not the robot) and disturbance."""
+        info = self.info
+        if info.get("scenario"):
+            return str(info["scenario"])
+        parts = []
+        if info.get("reference"):
+            parts.append(f"{info['reference']} reference")
+        if info.get("plant") and info.get("plant") != info.get("robot"):
+            parts.append(f"plant {info['plant']}")
+        if info.get("disturbance"):
+            parts.append(f"{info['disturbance']} disturbance")
+        return ", ".join(parts)
+
+    @property
     def title(self) -> str:
         """Controller, robot and scenario of the run, for figure titles (read from ``info``)."""
         info = self.info
         controller = str(info.get("controller") or "run").upper()
         head = f"{controller} on {info['robot']}" if info.get("robot") else controller
-        scenario = info.get("scenario")
-        if not scenario:
-            parts = []
-            if info.get("reference"):
-                parts.append(f"{info['reference']} reference")
-            if info.get("plant") and info.get("plant") != info.get("robot"):
-                parts.append(f"plant {info['plant']}")
-            if info.get("disturbance"):
-                parts.append(f"{info['disturbance']} disturbance")
-            scenario = ", ".join(parts)
-        return f"{head}: {scenario}" if scenario else head
+        return f"{head}: {self.scenario}" if self.scenario else head
 
     # -- named signals -----------------------------------------------------------------------
     def signal(self, name: str) -> Array:

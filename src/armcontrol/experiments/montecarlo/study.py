@@ -311,10 +311,9 @@ def run_chunk(chunk: Chunk) -> ChunkResult:
         np.array(raw["seeds"], dtype=np.int64),
     )
     if chunk.threads:
-        # Numba's thread count is per calling thread; one worker per core wants 1
-        import numba
+        from ..tasks import set_compiled_threads
 
-        numba.set_num_threads(min(chunk.threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
+        set_compiled_threads(chunk.threads)
     plants = build_plants(nominal, samples)
     controller = CONTROLLERS[chunk.controller_type](nominal, **param_arrays(chunk.params))
     if not isinstance(controller, CompiledController):
