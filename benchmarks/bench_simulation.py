@@ -179,7 +179,7 @@ def call_costs(nominal: Manipulator, reference: Ramp) -> None:
 def cold_start() -> None:
     exe = [sys.executable, "-m", "armcontrol.cli"]
     sim = [*exe, "simulate", "--robot", "puma560-3dof", "--controller", "aidlc",
-           "--duration", "10", "--out", "/tmp/armcontrol-bench", "--no-progress"]  # fmt: skip
+           "--duration", "10", "--out", "/tmp/armcontrol-bench", "--replace", "--no-progress"]  # fmt: skip
     base = [sys.executable, "-c", "import numpy, pinocchio"]
 
     def wall(cmd: list[str]) -> float:

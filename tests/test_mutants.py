@@ -152,6 +152,107 @@ def test_sensor_noise_arrays() -> None:
         SensorNoise(dq_std=[0.1, 0.2, 0.3]).arrays(2)
 
 
+def _arm_and_move() -> tuple[object, Quintic]:
+    return two_link_arm(), Quintic(np.array([0.3, -0.4]), np.array([1.1, 0.5]), duration=0.5)
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (
+            lambda m, r: nominal_torque_rms(None, r, 1.0),
+            "model must be a Manipulator, got NoneType",
+        ),
+        (
+            lambda m, r: nominal_torque_rms(m, None, 1.0),
+            "reference must be a Reference, got NoneType",
+        ),
+        (lambda m, r: nominal_torque_rms(m, r, -1.0), "duration must be finite and > 0, got -1.0"),
+        (
+            lambda m, r: nominal_torque_rms(m, r, 1.0, sample_time=0.0),
+            "sample_time must be finite and > 0, got 0.0",
+        ),
+        (  # 1e10 samples of t, q_d, dq_d, ddq_d and tau on 2 joints: 72 B each, 671 GiB
+            lambda m, r: nominal_torque_rms(m, r, 1e7),
+            "duration = 1e+07 s at sample_time = 0.001 s is 1e+10 samples; the nominal torque "
+            "along it would take 671 GiB (> MAX_NOMINAL_BYTES = 4 GiB)",
+        ),
+        (
+            lambda m, r: BandLimitedNoise.relative_to_nominal(m, r, 1.0, level=10.5),
+            "level = 10.5 exceeds MAX_DISTURBANCE_LEVEL = 10: the noise std would be 10.5 times "
+            "the RMS of the torque the move needs (the paper's level is 0.4)",
+        ),
+        (
+            lambda m, r: BandLimitedNoise.relative_to_nominal(m, r, 1.0, level=-1.0),
+            "level must be finite and >= 0, got -1.0",
+        ),
+        (
+            lambda m, r: BandLimitedNoise(std="a"),  # type: ignore[arg-type]
+            "std must be a number or an array of numbers, got 'a' of type str",
+        ),
+        (
+            lambda m, r: BandLimitedNoise(std=[1.0], correlation_time=-1.0),
+            "correlation_time must be finite and > 0, got -1.0",
+        ),
+        (
+            lambda m, r: BandLimitedNoise(std=[1.0]).samples(-1.0, np.random.default_rng(0)),
+            "duration must be finite and > 0, got -1.0",
+        ),
+        (
+            lambda m, r: ConstantDisturbance(torque="x"),  # type: ignore[arg-type]
+            "torque must be a number or an array of numbers, got 'x' of type str",
+        ),
+        (
+            lambda m, r: ConstantDisturbance(torque=[[1.0]]),
+            "torque must have shape (n,), got shape (1, 1)",
+        ),
+        (
+            lambda m, r: SensorNoise(q_std="x"),  # type: ignore[arg-type]
+            "q_std must be a number or an array of numbers, got 'x' of type str",
+        ),
+        (
+            lambda m, r: SensorNoise(dq_std="x"),  # type: ignore[arg-type]
+            "dq_std must be a number or an array of numbers, got 'x' of type str",
+        ),
+        (
+            lambda m, r: SensorNoise(q_std=[1.0, 2.0, 3.0]).arrays(2),
+            "q_std must have shape (2,), got shape (3,)",
+        ),
+        (
+            lambda m, r: SensorNoise(dq_std=[1.0, 2.0, 3.0]).arrays(2),
+            "dq_std must have shape (2,), got shape (3,)",
+        ),
+    ],
+)
+def test_disturbance_errors_say_exactly_what_was_expected(call: object, message: str) -> None:
+    with pytest.raises((InvalidParameterError, InvalidTypeError)) as info:
+        call(*_arm_and_move())  # type: ignore[operator]
+    assert str(info.value) == message
+
+
+def test_noise_defaults_and_closed_limits() -> None:
+    """The paper's defaults (level 0.4, T_n = 10 ms); the limits' own values are allowed; the
+    nominal torque is sampled at the ``sample_time`` asked for."""
+    model, ref = _arm_and_move()
+    rms = nominal_torque_rms(model, ref, 0.8)
+    noise = BandLimitedNoise.relative_to_nominal(model, ref, 0.8)
+    np.testing.assert_allclose(noise.std, 0.4 * rms, rtol=1e-12)
+    assert noise.correlation_time == 0.01
+    assert BandLimitedNoise(std=[1.0]).correlation_time == 0.01
+    at_limit = BandLimitedNoise.relative_to_nominal(model, ref, 0.8, level=10.0)
+    np.testing.assert_allclose(at_limit.std, 10.0 * rms, rtol=1e-12)
+    coarse = nominal_torque_rms(model, ref, 0.8, sample_time=0.1)  # 9 samples
+    assert not np.allclose(coarse, rms, rtol=1e-3)
+    noise = BandLimitedNoise.relative_to_nominal(model, ref, 0.8, sample_time=0.1)
+    np.testing.assert_allclose(noise.std, 0.4 * coarse, rtol=1e-12)
+    # a hold within 1e-6 of a whole number of steps is that number
+    assert BandLimitedNoise(std=[1.0], correlation_time=0.01 + 1e-10).hold_steps(1e-3) == 10
+    assert ConstantDisturbance(torque=[1.0]).hold_steps(1e-3) == 2**62
+    assert SensorNoise().arrays(2)[0].tolist() == [0.0, 0.0]  # zero std is allowed
+    q, dq = SensorNoise(q_std=0.0, dq_std=[0.0, 0.1]).arrays(2)
+    assert q.tolist() == [0.0, 0.0] and dq.tolist() == [0.0, 0.1]
+
+
 # --------------------------------------------------------------------------------------------
 # metrics: the settling band is relative to the size of the move
 # --------------------------------------------------------------------------------------------

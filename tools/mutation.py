@@ -17,11 +17,14 @@ writes ``.mutation/<module>/summary.json`` and ``survivors.txt`` (the diff of ev
 that no test killed). A workspace keeps mutmut's cache, so a second run only re-tests mutants
 of functions that changed; ``--fresh`` starts over.
 
+Numba's threading layer is set to ``workqueue`` for these runs: mutmut forks each mutant's
+test process, and a child forked from a process that has used GNU OpenMP is terminated when
+it runs a parallel compiled loop.
+
 Score = detected / (detected + survived + no tests), where detected counts mutants that made a
 test fail, time out or crash; "no tests" (no selected test reaches the function) counts as a
-survivor. Mutants mutmut did not check, and "suspicious" ones (an unexpected exit code,
-such as -15 when a loaded machine ends the test process), are reported, not scored; the next
-run re-tests them together with the survivors.
+survivor. Mutants mutmut did not check, and "suspicious" ones (an unexpected exit code), are
+reported, not scored; the next run re-tests them together with the survivors.
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ WORK = ROOT / ".mutation"
 
 DETECTED = {"killed", "timeout", "segfault", "caught by type check"}
 MISSED = {"survived", "no tests"}
-# an unexpected exit (e.g. -15, SIGTERM, seen under heavy load): no verdict, re-tested next run
+# an unexpected exit code: no verdict, re-tested next run
 UNSURE = {"suspicious"}
 
 # mutmut's exit codes (mutmut.stats.status_by_exit_code, mutmut 3.8); anything else is
@@ -162,6 +165,10 @@ def run(name: str, ws: Path, max_children: int) -> float:
     if again:
         print(f"{name}: re-testing {again} earlier survivors")
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "MUTANT_UNDER_TEST")}
+    # mutmut forks every mutant's test process from one that has already run the tests once;
+    # Numba's default OpenMP threading layer is not fork-safe (GNU OpenMP terminates a forked
+    # child that runs a parallel loop: exit -15, counted "suspicious"); its workqueue layer is.
+    env["NUMBA_THREADING_LAYER"] = "workqueue"
     start = time.monotonic()
     proc = subprocess.run(
         [mutmut_executable(), "run", "--max-children", str(max_children)],
