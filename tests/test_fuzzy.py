@@ -41,6 +41,7 @@ from armcontrol.fuzzy.kernels import (
     pack_sum,
     sum_eval,
     sum_scratch_size,
+    sum_seconds_per_call,
 )
 
 EPS = np.finfo(float).eps
@@ -582,6 +583,34 @@ def test_additive_rule_base_is_one_rule_base_with_dont_care_inputs():
         gauss.to_rule_base()
 
 
+@pytest.mark.parametrize(
+    ("ticks", "budget", "per_call"),
+    [
+        # 10 timed calls take 10 * 2^-20 s (2^-20 each, exact in binary), so the 2 ms budget
+        # is int(2e-3 * 2^20) = int(2097.152) = 2097 calls, and 5 ms is 5242
+        ([0.0, 10 * 2.0**-20, 0.0, 4e-3], None, 4e-3 / 2097),
+        ([0.0, 10 * 2.0**-20, 0.0, 4e-3], 5e-3, 4e-3 / 5242),
+        # calls that look slower than the budget: still 10
+        ([0.0, 10.0, 0.0, 5.0], None, 0.5),
+        # a clock that did not move: 1 ns a call is assumed, and the calls capped at 10^6
+        ([0.0, 0.0, 0.0, 1.0], None, 1e-6),
+    ],
+)
+def test_sum_seconds_per_call_sizes_its_burst_from_the_clock(
+    ticks: list[float], budget: float | None, per_call: float
+) -> None:
+    """The timing burst has budget / (cost of one of 10 calls) calls, 10 to 10^6, and the
+    result is the clock's time over the burst divided by its calls."""
+    rng = np.random.default_rng(3)
+    packed = pack_sum(random_grid(rng, 2, [2, 2], n_out=1))
+    clock = iter(ticks).__next__
+    kwargs = {} if budget is None else {"budget": budget}
+    got = sum_seconds_per_call(packed, np.zeros(2), clock=clock, **kwargs)
+    assert got == pytest.approx(per_call, rel=1e-12)
+    with pytest.raises(StopIteration):  # the clock was read exactly four times
+        clock()
+
+
 def test_compiled_sum_evaluates_every_layout_as_python_does():
     """A Gaussian grid through the sum layout is grid_eval's result bit for bit; triangular
     grids and sums agree with Python to rounding and are exact at the rule centres."""
@@ -763,3 +792,140 @@ def test_bad_parameters_raise_named_error(make, name):
 def test_a_wrong_type_of_term_is_a_type_error() -> None:
     with pytest.raises(InvalidTypeError, match=r"terms\[0\] must pair .* GridRuleBase, got str"):
         AdditiveRuleBase(2, [((0, 1), "grid")])
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (
+            lambda: log_gaussian([0.0], "a", 1.0),
+            "centers must be a number or an array of numbers, got 'a' of type str",
+        ),
+        (
+            lambda: log_gaussian([0.0], [np.nan], 1.0),
+            "centers must be finite (no NaN or inf), got [nan]",
+        ),
+        (
+            lambda: log_gaussian([0.0], 0.0, "w"),
+            "widths must be a number or an array of numbers, got 'w' of type str",
+        ),
+        (lambda: log_gaussian([0.0], 0.0, [0.0]), "widths must be > 0 everywhere, got [0.]"),
+        (
+            lambda: log_gaussian(np.zeros(3), np.zeros(2), 1.0),
+            "x, centers and widths must have broadcast-compatible shapes, got x(3,), centers(2,), widths()",
+        ),
+        (
+            lambda: log_gaussian(np.zeros(3), 0.0, np.ones(2)),
+            "x, centers and widths must have broadcast-compatible shapes, got x(3,), centers(), widths(2,)",
+        ),
+        (lambda: gaussian([np.nan], 0.0, 1.0), "x must not contain NaN, got [nan]"),
+        (
+            lambda: gaussian("x", 0.0, 1.0),
+            "x must be a number or an array of numbers, got 'x' of type str",
+        ),
+        (
+            lambda: triangular(0.0, "p", 0.0, 1.0),
+            "a must be a number or an array of numbers, got 'p' of type str",
+        ),
+        (
+            lambda: triangular(0.0, 0.0, [np.inf], 1.0),
+            "b must be finite (no NaN or inf), got [inf]",
+        ),
+        (
+            lambda: triangular(0.0, 0.0, 0.0, "p"),
+            "c must be a number or an array of numbers, got 'p' of type str",
+        ),
+        (
+            lambda: triangular(0.0, 1.0, 0.0, 2.0),
+            "a must be <= b (expected a <= b <= c), got a=1.0, b=0.0",
+        ),
+        (
+            lambda: triangular(0.0, 0.0, 2.0, 1.0),
+            "b must be <= c (expected a <= b <= c), got b=2.0, c=1.0",
+        ),
+        (
+            lambda: triangular(0.0, np.zeros(2), np.zeros(3), 1.0),
+            "a, b, c must have broadcast-compatible shapes, got a(2,), b(3,), c()",
+        ),
+        (
+            lambda: triangular(np.zeros(3), np.zeros(2), np.ones(2), 2 * np.ones(2)),
+            "x must broadcast against the membership parameters, got x(3,) and parameters of shape (2,)",
+        ),
+        (
+            lambda: trapezoidal(0.0, "p", 0, 1, 2),
+            "a must be a number or an array of numbers, got 'p' of type str",
+        ),
+        (
+            lambda: trapezoidal(0.0, 0, "p", 1, 2),
+            "b must be a number or an array of numbers, got 'p' of type str",
+        ),
+        (
+            lambda: trapezoidal(0.0, 0, 0, "p", 2),
+            "c must be a number or an array of numbers, got 'p' of type str",
+        ),
+        (
+            lambda: trapezoidal(0.0, 0, 0, 1, "p"),
+            "d must be a number or an array of numbers, got 'p' of type str",
+        ),
+        (
+            lambda: trapezoidal(0.0, 0, 1, 0.5, 2),
+            "b must be <= c (expected a <= b <= c <= d), got b=1.0, c=0.5",
+        ),
+        (
+            lambda: trapezoidal(0.0, 0, 0.5, 1, 0.8),
+            "c must be <= d (expected a <= b <= c <= d), got c=1.0, d=0.8",
+        ),
+        (
+            lambda: trapezoidal(0.0, 1, 0.5, 1, 2),
+            "a must be <= b (expected a <= b <= c <= d), got a=1.0, b=0.5",
+        ),
+        (
+            lambda: trapezoidal(
+                np.zeros(3), np.zeros(2), np.ones(2), 2 * np.ones(2), 3 * np.ones(2)
+            ),
+            "x must broadcast against the membership parameters, got x(3,) and parameters of shape (2,)",
+        ),
+        (
+            lambda: trapezoidal(np.zeros(3), 0.0, np.ones(2), 2 * np.ones(2), 3 * np.ones(2)),
+            "x must broadcast against the membership parameters, got x(3,) and parameters of shape (2,)",
+        ),
+        (
+            lambda: trapezoidal(np.zeros(3), 0.0, 1.0, 2.0, 3 * np.ones(2)),
+            "x must broadcast against the membership parameters, got x(3,) and parameters of shape (2,)",
+        ),
+        (lambda: GaussianMF("a", 1.0), "center must be a number, got 'a' of type str"),
+        (lambda: GaussianMF(0.0, 0.0), "width must be finite and > 0, got 0.0"),
+        (
+            lambda: TriangularMF(0.0, -1.0, 1.0),
+            "a must be <= b (expected a <= b <= c), got a=0.0, b=-1.0",
+        ),
+        (
+            lambda: TrapezoidalMF(0.0, 1.0, 0.5, 2.0),
+            "b must be <= c (expected a <= b <= c <= d), got b=1.0, c=0.5",
+        ),
+        (lambda: GaussianMF(0.0, 1.0)(np.nan), "x must not contain NaN, got nan"),
+        (lambda: evenly_spaced_gaussians(1.0, 0.0, 3), "high must be > low, got low=1.0, high=0.0"),
+        (lambda: evenly_spaced_gaussians(0.0, 1.0, 0), "m must be an integer >= 1, got 0"),
+        (
+            lambda: evenly_spaced_gaussians(0.0, 1.0, 3, overlap=1.0),
+            "overlap must be in the open interval (0, 1), got 1.0",
+        ),
+        (
+            lambda: evenly_spaced_gaussians(0.0, 1.0, 3, overlap="a"),
+            "overlap must be a number, got 'a' of type str",
+        ),
+        (lambda: evenly_spaced_gaussians("a", 1.0, 3), "low must be a number, got 'a' of type str"),
+        (
+            lambda: evenly_spaced_gaussians(0.0, "b", 3),
+            "high must be a number, got 'b' of type str",
+        ),
+    ],
+)
+def test_membership_errors_say_exactly_what_was_expected(call: object, message: str) -> None:
+    """Each bad argument is named, with what was expected and what was given; a wrong type
+    is an :class:`InvalidTypeError`, a wrong value an :class:`InvalidParameterError`."""
+    with pytest.raises((InvalidParameterError, InvalidTypeError)) as info:
+        call()  # type: ignore[operator]
+    assert str(info.value) == message
+    wrong_type = "of type" in message
+    assert isinstance(info.value, InvalidTypeError) == wrong_type

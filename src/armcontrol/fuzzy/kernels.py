@@ -161,41 +161,6 @@ def normalized_basis(x, centers, widths, out):  # type: ignore[no-untyped-def]
         out[i] /= s
 
 
-@numba.njit(cache=True)
-def _grid_loop(packed, x, calls):  # type: ignore[no-untyped-def]
-    out = np.empty(int(packed[1]))
-    scratch = np.empty(grid_scratch_size_compiled(packed))
-    total = 0.0
-    for _ in range(calls):
-        grid_eval(packed, x, out, scratch)
-        total += out[0]
-    return total
-
-
-@numba.njit(cache=True)
-def grid_scratch_size_compiled(packed):  # type: ignore[no-untyped-def]
-    """:func:`grid_scratch_size` inside compiled code."""
-    p, n_out = int(packed[0]), int(packed[1])
-    total, rules = 0, 1
-    for i in range(p):
-        m = int(packed[2 + i])
-        total += m
-        rules *= m
-    return total + rules * n_out // int(packed[2])
-
-
-def grid_seconds_per_call(packed: Array, x: Array, budget: float = 2e-3) -> float:
-    """Mean cost (s) of one :func:`grid_eval` at ``x``, timed over about ``budget`` seconds."""
-    _grid_loop(packed, x, 1)
-    t0 = time.perf_counter()
-    _grid_loop(packed, x, 10)
-    first = (time.perf_counter() - t0) / 10
-    calls = max(10, min(100_000, int(budget / max(first, 1e-9))))
-    t0 = time.perf_counter()
-    _grid_loop(packed, x, calls)
-    return (time.perf_counter() - t0) / calls
-
-
 # --------------------------------------------------------------------------------------------
 # triangular grids and sums of grids
 # --------------------------------------------------------------------------------------------

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
-from .._validation import as_int, as_positive, as_scalar
+from .._validation import as_int, as_positive, as_scalar, check_numbers
 from ..errors import InvalidParameterError
 
 __all__ = [
@@ -52,10 +52,13 @@ __all__ = [
 
 def _as_float_array(name: str, value: ArrayLike) -> Array:
     """Return ``value`` as a finite float array of any shape."""
+    check_numbers(name, value)  # a string, bool or None is a wrong type, not a wrong value
     try:
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(f"{name} must be numeric, got {value!r}") from exc
+    except ValueError as exc:  # ragged nesting
+        raise InvalidParameterError(
+            f"{name} must be a regular array of numbers, got {value!r}"
+        ) from exc
     if not np.all(np.isfinite(arr)):
         raise InvalidParameterError(f"{name} must be finite (no NaN or inf), got {arr}")
     return arr
@@ -88,10 +91,11 @@ def _check_ordered(names: tuple[str, ...], arrays: tuple[Array, ...]) -> None:
 
 def _as_input(x: ArrayLike) -> Array:
     """Return the evaluation point(s) ``x`` as a float array; NaN is rejected."""
+    check_numbers("x", x)
     try:
         arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(f"x must be numeric, got {x!r}") from exc
+    except ValueError as exc:  # ragged nesting
+        raise InvalidParameterError(f"x must be a regular array of numbers, got {x!r}") from exc
     if np.any(np.isnan(arr)):
         raise InvalidParameterError(f"x must not contain NaN, got {arr}")
     return arr
@@ -163,6 +167,8 @@ def gaussian(x: ArrayLike, centers: ArrayLike, widths: ArrayLike) -> Array:
 
     Raises
     ------
+    InvalidTypeError
+        If ``x`` or a parameter is not a number or an array of numbers.
     InvalidParameterError
         If ``widths`` is not > 0, any parameter is not finite, ``x`` contains NaN, or the shapes
         do not broadcast.
@@ -212,6 +218,8 @@ def triangular(x: ArrayLike, a: ArrayLike, b: ArrayLike, c: ArrayLike) -> Array:
 
     Raises
     ------
+    InvalidTypeError
+        If ``x`` or a parameter is not a number or an array of numbers.
     InvalidParameterError
         If a parameter is not finite, the order ``a <= b <= c`` is violated, ``x`` contains NaN
         or the shapes do not broadcast.
@@ -219,7 +227,7 @@ def triangular(x: ArrayLike, a: ArrayLike, b: ArrayLike, c: ArrayLike) -> Array:
     xa = _as_input(x)
     pa, pb, pc = (_as_float_array(n, v) for n, v in (("a", a), ("b", b), ("c", c)))
     _check_ordered(("a", "b", "c"), (pa, pb, pc))
-    _check_broadcast(xa, pa)
+    _check_broadcast(xa, pa, pb, pc)
     return np.asarray(_trapezoidal_unchecked(xa, pa, pb, pb, pc), dtype=float)
 
 
@@ -243,6 +251,8 @@ def trapezoidal(x: ArrayLike, a: ArrayLike, b: ArrayLike, c: ArrayLike, d: Array
 
     Raises
     ------
+    InvalidTypeError
+        If ``x`` or a parameter is not a number or an array of numbers.
     InvalidParameterError
         If a parameter is not finite, the order ``a <= b <= c <= d`` is violated, ``x``
         contains NaN or the shapes do not broadcast.
@@ -250,17 +260,19 @@ def trapezoidal(x: ArrayLike, a: ArrayLike, b: ArrayLike, c: ArrayLike, d: Array
     xa = _as_input(x)
     params = tuple(_as_float_array(n, v) for n, v in (("a", a), ("b", b), ("c", c), ("d", d)))
     _check_ordered(("a", "b", "c", "d"), params)
-    _check_broadcast(xa, params[0], *params[1:])
+    _check_broadcast(xa, *params)
     return np.asarray(_trapezoidal_unchecked(xa, *params), dtype=float)
 
 
 def _check_broadcast(x: Array, *params: Array) -> None:
+    # the parameters broadcast together (checked by _check_ordered); x must join them
+    shape = np.broadcast_shapes(*(p.shape for p in params))
     try:
-        np.broadcast_shapes(x.shape, *(p.shape for p in params))
+        np.broadcast_shapes(x.shape, shape)
     except ValueError as exc:
         raise InvalidParameterError(
             f"x must broadcast against the membership parameters, got x{x.shape} and "
-            f"parameters of shape {params[0].shape}"
+            f"parameters of shape {shape}"
         ) from exc
 
 
@@ -394,6 +406,8 @@ def evenly_spaced_gaussians(
 
     Raises
     ------
+    InvalidTypeError
+        If ``low``, ``high`` or ``overlap`` is not a number, or ``m`` not an integer.
     InvalidParameterError
         If ``low``/``high`` are not finite or ``low >= high``, ``m`` is not an integer >= 1, or
         ``overlap`` is not in ``(0, 1)``.
@@ -403,10 +417,7 @@ def evenly_spaced_gaussians(
     if not lo < hi:
         raise InvalidParameterError(f"high must be > low, got low={lo!r}, high={hi!r}")
     m = as_int("m", m, minimum=1)
-    try:
-        ov = float(overlap)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(f"overlap must be a number in (0, 1), got {overlap!r}") from exc
+    ov = as_scalar("overlap", overlap)
     if not 0.0 < ov < 1.0:
         raise InvalidParameterError(f"overlap must be in the open interval (0, 1), got {overlap!r}")
     if m == 1:
