@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import armcontrol as ac
@@ -209,14 +210,33 @@ def test_to_pandas_long_has_one_row_per_value(aidlc) -> None:  # type: ignore[no
     assert np.array_equal(tau2["value"].to_numpy(), aidlc.tau[:, 1])
     assert np.array_equal(tau2["t [s]"].to_numpy(), aidlc.t_control)
     assert set(tau2["unit"]) == {"N·m"}
-    with pytest.raises(InvalidParameterError, match="form"):
+    assert long.index.equals(pd.RangeIndex(len(long)))  # one row number per value
+    with pytest.raises(InvalidParameterError) as info:
         aidlc.to_pandas("tall")
+    assert str(info.value) == "form must be 'wide' or 'long', got 'tall'"
+
+
+def test_to_pandas_keeps_a_signal_whose_name_is_taken_apart(aidlc) -> None:  # type: ignore[no-untyped-def]
+    """A logged signal named like one of the arrays (``q``) or the time (``t``) gets a
+    ``signal_`` column of its own instead of overwriting the array's."""
+    clash = dataclasses.replace(
+        aidlc, signals={"q": aidlc.signals["sliding_surface"], "t": aidlc.signals["lyapunov"]}
+    )
+    wide = clash.to_pandas()
+    assert np.array_equal(wide["q_1 [rad]"].to_numpy(), aidlc.q[:, 0])
+    assert np.array_equal(
+        wide["signal_q_2"].to_numpy()[:-1], aidlc.signals["sliding_surface"][:, 1]
+    )
+    assert np.array_equal(wide["signal_t"].to_numpy()[:-1], aidlc.signals["lyapunov"])
 
 
 def test_to_pandas_without_pandas_says_how_to_install_it(aidlc, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now fails
-    with pytest.raises(DependencyNotInstalled, match=r"armcontrol\[pandas\]"):
+    with pytest.raises(DependencyNotInstalled) as info:
         aidlc.to_pandas()
+    assert str(info.value) == (
+        "SimulationResult.to_pandas needs pandas: pip install 'armcontrol[pandas]'"
+    )
 
 
 # -- figures ------------------------------------------------------------------------------------
@@ -271,3 +291,119 @@ def test_plotting_is_reachable_but_not_imported_with_the_package() -> None:
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+
+
+def _corrupted(aidlc: SimulationResult, tmp_path: Path, **changes: object) -> Path:
+    """``aidlc`` saved with the arrays in ``changes`` replaced (None: left out)."""
+    path = tmp_path / "run.npz"
+    aidlc.to_npz(str(path))
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    for key, value in changes.items():
+        if value is None:
+            arrays.pop(key)
+        else:
+            arrays[key] = value
+    np.savez(path, **arrays)  # type: ignore[arg-type]
+    return path
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (
+            {"t": np.zeros((3, 1))},
+            "key 't' must be a float array of shape (N + 1,), got float64 of shape (3, 1)",
+        ),
+        (
+            {"t": np.zeros(0)},
+            "key 't' must be a float array of shape (N + 1,), got float64 of shape (0,)",
+        ),
+        (
+            {"t": np.arange(201)},
+            "key 't' must be a float array of shape (N + 1,), got int64 of shape (201,)",
+        ),
+        (
+            {"q": np.zeros(201)},
+            "key 'q' must be a float array of shape (N + 1, n), got float64 of shape (201,)",
+        ),
+        (
+            {"dq": np.zeros((201, 3))},
+            "key 'dq' must be a float array of shape (201, 2), got float64 of shape (201, 3)",
+        ),
+        (
+            {"tau": np.zeros((201, 2))},
+            "key 'tau' must be a float array of shape (200, 2), got float64 of shape (201, 2)",
+        ),
+        (
+            {"tau": np.zeros((200, 2), dtype=np.int64)},
+            "key 'tau' must be a float array of shape (200, 2), got int64 of shape (200, 2)",
+        ),
+        (
+            {"controller_time": np.zeros((200, 2))},
+            "key 'controller_time' must be a float array of shape (200,), got float64 of shape (200, 2)",
+        ),
+        (
+            {"signal_sliding_surface": np.zeros((201, 2))},
+            "key 'signal_sliding_surface' must be an array with 200 rows, got float64 of shape (201, 2)",
+        ),
+        (
+            {"signal_sliding_surface": np.float64(1.0)},
+            "key 'signal_sliding_surface' must be an array with 200 rows, got float64 of shape ()",
+        ),
+        (
+            {"sample_time": np.ones(1) * 1e-3},
+            "key 'sample_time' must be a float scalar, got float64 of shape (1,)",
+        ),
+        (
+            {"sample_time": np.int64(1)},
+            "key 'sample_time' must be a float scalar, got int64 of shape ()",
+        ),
+        (
+            {"completed": np.ones(1, dtype=bool)},
+            "key 'completed' must be a boolean scalar, got bool of shape (1,)",
+        ),
+        (
+            {"completed": np.float64(1.0)},
+            "key 'completed' must be a boolean scalar, got float64 of shape ()",
+        ),
+    ],
+)
+def test_a_malformed_key_is_named_with_what_was_expected(
+    aidlc, tmp_path: Path, change, message
+) -> None:  # type: ignore[no-untyped-def]
+    """Every key is checked for its shape and kind, and the message names the file, the key,
+    the expected shape (N = 200 intervals of the 0.2 s run at 1 ms, n = 2 joints) and what the
+    file holds."""
+    assert aidlc.t.shape == (201,) and "sliding_surface" in aidlc.signals
+    path = _corrupted(aidlc, tmp_path, **change)
+    with pytest.raises(ResultFileError) as info:
+        SimulationResult.from_npz(path)
+    assert str(info.value) == f"{path}: {message}"
+
+
+def test_a_result_of_one_instant_loads(aidlc, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """N = 0 intervals (t has one entry) is a valid, empty run."""
+    one = dataclasses.replace(
+        aidlc,
+        **{n: getattr(aidlc, n)[:1] for n in ("t", "q", "dq", "q_ref", "dq_ref", "ddq_ref")},
+        **{n: getattr(aidlc, n)[:0] for n in ("tau", "disturbance", "controller_time")},
+        signals={k: v[:0] for k, v in aidlc.signals.items()},
+    )
+    one.to_npz(str(tmp_path / "one.npz"))
+    assert_same(one, SimulationResult.from_npz(tmp_path / "one.npz"))
+
+
+def test_to_npz_appends_the_suffix_and_writes_info_as_json(aidlc, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """``.npz`` is appended as numpy.savez does; NumPy values, tuples and sets in ``info``
+    become JSON lists and anything else its repr."""
+    odd = dataclasses.replace(
+        aidlc,
+        info={"a": np.arange(3), "b": np.float32(0.5), "c": (1, 2), "d": {3}, "e": Path("x")},
+    )
+    odd.to_npz(str(tmp_path / "run"))
+    assert not (tmp_path / "run").exists()
+    back = SimulationResult.from_npz(tmp_path / "run.npz")
+    assert back.info == {"a": [0, 1, 2], "b": 0.5, "c": [1, 2], "d": [3], "e": repr(Path("x"))}
+    odd.to_npz(str(tmp_path / "named.npz"))
+    assert (tmp_path / "named.npz").exists() and not (tmp_path / "named.npz.npz").exists()

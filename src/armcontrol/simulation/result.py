@@ -422,7 +422,9 @@ class SimulationResult:
         t = arrays["t"]
         if t.ndim != 1 or t.shape[0] < 1 or t.dtype.kind != "f":
             raise bad("t", "a float array of shape (N + 1,)")
-        rows, n = t.shape[0], arrays["q"].shape[-1] if arrays["q"].ndim == 2 else -1
+        if arrays["q"].ndim != 2:
+            raise bad("q", "a float array of shape (N + 1, n)")
+        rows, n = t.shape[0], arrays["q"].shape[1]
         for name, _, per_instant in _ARRAYS:
             arr = arrays[name]
             want = (rows if per_instant else rows - 1,) + (
