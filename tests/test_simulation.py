@@ -22,7 +22,7 @@ from armcontrol.models import (
     two_link_arm,
 )
 from armcontrol.references import Quintic, Step
-from armcontrol.simulation import Plant, SimulationResult, simulate
+from armcontrol.simulation import Plant, SimulationResult, rk4_step, simulate
 
 # --------------------------------------------------------------------------------------------
 # test controllers and a one-link arm
@@ -589,3 +589,18 @@ def test_make_plant_is_the_perturbed_model_with_scaled_puma_friction() -> None:
         make_plant(two_link_arm(), friction_scale=1.0)
     with pytest.raises(InvalidParameterError, match="engine"):
         make_plant(nominal, engine="bullet")
+
+
+def test_rk4_step_is_the_fourth_order_taylor_polynomial_on_a_linear_system() -> None:
+    """For ẋ = A x one classical RK4 step is exactly x + hAx + (hA)²x/2 + (hA)³x/6 +
+    (hA)⁴x/24 (the method's stability polynomial), here on a damped oscillator."""
+    a = np.array([[0.0, 1.0], [-25.0, -3.0]])
+    x = np.array([0.7, -1.3])
+    for h in (1e-3, 0.05, 0.3):
+        ha = h * a
+        taylor = np.eye(2)
+        term = np.eye(2)
+        for k in range(1, 5):
+            term = term @ ha / k
+            taylor = taylor + term
+        np.testing.assert_allclose(rk4_step(lambda y: a @ y, x, h), taylor @ x, rtol=1e-13)

@@ -613,3 +613,69 @@ def test_a_change_after_the_end_of_the_run_does_not_happen_in_it() -> None:
             fixed = simulate(plant.before, ctrl, move(), duration=duration)
             np.testing.assert_array_equal(res.q, fixed.q)
             np.testing.assert_array_equal(res.tau, fixed.tau)
+
+
+def test_plant_acceleration_is_pinocchios_aba_with_the_friction_subtracted() -> None:
+    """q̈ = ABA(q, q̇, τ − F(q̇)) with F written out: B q̇ + c⁺ for q̇ > 0, + c⁻ for q̇ < 0."""
+    model = puma()
+    f = JointFriction(
+        np.array([1.5, 2.0, 0.5]), np.array([3.0, 2.0, 1.0]), np.array([-1.0, -4.0, -2.0])
+    )
+    pm = model.pinocchio_model
+    data = pm.createData()
+    rng = np.random.default_rng(8)
+    for _ in range(5):
+        q, dq, tau = rng.uniform(-2, 2, 3), rng.uniform(-2, 2, 3), rng.uniform(-20, 20, 3)
+        coulomb = np.where(dq > 0, f.coulomb_positive, f.coulomb_negative)
+        want = pin.aba(pm, data, q, dq, tau - f.viscous * dq - coulomb)
+        np.testing.assert_allclose(Plant(model, f).acceleration(q, dq, tau), want, rtol=1e-12)
+        free = pin.aba(pm, data, q, dq, tau)
+        np.testing.assert_allclose(Plant(model).acceleration(q, dq, tau), free, rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("start", "t", "began"),
+    [
+        # a change is seen from start - 1e-9·max(1, start) on: rounding in t is not a miss
+        (1.0, 1.0 - 0.5e-9, True),
+        (1.0, 1.0 - 1.5e-9, False),
+        (4.0, 4.0 - 3e-9, True),
+        (4.0, 4.0 - 5e-9, False),
+        (4.0, 4.0 - 1e-9 * 4.0, True),  # the edge itself is in
+    ],
+)
+def test_the_start_tolerance_is_relative_to_the_start(start: float, t: float, began: bool) -> None:
+    step = VaryingPlant(Plant(puma()), Plant(puma().perturbed(payload_mass=1.0)), start)
+    assert step.weight(t) == (1.0 if began else 0.0)
+    assert step.first_sample(np.array([0.0, t])) == (1 if began else 2)
+    ramp = VaryingPlant(step.before, step.after, start, ramp=1.0)
+    assert ramp.weight(t) == (max(0.0, (t - start) / 1.0) if began else 0.0)
+
+
+def test_the_plant_of_an_instant_is_before_after_or_their_blend() -> None:
+    """At and before the start the plant is ``before`` itself, from the end of the ramp on
+    ``after`` itself; in between a new plant that keeps ``before``'s limits, poses and tool,
+    whose energy (linear in the parameters) is the blend of the two plants' energies, and
+    whose friction blends a missing friction as zero."""
+    base = puma()
+    heavy = base.perturbed(mass_scale=1.3, payload_mass=2.0)
+    f = JointFriction(np.full(3, 2.0), np.full(3, 1.0), np.full(3, -3.0))
+    plant = VaryingPlant(Plant(base), Plant(heavy, f), 1.0, ramp=2.0)
+    assert plant.at(0.5) is plant.before and plant.at(1.0) is plant.before
+    assert plant.at(3.0) is plant.after and plant.at(9.0) is plant.after
+    mid = plant.at(1.5)  # w = 0.25
+    assert mid.model.name == f"{base.name} → {heavy.name} (0.25)"
+    np.testing.assert_array_equal(mid.model.joint_limits, base.joint_limits)
+    np.testing.assert_array_equal(mid.model.velocity_limits, base.velocity_limits)
+    assert mid.model.poses.keys() == base.poses.keys()
+    np.testing.assert_array_equal(mid.model.tool_placement, base.tool_placement)
+    assert mid.friction is not None
+    np.testing.assert_allclose(mid.friction.viscous, 0.5)
+    np.testing.assert_allclose(mid.friction.coulomb_positive, 0.25)
+    np.testing.assert_allclose(mid.friction.coulomb_negative, -0.75)
+    q, dq = base.poses["ready"] + 0.3, np.array([0.5, -1.0, 2.0])
+    e0, e1 = Plant(base).energy(q, dq), Plant(heavy).energy(q, dq)
+    assert plant.energy(q, dq, 1.5) == pytest.approx(0.75 * e0 + 0.25 * e1, rel=1e-12)
+    assert plant.energy(q, dq, 0.0) == e0
+    fixed = VaryingPlant(Plant(base), Plant(heavy), 1.0, ramp=2.0)
+    assert fixed.at(2.0).friction is None
