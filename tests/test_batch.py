@@ -169,6 +169,7 @@ def test_diverging_member_is_marked_and_frozen_while_the_others_finish() -> None
     assert batch.n_members == 3
     fail = batch.failures()
     assert [f["member"] for f in fail] == [1]
+    assert list(fail[0]) == ["member", "time", "joint", "reason"]
     steps = int(batch.steps_completed[1])
     assert 0 < steps < int(round(DURATION / 1e-3))
     assert batch.failure_time[1] == pytest.approx(steps * 1e-3)
@@ -363,3 +364,20 @@ def test_object_api_checks_its_inputs() -> None:
         ctrl(0.0, np.zeros(3), [0.0, np.nan, 0.0], np.zeros(3), np.zeros(3), np.zeros(3))
     with pytest.raises(InvalidParameterError, match="q_d"):
         ctrl(0.0, np.zeros(3), np.zeros(3), np.zeros(2), np.zeros(3), np.zeros(3))
+
+
+def test_batch_metrics_as_dict_is_json_with_nan_as_null() -> None:
+    """Totals as a list over members, per-joint values as (B, n) nested lists; a value that
+    is not finite (a metric undefined for a member) becomes None, i.e. JSON null."""
+    from armcontrol.simulation.batch import BatchMetrics
+
+    m = BatchMetrics(
+        per_joint={"iae": np.array([[0.5, np.nan], [1.0, 2.0]])},
+        totals={"iae": np.array([np.inf, 3.0]), "peak_torque": np.array([4.0, 5.0])},
+    )
+    d = m.as_dict()
+    assert d == {
+        "totals": {"iae": [None, 3.0], "peak_torque": [4.0, 5.0]},
+        "per_joint": {"iae": [[0.5, None], [1.0, 2.0]]},
+    }
+    assert all(type(x) is float for x in d["totals"]["peak_torque"])

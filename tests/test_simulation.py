@@ -604,3 +604,51 @@ def test_rk4_step_is_the_fourth_order_taylor_polynomial_on_a_linear_system() -> 
             term = term @ ha / k
             taylor = taylor + term
         np.testing.assert_allclose(rk4_step(lambda y: a @ y, x, h), taylor @ x, rtol=1e-13)
+
+
+_OFF = "pass limit_margin=None to check only position_bound and velocity_bound"
+
+
+@pytest.mark.parametrize(
+    ("reason", "margin", "words"),
+    [
+        ("TAU_NOT_FINITE", None, "the controller returned a non-finite torque on joint 2"),
+        ("Q_NOT_FINITE", None, "joint 2 q = -1.25 is not finite"),
+        ("DQ_NOT_FINITE", None, "joint 2 dq = 3.5 is not finite"),
+        ("Q_BOUND", None, "joint 2 q = -1.25 exceeds the bound 100 rad"),
+        ("DQ_BOUND", None, "joint 2 dq = 3.5 exceeds the bound 1000 rad/s"),
+        (  # widened [-1.3, 2.1], margin 0.25: mid 0.4, half 1.7 / 1.25 = 1.36
+            "Q_LIMIT",
+            (0.25, 0.6),
+            "joint 2 q = -1.25 rad left its range [-0.96, 1.76] rad widened by limit_margin = "
+            "0.25 to [-1.3, 2.1] rad (the loop diverged, or it drives the joint through its "
+            f"stops; {_OFF})",
+        ),
+        (
+            "DQ_LIMIT",
+            (0.25, 0.6),
+            "joint 2 dq = 3.5 rad/s exceeds its velocity limit 2 rad/s widened by limit_margin "
+            "= 0.6 to 3.2 rad/s (the loop diverged, or it drives the joint far faster than the "
+            f"model states; {_OFF})",
+        ),
+        (  # no margin: the stated limits are the checked ones
+            "Q_LIMIT",
+            None,
+            "joint 2 q = -1.25 rad left its range [-1.3, 2.1] rad widened by limit_margin = 0 "
+            "to [-1.3, 2.1] rad (the loop diverged, or it drives the joint through its stops; "
+            f"{_OFF})",
+        ),
+    ],
+)
+def test_a_failure_is_described_with_its_joint_value_and_limit(
+    reason: str, margin: tuple[float, float] | None, words: str
+) -> None:
+    """The joint counts from 1; a limit is given as stated and as widened by the margin
+    (stated range [mid − half, mid + half] with half = (b − a) / 2 / (1 + margin))."""
+    from armcontrol.simulation import engine
+    from armcontrol.simulation.batch import describe_fault
+
+    q, dq = np.array([0.0, -1.25, 0.0]), np.array([0.0, 3.5, 0.0])
+    limits = np.array([[-1.0, -1.3, -1.0], [1.0, 2.1, 1.0], [9.0, 3.2, 9.0]])
+    got = describe_fault(getattr(engine, reason), 1, q, dq, (100.0, 1000.0), limits, margin)
+    assert got == words
