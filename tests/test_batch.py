@@ -17,7 +17,7 @@ import pytest
 from armcontrol.controllers import CONTROLLERS, make_controller
 from armcontrol.controllers.compiled import CompiledController
 from armcontrol.disturbances import BandLimitedNoise, SensorNoise
-from armcontrol.errors import InvalidParameterError, SimulationError
+from armcontrol.errors import ArmControlError, InvalidParameterError, SimulationError
 from armcontrol.metrics import compute_metrics
 from armcontrol.models import (
     JointFriction,
@@ -381,3 +381,42 @@ def test_batch_metrics_as_dict_is_json_with_nan_as_null() -> None:
         "per_joint": {"iae": [[0.5, None], [1.0, 2.0]]},
     }
     assert all(type(x) is float for x in d["totals"]["peak_torque"])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"log": "some"}, "log must be one of ['full', 'decimated', 'metrics'], got 'some'"),
+        ({"log": "decimated", "log_every": 0}, "log_every must be an integer >= 1, got 0"),
+        (
+            {"log": "decimated", "log_every": 2.5},
+            "log_every must be an integer >= 1, got 2.5 of type float",
+        ),
+        ({"chunk_size": 0}, "chunk_size must be an integer >= 1, got 0"),
+        ({"log_signals": "yes"}, "log_signals must be True or False, got 'yes' of type str"),
+        ({"max_log_bytes": -1.0}, "max_log_bytes must be finite and > 0, got -1.0"),
+    ],
+)
+def test_batch_settings_errors_name_the_setting(kwargs: dict[str, Any], message: str) -> None:
+    with pytest.raises(ArmControlError) as info:
+        simulate_batch(plants(1), controller("idc"), reference(), duration=0.01, **kwargs)
+    assert str(info.value) == message
+
+
+def test_batch_passes_the_start_state_substeps_and_default_seed_to_every_member() -> None:
+    """q0, dq0 and substeps reach the loop (the batch equals ``simulate`` with them), the
+    default seed is 0, and a decimated log keeps every 10th sample by default."""
+    ctrl = controller("aidlc")
+    noise = BandLimitedNoise(std=[2.0, 2.0, 1.0], correlation_time=2e-3)
+    q0 = nominal().poses["ready"] + [0.05, -0.02, 0.03]
+    dq0 = np.array([0.1, -0.2, 0.3])
+    kw: dict[str, Any] = {"duration": 0.05, "disturbance": noise, "q0": q0, "dq0": dq0}
+    batch = simulate_batch(plants(1), ctrl, reference(), substeps=2, **kw)
+    one = simulate(plants(1)[0], ctrl, reference(), substeps=2, seed=0, **kw)
+    np.testing.assert_array_equal(batch.q[0], one.q)
+    np.testing.assert_array_equal(batch.tau[0], one.tau)
+    assert batch.q[0, 0].tolist() == q0.tolist() and batch.dq[0, 0].tolist() == dq0.tolist()
+    coarse = simulate(plants(1)[0], ctrl, reference(), substeps=1, seed=0, **kw)
+    assert not np.array_equal(coarse.q, one.q)  # the substeps made a difference
+    thin = simulate_batch(plants(1), ctrl, reference(), log="decimated", **kw)
+    np.testing.assert_array_equal(thin.t, one.t[::10])
