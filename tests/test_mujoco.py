@@ -360,3 +360,29 @@ def test_integrators_are_independent(mujoco: ModuleType) -> None:
     b.step(qb, dqb, np.zeros(2), 1e-4)
     np.testing.assert_array_equal(qa, qb)
     assert not np.array_equal(dqa, dq)  # gravity moved it
+
+
+def test_user_mjcf_errors_name_the_source_and_the_text_is_kept(
+    mujoco: ModuleType, tmp_path: pathlib.Path
+) -> None:
+    """A string is recognised by its leading '<' (after white space), a path is read as
+    UTF-8 and kept; errors say which source, with the counts."""
+    robot = two_link_arm()
+    six = to_mjcf(puma560(), repair_inertials=True)
+    with pytest.raises(ModelError) as info:
+        MujocoPlant(robot, mjcf="\n  " + six)
+    assert str(info.value) == "mjcf string has 6 joints (nq=6, nv=6); the model has 2"
+    path = tmp_path / "puma é.xml"
+    path.write_text(six, encoding="utf-8")
+    with pytest.raises(ModelError) as info:
+        MujocoPlant(robot, mjcf=path)
+    assert str(info.value) == f"MJCF file {str(path)!r} has 6 joints (nq=6, nv=6); the model has 2"
+    missing = tmp_path / "none.xml"
+    with pytest.raises(ModelError) as info:
+        MujocoPlant(robot, mjcf=missing)
+    assert str(info.value) == f"MJCF file not found: {str(missing)!r}"
+    text = "<!-- é -->\n" + to_mjcf(robot, repair_inertials=True)
+    arm = tmp_path / "arm.xml"
+    arm.write_text(text, encoding="utf-8")
+    assert MujocoPlant(robot, mjcf=arm).mjcf == text
+    assert MujocoPlant(robot, mjcf="  " + text).mjcf == "  " + text

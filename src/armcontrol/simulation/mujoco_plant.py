@@ -140,15 +140,16 @@ class MujocoPlant:
         self._mj_model = mj
 
     def _load_user(self, mujoco: Any, mjcf: str | pathlib.Path, n: int) -> Any:
+        is_text = isinstance(mjcf, str) and mjcf.lstrip().startswith("<")
+        path = None if is_text else pathlib.Path(mjcf)
+        if path is not None and not path.is_file():
+            raise ModelError(f"MJCF file not found: {str(path)!r}")
         try:
-            if isinstance(mjcf, str) and mjcf.lstrip().startswith("<"):
-                self._mjcf = mjcf
-                mj = mujoco.MjModel.from_xml_string(mjcf)
+            if path is None:
+                self._mjcf = str(mjcf)
+                mj = mujoco.MjModel.from_xml_string(self._mjcf)
                 where = "mjcf string"
             else:
-                path = pathlib.Path(mjcf)
-                if not path.is_file():
-                    raise ModelError(f"MJCF file not found: {str(path)!r}")
                 self._mjcf = path.read_text(encoding="utf-8")
                 mj = mujoco.MjModel.from_xml_path(str(path))
                 where = f"MJCF file {str(path)!r}"
