@@ -679,3 +679,19 @@ def test_the_plant_of_an_instant_is_before_after_or_their_blend() -> None:
     assert plant.energy(q, dq, 0.0) == e0
     fixed = VaryingPlant(Plant(base), Plant(heavy), 1.0, ramp=2.0)
     assert fixed.at(2.0).friction is None
+
+
+def test_a_massless_body_blends_to_its_rotational_inertia_alone() -> None:
+    """Pinocchio's lumped parameters (m, m c, I_O) back to an inertia: for m = 0 the centre
+    of mass is undefined, and the body is its rotational inertia about the origin."""
+    from armcontrol.simulation.plant import _inertia_from_lumped
+
+    rotor = np.array([0.0, 0.0, 0.0, 0.0, 1.0, 0.1, 2.0, 0.2, 0.3, 3.0])
+    inertia = _inertia_from_lumped(rotor)
+    assert inertia.mass == 0.0 and np.all(inertia.lever == 0.0)
+    np.testing.assert_array_equal(
+        inertia.inertia, [[1.0, 0.1, 0.2], [0.1, 2.0, 0.3], [0.2, 0.3, 3.0]]
+    )
+    body = pin.Inertia(2.0, np.array([0.1, -0.2, 0.3]), np.diag([0.5, 0.6, 0.7]))
+    back = _inertia_from_lumped(body.toDynamicParameters())
+    np.testing.assert_allclose(back.toDynamicParameters(), body.toDynamicParameters(), rtol=1e-14)
