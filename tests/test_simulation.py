@@ -652,3 +652,50 @@ def test_a_failure_is_described_with_its_joint_value_and_limit(
     limits = np.array([[-1.0, -1.3, -1.0], [1.0, 2.1, 1.0], [9.0, 3.2, 9.0]])
     got = describe_fault(getattr(engine, reason), 1, q, dq, (100.0, 1000.0), limits, margin)
     assert got == words
+
+
+@pytest.mark.parametrize(
+    ("returned", "error", "message"),
+    [
+        (
+            ["a", "b"],
+            InvalidTypeError,
+            "the controller's torque at t = 0 s must be a number or an array of numbers, got "
+            "'a' of type str (in ['a', 'b'])",
+        ),
+        (
+            [1.0, 2.0, 3.0],
+            InvalidParameterError,
+            "controller returned torque of shape (3,) at t = 0 s, expected (2,)",
+        ),
+    ],
+)
+def test_a_torque_that_is_not_n_numbers_is_named(returned, error, message) -> None:  # type: ignore[no-untyped-def]
+    class Returns(StaticController):
+        def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+            return returned
+
+    robot = two_link_arm()
+    with pytest.raises(error) as info:
+        simulate(Plant(robot), Returns(robot), Step([0, 0], [0, 0]), duration=0.01)
+    assert str(info.value) == message
+
+
+def test_an_array_of_strings_of_the_right_shape_is_refused_too() -> None:
+    class Strings(StaticController):
+        def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+            return np.array(["0", "0"])
+
+    robot = two_link_arm()
+    with pytest.raises(InvalidTypeError, match=r"^the controller's torque at t = 0 s must be"):
+        simulate(Plant(robot), Strings(robot), Step([0, 0], [0, 0]), duration=0.01)
+
+
+def test_a_list_or_integer_torque_is_taken_as_float() -> None:
+    class Lists(StaticController):
+        def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+            return [1, -2]
+
+    robot = two_link_arm()
+    res = simulate(Plant(robot), Lists(robot), Step([0, 0], [0, 0]), duration=0.01)
+    assert res.tau.dtype == float and res.tau.tolist() == [[1.0, -2.0]] * 10

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
-from .._validation import as_flag, check_type
+from .._validation import as_flag, check_numbers, check_type
 from ..controllers.base import Controller
 from ..controllers.compiled import CompiledController
 from ..disturbances import Disturbance, SensorNoise
@@ -267,7 +267,7 @@ def simulate(
                     result=None,
                 ) from exc
             ctime[k] = perf() - c0
-            if getattr(tau, "shape", None) != shape:
+            if getattr(tau, "shape", None) != shape or tau.dtype.kind not in "iuf":
                 tau = _check_torque(tau, n, float(t))
             if k == 0 and log_signals:
                 signals = {key: np.empty((n_steps, *np.shape(val))) for key, val in sig.items()}
@@ -432,6 +432,8 @@ def law_seconds_per_call(
 
 
 def _check_torque(tau: object, n: int, t: float) -> Array:
+    if not isinstance(tau, np.ndarray) or tau.dtype.kind not in "iuf":  # a list, or not numbers
+        check_numbers(f"the controller's torque at t = {t:.6g} s", tau)
     arr = np.asarray(tau, dtype=float)
     if arr.shape != (n,):
         raise InvalidParameterError(
