@@ -15,9 +15,15 @@ import numpy as np
 import pytest
 
 from armcontrol.controllers import CONTROLLERS, make_controller
+from armcontrol.controllers.base import StaticController
 from armcontrol.controllers.compiled import CompiledController
 from armcontrol.disturbances import BandLimitedNoise, SensorNoise
-from armcontrol.errors import ArmControlError, InvalidParameterError, SimulationError
+from armcontrol.errors import (
+    ArmControlError,
+    InvalidParameterError,
+    InvalidTypeError,
+    SimulationError,
+)
 from armcontrol.metrics import compute_metrics
 from armcontrol.models import (
     JointFriction,
@@ -420,3 +426,32 @@ def test_batch_passes_the_start_state_substeps_and_default_seed_to_every_member(
     assert not np.array_equal(coarse.q, one.q)  # the substeps made a difference
     thin = simulate_batch(plants(1), ctrl, reference(), log="decimated", **kw)
     np.testing.assert_array_equal(thin.t, one.t[::10])
+
+
+def test_batch_argument_types_are_named() -> None:
+    """The compiled controllers are listed by name for a controller that is not one."""
+
+    class Zero(StaticController):
+        def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+            return np.zeros(3)
+
+    names = ", ".join(
+        sorted(k for k, v in CONTROLLERS.items() if issubclass(v, CompiledController))
+    )
+    cases = [
+        (
+            (plants(1), Zero(nominal()), reference()),
+            f"controller must be a compiled controller ({names}), got Zero; run other "
+            "controllers with simulate()",
+        ),
+        (
+            ([object()], controller("idc"), reference()),
+            "plants must be Plant or VaryingPlant objects (the built-in plant), got object",
+        ),
+        ((plants(1), controller("idc"), None), "reference must be a Reference, got NoneType"),
+    ]
+    assert names == "aidlc, fidlc, idc, smc"
+    for args, message in cases:
+        with pytest.raises(InvalidTypeError) as info:
+            simulate_batch(*args, duration=0.01)  # type: ignore[arg-type]
+        assert str(info.value) == message
