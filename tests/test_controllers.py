@@ -10,6 +10,7 @@ import copy
 import functools
 import inspect
 import json
+import re
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -297,7 +298,8 @@ BAD_TYPES = [
 @pytest.mark.parametrize("name, param, value", BAD_PARAMETERS)
 def test_bad_parameter_is_rejected_by_name(name: str, param: str, value: Any) -> None:
     model = robot("two-link")
-    with pytest.raises(InvalidParameterError, match=param) as info:
+    # the message starts with the parameter's own name
+    with pytest.raises(InvalidParameterError, match=rf"^{re.escape(param)}\b") as info:
         make_controller(name, model, **{param: value})
     assert isinstance(info.value, ValueError)
 
@@ -305,7 +307,7 @@ def test_bad_parameter_is_rejected_by_name(name: str, param: str, value: Any) ->
 @pytest.mark.parametrize("name, param, value", BAD_TYPES)
 def test_wrong_parameter_type_is_a_type_error_by_name(name: str, param: str, value: Any) -> None:
     model = robot("two-link")
-    with pytest.raises(InvalidTypeError, match=param) as info:
+    with pytest.raises(InvalidTypeError, match=rf"^{re.escape(param)}\b") as info:
         make_controller(name, model, **{param: value})
     assert isinstance(info.value, TypeError)
 
@@ -321,7 +323,7 @@ def test_wrong_parameter_type_is_a_type_error_by_name(name: str, param: str, val
     ],
 )
 def test_bad_refinement_parameter_is_rejected_by_name(kwargs: dict[str, Any], param: str) -> None:
-    with pytest.raises(InvalidParameterError, match=param):
+    with pytest.raises(InvalidParameterError, match=rf"^{re.escape(param)}\b"):
         FuzzyInverseDynamicControl(robot("two-link"), **kwargs)
 
 
