@@ -148,7 +148,9 @@ WRONG_TYPES: list[tuple[str, Callable[[], Any]]] = [
 def test_a_wrong_type_is_a_type_error_naming_the_argument(
     what: str, call: Callable[[], Any]
 ) -> None:
-    with pytest.raises(InvalidTypeError, match=what) as info:
+    # the message starts with the argument's name (an unknown keyword: is quoted in it)
+    pattern = rf"'{what}'" if what == "nope" else rf"^{re.escape(what)}\b"
+    with pytest.raises(InvalidTypeError, match=pattern) as info:
         call()
     assert isinstance(info.value, TypeError) and not isinstance(info.value, ValueError)
 
