@@ -153,24 +153,49 @@ def states(robot: Manipulator, rng: np.random.Generator, count: int) -> tuple[np
 # packed format
 # --------------------------------------------------------------------------------------------
 def test_packed_format(robot):
+    """Each joint re-expressed about its frame's z axis: kin holds Q_{i−1}ᵀ R_i Q_i and
+    Q_{i−1}ᵀ p_i, inert the lumped parameters in the turned frame (Q_i = joint_frame)."""
     pm = robot.pinocchio_model
     n = robot.n_joints
     kin = K.pack_kinematics(pm)
     inert = K.pack_inertials(pm)
-    assert kin.shape == (n, K.KIN_COLS) == (n, 16)
+    assert kin.shape == (n, K.KIN_COLS) == (n, 13)
     assert inert.shape == (n, K.INERT_COLS) == (n, 11)
     assert K.WORK_SHAPE(n) == (n, K.WORK_COLS)
+    parent = np.eye(3)
     for i in range(1, n + 1):
         row, body = kin[i - 1], pm.inertias[i]
         kind, axis = joint_axis(pm, i)
+        frame = K.joint_frame(axis)
+        np.testing.assert_allclose(frame.T @ frame, np.eye(3), atol=1e-15)
+        assert np.linalg.det(frame) > 0.0
+        np.testing.assert_allclose(frame[:, 2], axis, atol=1e-15)
+        if np.count_nonzero(axis) == 1:  # along ±x, ±y, ±z: exact, entries 0 and ±1
+            assert set(np.abs(frame).ravel()) <= {0.0, 1.0}
         assert row[0] == (0.0 if kind == "revolute" else 1.0)
-        np.testing.assert_array_equal(row[1:4], axis)
-        np.testing.assert_array_equal(row[4:13], pm.jointPlacements[i].rotation.reshape(9))
-        np.testing.assert_array_equal(row[13:16], pm.jointPlacements[i].translation)
-        tensor = body.inertia
-        expect = [body.mass, *body.lever, *tensor[0], *tensor[1, 1:], tensor[2, 2]]
-        np.testing.assert_array_equal(inert[i - 1, :10], expect)
+        placement = pm.jointPlacements[i]
+        np.testing.assert_allclose(
+            row[1:10].reshape(3, 3), parent.T @ placement.rotation @ frame, atol=1e-15
+        )
+        np.testing.assert_allclose(row[10:13], parent.T @ placement.translation, atol=1e-15)
+        c = frame.T @ body.lever
+        i_o = frame.T @ body.inertia @ frame + body.mass * (c @ c * np.eye(3) - np.outer(c, c))
+        expect = [body.mass, *(body.mass * c), *i_o[0], *i_o[1, 1:], i_o[2, 2]]
+        np.testing.assert_allclose(inert[i - 1, :10], expect, rtol=1e-14, atol=1e-15)
         assert inert[i - 1, 10] == pm.armature[i - 1]
+        parent = frame
+
+
+def test_joint_frame_turns_z_onto_the_axis():
+    rng = np.random.default_rng(2)
+    axes = [*np.eye(3), *(-np.eye(3)), *rng.normal(size=(20, 3)), [0.0, 1e-9, -1.0]]
+    for axis in axes:
+        axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+        frame = K.joint_frame(axis)
+        np.testing.assert_allclose(frame @ [0.0, 0.0, 1.0], axis, atol=1e-15)
+        np.testing.assert_allclose(frame.T @ frame, np.eye(3), atol=1e-15)
+        assert np.linalg.det(frame) > 0.0
+    np.testing.assert_array_equal(K.joint_frame([0.0, 0.0, 1.0]), np.eye(3))
 
 
 # --------------------------------------------------------------------------------------------
@@ -305,7 +330,7 @@ def test_batch_of_perturbed_plants(name):
     dyn = K.ChainDynamics.from_models(plants)
     B, n = len(plants), plants[0].n_joints
     assert (dyn.n_plants, dyn.n_joints) == (B, n)
-    assert dyn.inert.shape == (B, n, 11) and dyn.kin.shape == (n, 16)
+    assert dyn.inert.shape == (B, n, 11) and dyn.kin.shape == (n, 13)
     rng = np.random.default_rng(29)
     for _ in range(5):
         q, dq, ddq, tau = states(plants[0], rng, B)
@@ -489,9 +514,20 @@ def test_constructor_validation():
     pm = ROBOTS["two-link"]().pinocchio_model
     kin, inert = K.pack_kinematics(pm), K.pack_inertials(pm)
     with pytest.raises(InvalidParameterError, match="kin"):
-        K.ChainDynamics(kin[:, :15], inert, np.zeros(3))
+        K.ChainDynamics(kin[:, :12], inert, np.zeros(3))
     with pytest.raises(InvalidParameterError, match="inert"):
         K.ChainDynamics(kin, inert[:1], np.zeros(3))
     with pytest.raises(InvalidParameterError, match="gravity"):
         K.ChainDynamics(kin, inert, np.zeros(2))
     assert K.ChainDynamics(kin, inert, np.zeros(3)).inert.shape == (1, 2, 11)
+
+
+def test_robot_cases_exercise_the_reexpression():
+    """The kernels' checks above cover joints that Pinocchio does not turn about z: the UR5's
+    URDF axes (y) and the random chain's (±x, ±y, −z, oblique, prismatic)."""
+    for name in ("ur5", "random-chain"):
+        pm = ROBOT_CASES[name]().pinocchio_model
+        axes = [joint_axis(pm, i)[1] for i in range(1, pm.njoints)]
+        assert any(not np.array_equal(a, [0.0, 0.0, 1.0]) for a in axes), name
+        kinds = {joint_axis(pm, i)[0] for i in range(1, pm.njoints)}
+        assert name != "random-chain" or kinds == {"revolute", "prismatic"}

@@ -12,16 +12,23 @@ Packed format
 For a :class:`pinocchio.Model` ``pm`` that is a serial chain (joint i's parent is i − 1,
 joints 1..n, ``nq == nv == n``):
 
-``kin`` : float64 (n, 16), :func:`pack_kinematics`
-    Row j (joint j + 1): ``[type, ax, ay, az, R00, R01, R02, R10, R11, R12, R20, R21, R22,
-    px, py, pz]``. ``type`` is 0.0 for revolute, 1.0 for prismatic; ``(ax, ay, az)`` is the
-    unit joint axis in the joint frame; ``R`` (row-major) and ``p`` are
-    ``pm.jointPlacements[i]``: the joint frame in its parent joint's frame at q = 0,
-    ``x_parent = R x_child + p``.
+``kin`` : float64 (n, 13), :func:`pack_kinematics`
+    Row j (joint j + 1): ``[type, R00, R01, R02, R10, R11, R12, R20, R21, R22, px, py, pz]``.
+    ``type`` is 0.0 for revolute, 1.0 for prismatic. Every joint frame is re-expressed so
+    that the joint turns about or slides along its z axis: frame i is Pinocchio's joint
+    frame i turned by Q_i = :func:`joint_frame` (axis_i) (Q_i e_z = axis_i; Q_0 = 1, the
+    base frame, in which gravity is given). ``R`` (row-major) and ``p`` are then
+    ``Q_{i−1}ᵀ R_i Q_i`` and ``Q_{i−1}ᵀ p_i`` for ``pm.jointPlacements[i]`` = (R_i, p_i),
+    the joint frame in its parent joint's frame at q = 0, ``x_parent = R x_child + p``.
+    Joint coordinates, velocities and torques are unchanged by the re-expression (Q_i
+    commutes with the joint's motion).
 ``inert`` : float64 (n, 11) for one plant, (B, n, 11) for B plants, :func:`pack_inertials`
-    Row j: ``[mass, cx, cy, cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz, armature]``: ``pm.inertias[i]``
-    (mass, centre of mass ``lever`` and rotational inertia about the centre of mass, in joint
-    frame i) and ``pm.armature[j]`` (reflected rotor inertia, added to the diagonal of M).
+    Row j: ``[m, hx, hy, hz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz, armature]``: the body's mass, its
+    first moment h = m c and its rotational inertia about the joint frame's origin, in the
+    re-expressed frame (from ``pm.inertias[i]``: mass, centre of mass ``lever``, inertia
+    about the centre of mass), and ``pm.armature[j]`` (reflected rotor inertia, added to the
+    diagonal of M). These are the parameters the algorithms use, and the dynamics are linear
+    in them.
 ``gravity`` : float64 (3,)
     ``pm.gravity.linear`` (base frame).
 ``work`` : float64 :func:`WORK_SHAPE` ``(n)`` = (n, :data:`WORK_COLS`)
@@ -31,9 +38,12 @@ joints 1..n, ``nq == nv == n``):
 Conventions
 -----------
 Featherstone's spatial algebra in Pinocchio's conventions: motion vectors (linear, angular),
-force vectors (force, moment), everything in the local joint frames. The motion of joint i is
-a rotation ``rot(axis, q_i)`` (revolute) or a translation ``axis · q_i`` (prismatic); the
-placement of joint frame i in frame i − 1 is ``liMi = jointPlacements[i] ∘ joint motion``.
+force vectors (force, moment), everything in the local (re-expressed) joint frames. The
+motion of joint i is a rotation ``rot(e_z, q_i)`` (revolute) or a translation ``e_z q_i``
+(prismatic), so its motion subspace S is (0, e_z) or (e_z, 0) and every projection on it is
+one component; the placement of joint frame i in frame i − 1 is ``liMi`` = packed placement
+∘ joint motion. Every one-coordinate revolute or prismatic joint can be re-expressed so, so
+this one form serves every chain that packs.
 Gravity enters the Newton–Euler and articulated-body recursions as the base acceleration
 (−g, 0), as in Pinocchio. Armature is added as ``armature_j q̈_j`` in :func:`rnea`, to
 ``D_j = Sᵀ U_j`` in :func:`aba` and to ``M_jj`` in :func:`crba`, as Pinocchio does; it is not
@@ -51,8 +61,9 @@ Arrays passed to them must be C-contiguous float64 (a row ``a[b]`` of a C-contig
 is); each thread needs its own ``work``. A zero pivot D_j in :func:`aba` (a massless distal
 body without armature) raises ``ZeroDivisionError``, where Pinocchio would return inf/NaN.
 
-Cost (n = 6, inside an njit loop, 2.3 GHz Xeon): ``aba`` ≈ 1.5 µs, ``rnea`` ≈ 1.1 µs,
-``crba`` ≈ 1 µs; about 250 ns per joint for ``aba``, of which ≈ 20 ns is ``sincos``.
+Cost inside an njit loop (thread CPU time, AMD EPYC VM, December 2026): ``aba`` ≈ 0.53 µs for
+the 3-joint PUMA 560 and ≈ 1.0 µs for the 6-joint one, ``slotine_li`` (two Newton–Euler
+passes) ≈ 0.61 and 0.99 µs.
 """
 
 from __future__ import annotations
@@ -80,6 +91,7 @@ __all__ = [
     "aba",
     "coriolis",
     "crba",
+    "joint_frame",
     "pack_inertials",
     "pack_kinematics",
     "rnea",
@@ -87,7 +99,7 @@ __all__ = [
 ]
 
 #: Columns of the packed kinematics ``kin``.
-KIN_COLS = 16
+KIN_COLS = 13
 #: Columns of the packed inertial parameters ``inert``.
 INERT_COLS = 11
 #: Columns of the scratch array ``work`` (its shape is ``(n, WORK_COLS)``).
@@ -100,7 +112,7 @@ _QD = 12  # joint velocity fed to a Newton-Euler pass
 _QDD = 13  # joint acceleration fed to a Newton-Euler pass
 _TAU = 14  # joint torque out of a Newton-Euler pass
 _F = 15  # 15..20 body force (rnea) / bias force pA (aba)
-_C = 21  # 21..26 bias acceleration c = v x S qd (aba)
+_C = 21  # 21..24 bias acceleration c = v x S qd, its nonzero (l0, l1, a0, a1) (aba)
 _U = 27  # 27..32 U = Ia S (aba)
 _V = 21  # 21..26 body velocity (rnea)
 _A = 27  # 27..32 body acceleration (rnea)
@@ -138,12 +150,6 @@ def _add(a, b):  # type: ignore[no-untyped-def]
 @numba.njit(**_JIT)
 def _sub(a, b):  # type: ignore[no-untyped-def]
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-@numba.njit(**_JIT)
-def _axpy(s, a, b):  # type: ignore[no-untyped-def]
-    """b + s a."""
-    return (b[0] + s * a[0], b[1] + s * a[1], b[2] + s * a[2])
 
 
 @numba.njit(**_JIT)
@@ -301,7 +307,8 @@ def _force_to_parent(r, p, fl, fa):  # type: ignore[no-untyped-def]
 
 @numba.njit(**_JIT)
 def _inertial(inert, j):  # type: ignore[no-untyped-def]
-    """Mass, centre of mass and rotational inertia about it (sym 6-tuple) of body j."""
+    """Mass, first moment h = m c and rotational inertia about the origin (sym 6-tuple) of
+    body j."""
     return (
         inert[j, 0],
         (inert[j, 1], inert[j, 2], inert[j, 3]),
@@ -310,11 +317,10 @@ def _inertial(inert, j):  # type: ignore[no-untyped-def]
 
 
 @numba.njit(**_JIT)
-def _rigid_apply(m, c, ic, vl, va):  # type: ignore[no-untyped-def]
-    """Spatial rigid-body inertia times motion: momentum (m (v − c × ω), I_c ω + c × f)."""
-    fl = _sub(vl, _cross(c, va))
-    fl = (m * fl[0], m * fl[1], m * fl[2])
-    return fl, _add(_symv(ic, va), _cross(c, fl))
+def _rigid_apply(m, h, io, vl, va):  # type: ignore[no-untyped-def]
+    """Spatial rigid-body inertia times motion: momentum (m v − h × ω, I_O ω + h × v)."""
+    fl = _sub((m * vl[0], m * vl[1], m * vl[2]), _cross(h, va))
+    return fl, _add(_symv(io, va), _cross(h, vl))
 
 
 @numba.njit(**_JIT)
@@ -323,107 +329,37 @@ def _cross_force(vl, va, fl, fa):  # type: ignore[no-untyped-def]
     return _cross(va, fl), _add(_cross(va, fa), _cross(vl, fl))
 
 
-@numba.njit(**_JIT)
-def _inertia_about_origin(m, c, ic):  # type: ignore[no-untyped-def]
-    """I_c + m ([c]×ᵀ [c]×) = I_c + m (|c|² 1 − c cᵀ), sym 6-tuple."""
-    cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
-    return (
-        ic[0] + m * (cc - c[0] * c[0]),
-        ic[1] - m * c[0] * c[1],
-        ic[2] - m * c[0] * c[2],
-        ic[3] + m * (cc - c[1] * c[1]),
-        ic[4] - m * c[1] * c[2],
-        ic[5] + m * (cc - c[2] * c[2]),
-    )
-
-
 @numba.njit(**_IJIT)
 def _placement(kin, q, j):  # type: ignore[no-untyped-def]
-    """liMi of joint j: (R, p) = jointPlacement ∘ joint motion(q_j).
-
-    Revolute joints about ±x, ±y, ±z (the usual case) take a short path: R_pl rot(e_k, ±q)
-    needs 12 multiplications instead of Rodrigues' formula and a 3x3 product.
-    """
-    ax = kin[j, 1]
-    ay = kin[j, 2]
-    az = kin[j, 3]
-    r00 = kin[j, 4]
-    r01 = kin[j, 5]
-    r02 = kin[j, 6]
-    r10 = kin[j, 7]
-    r11 = kin[j, 8]
-    r12 = kin[j, 9]
-    r20 = kin[j, 10]
-    r21 = kin[j, 11]
-    r22 = kin[j, 12]
-    p = (kin[j, 13], kin[j, 14], kin[j, 15])
+    """liMi of joint j: (R, p) = jointPlacement ∘ joint motion(q_j), a turn about or a shift
+    along the joint frame's z axis: R_pl rot(e_z, q) turns columns 0 and 1 only."""
+    r00 = kin[j, 1]
+    r01 = kin[j, 2]
+    r02 = kin[j, 3]
+    r10 = kin[j, 4]
+    r11 = kin[j, 5]
+    r12 = kin[j, 6]
+    r20 = kin[j, 7]
+    r21 = kin[j, 8]
+    r22 = kin[j, 9]
+    p = (kin[j, 10], kin[j, 11], kin[j, 12])
     if kin[j, 0] != 0.0:
-        d0 = ax * q[j]
-        d1 = ay * q[j]
-        d2 = az * q[j]
-        p = (
-            p[0] + (r00 * d0 + r01 * d1 + r02 * d2),
-            p[1] + (r10 * d0 + r11 * d1 + r12 * d2),
-            p[2] + (r20 * d0 + r21 * d1 + r22 * d2),
-        )
+        d = q[j]
+        p = (p[0] + r02 * d, p[1] + r12 * d, p[2] + r22 * d)
         return (r00, r01, r02, r10, r11, r12, r20, r21, r22), p
     s = math.sin(q[j])
     c = math.cos(q[j])
-    if ax == 0.0 and ay == 0.0:  # ±z: columns 0, 1 turn
-        s = az * s
-        return (
-            r00 * c + r01 * s,
-            r01 * c - r00 * s,
-            r02,
-            r10 * c + r11 * s,
-            r11 * c - r10 * s,
-            r12,
-            r20 * c + r21 * s,
-            r21 * c - r20 * s,
-            r22,
-        ), p
-    if ay == 0.0 and az == 0.0:  # ±x: columns 1, 2 turn
-        s = ax * s
-        return (
-            r00,
-            r01 * c + r02 * s,
-            r02 * c - r01 * s,
-            r10,
-            r11 * c + r12 * s,
-            r12 * c - r11 * s,
-            r20,
-            r21 * c + r22 * s,
-            r22 * c - r21 * s,
-        ), p
-    if ax == 0.0 and az == 0.0:  # ±y: columns 2, 0 turn
-        s = ay * s
-        return (
-            r00 * c - r02 * s,
-            r01,
-            r02 * c + r00 * s,
-            r10 * c - r12 * s,
-            r11,
-            r12 * c + r10 * s,
-            r20 * c - r22 * s,
-            r21,
-            r22 * c + r20 * s,
-        ), p
-    t = 1.0 - c
-    txy = t * ax * ay
-    txz = t * ax * az
-    tyz = t * ay * az
-    rj = (
-        c + t * ax * ax,
-        txy - s * az,
-        txz + s * ay,
-        txy + s * az,
-        c + t * ay * ay,
-        tyz - s * ax,
-        txz - s * ay,
-        tyz + s * ax,
-        c + t * az * az,
-    )
-    return _mm((r00, r01, r02, r10, r11, r12, r20, r21, r22), rj), p
+    return (
+        r00 * c + r01 * s,
+        r01 * c - r00 * s,
+        r02,
+        r10 * c + r11 * s,
+        r11 * c - r10 * s,
+        r12,
+        r20 * c + r21 * s,
+        r21 * c - r20 * s,
+        r22,
+    ), p
 
 
 @numba.njit(**_JIT)
@@ -456,7 +392,8 @@ def _ne_pass(kin, inert, gx, gy, gz, work):  # type: ignore[no-untyped-def]
 
     Needs :func:`_kinematics` first; the base acceleration is (−g, 0). The recursive part
     (velocities, accelerations) is kept apart from the per-body forces, which are independent
-    of each other and so overlap well.
+    of each other and so overlap well. S is (0, e_z) (revolute) or (e_z, 0) (prismatic), so
+    S q̇, v × S q̇ and Sᵀ f are single components.
     """
     n = kin.shape[0]
     vl = (0.0, 0.0, 0.0)
@@ -466,21 +403,19 @@ def _ne_pass(kin, inert, gx, gy, gz, work):  # type: ignore[no-untyped-def]
     for j in range(n):
         r = _get_rot(work, j)
         p = _get3(work, j, _P)
-        axis = (kin[j, 1], kin[j, 2], kin[j, 3])
         qd = work[j, _QD]
         qdd = work[j, _QDD]
         vl, va = _motion_to_child(r, p, vl, va)
         al, aa = _motion_to_child(r, p, al, aa)
-        sw = (axis[0] * qd, axis[1] * qd, axis[2] * qd)
         if kin[j, 0] == 0.0:
-            va = _add(va, sw)
-            # a += S q̈ + v × (S q̇),  v × (0, s) = (v_l × s, ω × s)
-            al = _add(al, _cross(vl, sw))
-            aa = _add(_axpy(qdd, axis, aa), _cross(va, sw))
+            va = (va[0], va[1], va[2] + qd)
+            # a += S q̈ + v × S q̇,  v × (0, e_z) = (v_l × e_z, ω × e_z)
+            al = (al[0] + vl[1] * qd, al[1] - vl[0] * qd, al[2])
+            aa = (aa[0] + va[1] * qd, aa[1] - va[0] * qd, aa[2] + qdd)
         else:
-            vl = _add(vl, sw)
-            # v × (s, 0) = (ω × s, 0)
-            al = _add(_axpy(qdd, axis, al), _cross(va, sw))
+            vl = (vl[0], vl[1], vl[2] + qd)
+            # v × (e_z, 0) = (ω × e_z, 0)
+            al = (al[0] + va[1] * qd, al[1] - va[0] * qd, al[2] + qdd)
         _set3(work, j, _V, vl)
         _set3(work, j, _V + 3, va)
         _set3(work, j, _A, al)
@@ -489,10 +424,10 @@ def _ne_pass(kin, inert, gx, gy, gz, work):  # type: ignore[no-untyped-def]
     for j in range(n):
         vl = _get3(work, j, _V)
         va = _get3(work, j, _V + 3)
-        m, c, ic = _inertial(inert, j)
-        hl, ha = _rigid_apply(m, c, ic, vl, va)
+        m, h, io = _inertial(inert, j)
+        hl, ha = _rigid_apply(m, h, io, vl, va)
         bl, ba = _cross_force(vl, va, hl, ha)
-        fl, fa = _rigid_apply(m, c, ic, _get3(work, j, _A), _get3(work, j, _A + 3))
+        fl, fa = _rigid_apply(m, h, io, _get3(work, j, _A), _get3(work, j, _A + 3))
         _set3(work, j, _F, _add(fl, bl))
         _set3(work, j, _F + 3, _add(fa, ba))
     fl = (0.0, 0.0, 0.0)
@@ -500,8 +435,7 @@ def _ne_pass(kin, inert, gx, gy, gz, work):  # type: ignore[no-untyped-def]
     for j in range(n - 1, -1, -1):
         fl = _add(fl, _get3(work, j, _F))
         fa = _add(fa, _get3(work, j, _F + 3))
-        axis = (kin[j, 1], kin[j, 2], kin[j, 3])
-        s = _dot(axis, fa) if kin[j, 0] == 0.0 else _dot(axis, fl)
+        s = fa[2] if kin[j, 0] == 0.0 else fl[2]
         work[j, _TAU] = s + inert[j, 10] * work[j, _QDD]
         if j > 0:
             fl, fa = _force_to_parent(_get_rot(work, j), _get3(work, j, _P), fl, fa)
@@ -618,10 +552,9 @@ def crba(kin, inert, q, work, out_nn):  # type: ignore[no-untyped-def]
     ch = (0.0, 0.0, 0.0)
     ci = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for j in range(n - 1, -1, -1):
-        m, c, ic = _inertial(inert, j)
-        io = _inertia_about_origin(m, c, ic)
+        m, h, io = _inertial(inert, j)
         mt = cm + m
-        ht = (ch[0] + m * c[0], ch[1] + m * c[1], ch[2] + m * c[2])
+        ht = _add(ch, h)
         it = (
             ci[0] + io[0],
             ci[1] + io[1],
@@ -630,20 +563,18 @@ def crba(kin, inert, q, work, out_nn):  # type: ignore[no-untyped-def]
             ci[4] + io[4],
             ci[5] + io[5],
         )
-        axis = (kin[j, 1], kin[j, 2], kin[j, 3])
-        revolute = kin[j, 0] == 0.0
-        if revolute:
-            fl = _cross(axis, ht)
-            fa = _symv(it, axis)
-            out_nn[j, j] = _dot(axis, fa) + inert[j, 10]
+        # F = I_composite S: (e_z × h, I e_z) for S = (0, e_z), (m e_z, h × e_z) for (e_z, 0)
+        if kin[j, 0] == 0.0:
+            fl = (-ht[1], ht[0], 0.0)
+            fa = (it[2], it[4], it[5])
+            out_nn[j, j] = it[5] + inert[j, 10]
         else:
-            fl = (mt * axis[0], mt * axis[1], mt * axis[2])
-            fa = _cross(ht, axis)
-            out_nn[j, j] = _dot(axis, fl) + inert[j, 10]
+            fl = (0.0, 0.0, mt)
+            fa = (ht[1], -ht[0], 0.0)
+            out_nn[j, j] = mt + inert[j, 10]
         for k in range(j - 1, -1, -1):
             fl, fa = _force_to_parent(_get_rot(work, k + 1), _get3(work, k + 1, _P), fl, fa)
-            ak = (kin[k, 1], kin[k, 2], kin[k, 3])
-            val = _dot(ak, fa) if kin[k, 0] == 0.0 else _dot(ak, fl)
+            val = fa[2] if kin[k, 0] == 0.0 else fl[2]
             out_nn[k, j] = val
             out_nn[j, k] = val
         if j > 0:
@@ -668,7 +599,11 @@ def crba(kin, inert, q, work, out_nn):  # type: ignore[no-untyped-def]
 def aba(kin, inert, gravity, q, dq, tau, work, out):  # type: ignore[no-untyped-def]
     """Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)) by the articulated-body algorithm.
 
-    Armature enters as D_j = Sᵀ U_j + armature_j (Pinocchio's convention).
+    Armature enters as D_j = Sᵀ U_j + armature_j (Pinocchio's convention). With S = (0, e_z)
+    or (e_z, 0), U = Ia S is a column of Ia, D and u single components, and the bias
+    acceleration c = v × S q̇ has two nonzero components in each half. For a revolute joint
+    without armature the articulated inertia handed to the parent has a zero ω_z row and
+    column (Ia' S = 0), and only the rest of it is transformed.
 
     Parameters
     ----------
@@ -687,23 +622,25 @@ def aba(kin, inert, gravity, q, dq, tau, work, out):  # type: ignore[no-untyped-
     for j in range(n):
         r, p = _placement(kin, q, j)
         _store_placement(work, j, r, p)
-        axis = (kin[j, 1], kin[j, 2], kin[j, 3])
         qd = dq[j]
-        sw = (axis[0] * qd, axis[1] * qd, axis[2] * qd)
         if j > 0:
             vl, va = _motion_to_child(r, p, vl, va)
         if kin[j, 0] == 0.0:
-            va = _add(va, sw)
-            cl = _cross(vl, sw)
-            ca = _cross(va, sw)
+            va = (va[0], va[1], va[2] + qd)
+            # c = (v_l × e_z, ω × e_z) q̇
+            work[j, _C] = vl[1] * qd
+            work[j, _C + 1] = -vl[0] * qd
+            work[j, _C + 2] = va[1] * qd
+            work[j, _C + 3] = -va[0] * qd
         else:
-            vl = _add(vl, sw)
-            cl = _cross(va, sw)
-            ca = (0.0, 0.0, 0.0)
-        _set3(work, j, _C, cl)
-        _set3(work, j, _C + 3, ca)
-        m, c, ic = _inertial(inert, j)
-        hl, ha = _rigid_apply(m, c, ic, vl, va)
+            vl = (vl[0], vl[1], vl[2] + qd)
+            # c = (ω × e_z q̇, 0)
+            work[j, _C] = va[1] * qd
+            work[j, _C + 1] = -va[0] * qd
+            work[j, _C + 2] = 0.0
+            work[j, _C + 3] = 0.0
+        m, h, io = _inertial(inert, j)
+        hl, ha = _rigid_apply(m, h, io, vl, va)
         bl, ba = _cross_force(vl, va, hl, ha)
         _set3(work, j, _F, bl)
         _set3(work, j, _F + 3, ba)
@@ -715,22 +652,18 @@ def aba(kin, inert, gravity, q, dq, tau, work, out):  # type: ignore[no-untyped-
     acc_fl = (0.0, 0.0, 0.0)
     acc_fa = (0.0, 0.0, 0.0)
     for j in range(n - 1, -1, -1):
-        m, c, ic = _inertial(inert, j)
-        io = _inertia_about_origin(m, c, ic)
-        # rigid body: A = m 1, B = −m [c]×, D = inertia about the origin
+        m, h, io = _inertial(inert, j)
+        # rigid body: A = m 1, B = −[h]×, D = inertia about the origin
         ia = (acc_a[0] + m, acc_a[1], acc_a[2], acc_a[3] + m, acc_a[4], acc_a[5] + m)
-        mx = m * c[0]
-        my = m * c[1]
-        mz = m * c[2]
         ib = (
             acc_b[0],
-            acc_b[1] + mz,
-            acc_b[2] - my,
-            acc_b[3] - mz,
+            acc_b[1] + h[2],
+            acc_b[2] - h[1],
+            acc_b[3] - h[2],
             acc_b[4],
-            acc_b[5] + mx,
-            acc_b[6] + my,
-            acc_b[7] - mx,
+            acc_b[5] + h[0],
+            acc_b[6] + h[1],
+            acc_b[7] - h[0],
             acc_b[8],
         )
         idd = (
@@ -743,17 +676,17 @@ def aba(kin, inert, gravity, q, dq, tau, work, out):  # type: ignore[no-untyped-
         )
         pl = _add(acc_fl, _get3(work, j, _F))
         pa = _add(acc_fa, _get3(work, j, _F + 3))
-        axis = (kin[j, 1], kin[j, 2], kin[j, 3])
+        # U = Ia S: the column of Ia for ω_z (revolute) or v_z (prismatic)
         if kin[j, 0] == 0.0:
-            ul = _mv(ib, axis)
-            ua = _symv(idd, axis)
-            dj = _dot(axis, ua)
-            uj = tau[j] - _dot(axis, pa)
+            ul = (ib[2], ib[5], ib[8])
+            ua = (idd[2], idd[4], idd[5])
+            dj = idd[5]
+            uj = tau[j] - pa[2]
         else:
-            ul = _symv(ia, axis)
-            ua = _mtv(ib, axis)
-            dj = _dot(axis, ul)
-            uj = tau[j] - _dot(axis, pl)
+            ul = (ia[2], ia[4], ia[5])
+            ua = (ib[6], ib[7], ib[8])
+            dj = ia[5]
+            uj = tau[j] - pl[2]
         dinv = 1.0 / (dj + inert[j, 10])
         _set3(work, j, _U, ul)
         _set3(work, j, _U + 3, ua)
@@ -771,39 +704,93 @@ def aba(kin, inert, gravity, q, dq, tau, work, out):  # type: ignore[no-untyped-
             ia[4] - wl[1] * ul[2],
             ia[5] - wl[2] * ul[2],
         )
-        ib = (
-            ib[0] - wl[0] * ua[0],
-            ib[1] - wl[0] * ua[1],
-            ib[2] - wl[0] * ua[2],
-            ib[3] - wl[1] * ua[0],
-            ib[4] - wl[1] * ua[1],
-            ib[5] - wl[1] * ua[2],
-            ib[6] - wl[2] * ua[0],
-            ib[7] - wl[2] * ua[1],
-            ib[8] - wl[2] * ua[2],
-        )
-        idd = (
-            idd[0] - wa[0] * ua[0],
-            idd[1] - wa[0] * ua[1],
-            idd[2] - wa[0] * ua[2],
-            idd[3] - wa[1] * ua[1],
-            idd[4] - wa[1] * ua[2],
-            idd[5] - wa[2] * ua[2],
-        )
-        cl = _get3(work, j, _C)
-        ca = _get3(work, j, _C + 3)
-        # pa' = pA + Ia' c + U D⁻¹ u
-        pl = _add(_add(pl, _symv(ia, cl)), _mv(ib, ca))
-        pa = _add(_add(pa, _mtv(ib, cl)), _symv(idd, ca))
-        pl = _axpy(uj, wl, pl)
-        pa = _axpy(uj, wa, pa)
+        cl0 = work[j, _C]
+        cl1 = work[j, _C + 1]
+        ca0 = work[j, _C + 2]
+        ca1 = work[j, _C + 3]
         r = _get_rot(work, j)
         p = _get3(work, j, _P)
-        # Xᵀ Ia' X: rotate the blocks by R, then shift the origin by p (P = [p]×):
-        # A' = A1, B' = B1 − A1 P, D' = D1 − B1ᵀ P − (B1ᵀ P)ᵀ − P A1 P
-        a1 = _rsr(r, ia)
-        b1 = _rmr(r, ib)
-        d1 = _rsr(r, idd)
+        # Ia' = Ia − U D⁻¹ Uᵀ, pa' = pA + Ia' c + U D⁻¹ u with c = (cl0, cl1, 0, ca0, ca1, 0);
+        # then Xᵀ Ia' X: rotate the blocks by R (here), shift the origin by p (below)
+        if kin[j, 0] == 0.0 and inert[j, 10] == 0.0:
+            # revolute, no armature: Ia' S = U − U D⁻¹ D = 0, the ω_z row and column of Ia'
+            # vanish: B' = [bc0 bc1 0], D' = [[d00, d01, 0], [d01, d11, 0], [0, 0, 0]]
+            bc0 = (ib[0] - wl[0] * ua[0], ib[3] - wl[1] * ua[0], ib[6] - wl[2] * ua[0])
+            bc1 = (ib[1] - wl[0] * ua[1], ib[4] - wl[1] * ua[1], ib[7] - wl[2] * ua[1])
+            d00 = idd[0] - wa[0] * ua[0]
+            d01 = idd[1] - wa[0] * ua[1]
+            d11 = idd[3] - wa[1] * ua[1]
+            pl = (
+                pl[0] + (ia[0] * cl0 + ia[1] * cl1 + bc0[0] * ca0 + bc1[0] * ca1) + uj * wl[0],
+                pl[1] + (ia[1] * cl0 + ia[3] * cl1 + bc0[1] * ca0 + bc1[1] * ca1) + uj * wl[1],
+                pl[2] + (ia[2] * cl0 + ia[4] * cl1 + bc0[2] * ca0 + bc1[2] * ca1) + uj * wl[2],
+            )
+            pa = (
+                pa[0] + (bc0[0] * cl0 + bc0[1] * cl1 + d00 * ca0 + d01 * ca1) + uj * wa[0],
+                pa[1] + (bc1[0] * cl0 + bc1[1] * cl1 + d01 * ca0 + d11 * ca1) + uj * wa[1],
+                pa[2] + uj * wa[2],
+            )
+            # R B' Rᵀ = (R bc0) r0ᵀ + (R bc1) r1ᵀ and R D' Rᵀ = w0 r0ᵀ + w1 r1ᵀ, r_k = R e_k
+            r0 = (r[0], r[3], r[6])
+            r1 = (r[1], r[4], r[7])
+            u0 = _mv(r, bc0)
+            u1 = _mv(r, bc1)
+            w0 = (d00 * r0[0] + d01 * r1[0], d00 * r0[1] + d01 * r1[1], d00 * r0[2] + d01 * r1[2])
+            w1 = (d01 * r0[0] + d11 * r1[0], d01 * r0[1] + d11 * r1[1], d01 * r0[2] + d11 * r1[2])
+            a1 = _rsr(r, ia)
+            b1 = (
+                u0[0] * r0[0] + u1[0] * r1[0],
+                u0[0] * r0[1] + u1[0] * r1[1],
+                u0[0] * r0[2] + u1[0] * r1[2],
+                u0[1] * r0[0] + u1[1] * r1[0],
+                u0[1] * r0[1] + u1[1] * r1[1],
+                u0[1] * r0[2] + u1[1] * r1[2],
+                u0[2] * r0[0] + u1[2] * r1[0],
+                u0[2] * r0[1] + u1[2] * r1[1],
+                u0[2] * r0[2] + u1[2] * r1[2],
+            )
+            d1 = (
+                w0[0] * r0[0] + w1[0] * r1[0],
+                w0[0] * r0[1] + w1[0] * r1[1],
+                w0[0] * r0[2] + w1[0] * r1[2],
+                w0[1] * r0[1] + w1[1] * r1[1],
+                w0[1] * r0[2] + w1[1] * r1[2],
+                w0[2] * r0[2] + w1[2] * r1[2],
+            )
+        else:
+            ib = (
+                ib[0] - wl[0] * ua[0],
+                ib[1] - wl[0] * ua[1],
+                ib[2] - wl[0] * ua[2],
+                ib[3] - wl[1] * ua[0],
+                ib[4] - wl[1] * ua[1],
+                ib[5] - wl[1] * ua[2],
+                ib[6] - wl[2] * ua[0],
+                ib[7] - wl[2] * ua[1],
+                ib[8] - wl[2] * ua[2],
+            )
+            idd = (
+                idd[0] - wa[0] * ua[0],
+                idd[1] - wa[0] * ua[1],
+                idd[2] - wa[0] * ua[2],
+                idd[3] - wa[1] * ua[1],
+                idd[4] - wa[1] * ua[2],
+                idd[5] - wa[2] * ua[2],
+            )
+            pl = (
+                pl[0] + (ia[0] * cl0 + ia[1] * cl1 + ib[0] * ca0 + ib[1] * ca1) + uj * wl[0],
+                pl[1] + (ia[1] * cl0 + ia[3] * cl1 + ib[3] * ca0 + ib[4] * ca1) + uj * wl[1],
+                pl[2] + (ia[2] * cl0 + ia[4] * cl1 + ib[6] * ca0 + ib[7] * ca1) + uj * wl[2],
+            )
+            pa = (
+                pa[0] + (ib[0] * cl0 + ib[3] * cl1 + idd[0] * ca0 + idd[1] * ca1) + uj * wa[0],
+                pa[1] + (ib[1] * cl0 + ib[4] * cl1 + idd[1] * ca0 + idd[3] * ca1) + uj * wa[1],
+                pa[2] + (ib[2] * cl0 + ib[5] * cl1 + idd[2] * ca0 + idd[4] * ca1) + uj * wa[2],
+            )
+            a1 = _rsr(r, ia)
+            b1 = _rmr(r, ib)
+            d1 = _rsr(r, idd)
+        # the shift: A' = A1, B' = B1 − A1 P, D' = D1 − B1ᵀ P − (B1ᵀ P)ᵀ − P A1 P (P = [p]×)
         e = _mskew(_sym_full(a1), p)
         g = _mskew(_transpose(b1), p)
         h0 = p[1] * e[6] - p[2] * e[3]
@@ -840,16 +827,16 @@ def aba(kin, inert, gravity, q, dq, tau, work, out):  # type: ignore[no-untyped-
         r = _get_rot(work, j)
         p = _get3(work, j, _P)
         al, aa = _motion_to_child(r, p, al, aa)
-        al = _add(al, _get3(work, j, _C))
-        aa = _add(aa, _get3(work, j, _C + 3))
+        al = (al[0] + work[j, _C], al[1] + work[j, _C + 1], al[2])
+        aa = (aa[0] + work[j, _C + 2], aa[1] + work[j, _C + 3], aa[2])
         qdd = work[j, _DINV] * (
             work[j, _UU] - _dot(_get3(work, j, _U), al) - _dot(_get3(work, j, _U + 3), aa)
         )
         out[j] = qdd
         if kin[j, 0] == 0.0:
-            aa = (aa[0] + qdd * kin[j, 1], aa[1] + qdd * kin[j, 2], aa[2] + qdd * kin[j, 3])
+            aa = (aa[0], aa[1], aa[2] + qdd)
         else:
-            al = (al[0] + qdd * kin[j, 1], al[1] + qdd * kin[j, 2], al[2] + qdd * kin[j, 3])
+            al = (al[0], al[1], al[2] + qdd)
 
 
 # -- batch loop (prange over plants) ----------------------------------------------------------
@@ -911,49 +898,95 @@ def _check_chain(pm: pin.Model, what: str) -> int:
     return n
 
 
+def _raw_kinematics(pm: pin.Model) -> Array:
+    """Rows ``[type, axis (3), R (9), p (3)]`` of ``pm``'s joints as Pinocchio gives them."""
+    n = _check_chain(pm, str(pm.name) if isinstance(pm, pin.Model) else "model")
+    raw = np.empty((n, 16))
+    for i in range(1, n + 1):
+        kind, axis = joint_axis(pm, i)
+        placement = pm.jointPlacements[i]
+        raw[i - 1, 0] = 0.0 if kind == "revolute" else 1.0
+        raw[i - 1, 1:4] = axis
+        raw[i - 1, 4:13] = np.asarray(placement.rotation, dtype=float).reshape(9)
+        raw[i - 1, 13:16] = np.asarray(placement.translation, dtype=float)
+    return raw
+
+
+def joint_frame(axis: ArrayLike) -> Array:
+    """The rotation Q (3 × 3) with Q e_z = ``axis`` (a unit vector): the axes of the
+    re-expressed joint frame in Pinocchio's joint frame.
+
+    The identity for +z, and exact (entries 0 and ±1) for the other axes along ±x, ±y, ±z;
+    otherwise the smallest rotation taking e_z to the axis (after a half turn about x for
+    an axis with a negative z component, which keeps the formula well conditioned).
+    """
+    a = np.asarray(axis, dtype=float)
+    if a[2] < 0.0:
+        return joint_frame(-a) @ np.diag([1.0, -1.0, -1.0])
+    k = np.array([[0.0, 0.0, a[0]], [0.0, 0.0, a[1]], [-a[0], -a[1], 0.0]])  # [e_z × a]×
+    return np.eye(3) + k + (k @ k) / (1.0 + a[2])
+
+
 def pack_kinematics(pm: pin.Model) -> Array:
-    """The packed kinematics ``kin`` (n, 16) of ``pm``, a serial revolute/prismatic chain.
+    """The packed kinematics ``kin`` (n, 13) of ``pm``, a serial revolute/prismatic chain,
+    every joint re-expressed to move about or along its frame's z axis.
 
     Raises
     ------
     ModelError
         If the model is not a serial chain of one-coordinate revolute/prismatic joints.
     """
-    n = _check_chain(pm, str(pm.name) if isinstance(pm, pin.Model) else "model")
-    kin = np.empty((n, KIN_COLS))
-    for i in range(1, n + 1):
-        kind, axis = joint_axis(pm, i)
-        placement = pm.jointPlacements[i]
-        kin[i - 1, 0] = 0.0 if kind == "revolute" else 1.0
-        kin[i - 1, 1:4] = axis
-        kin[i - 1, 4:13] = np.asarray(placement.rotation, dtype=float).reshape(9)
-        kin[i - 1, 13:16] = np.asarray(placement.translation, dtype=float)
+    raw = _raw_kinematics(pm)
+    kin = np.empty((raw.shape[0], KIN_COLS))
+    parent = np.eye(3)  # the base frame is not re-expressed: gravity keeps its coordinates
+    for j, row in enumerate(raw):
+        frame = joint_frame(row[1:4])
+        kin[j, 0] = row[0]
+        kin[j, 1:10] = (parent.T @ row[4:13].reshape(3, 3) @ frame).reshape(9)
+        kin[j, 10:13] = parent.T @ row[13:16]
+        parent = frame
     return kin
 
 
 def pack_inertials(pm: pin.Model) -> Array:
-    """The packed inertial parameters ``inert`` (n, 11) of one plant, the Pinocchio model ``pm``
-    (armature last)."""
+    """The packed inertial parameters ``inert`` (n, 11) of one plant, the Pinocchio model
+    ``pm``: per body mass, first moment m c and rotational inertia about the joint frame's
+    origin, in the re-expressed joint frame of :func:`pack_kinematics`, and the armature."""
     n = _check_chain(pm, str(pm.name) if isinstance(pm, pin.Model) else "model")
     inert = np.empty((n, INERT_COLS))
     arm = np.asarray(pm.armature, dtype=float).reshape(-1)
     for i in range(1, n + 1):
         body = pm.inertias[i]
-        tensor = np.asarray(body.inertia, dtype=float)
-        inert[i - 1, 0] = body.mass
-        inert[i - 1, 1:4] = np.asarray(body.lever, dtype=float)
-        inert[i - 1, 4:10] = tensor[np.triu_indices(3)]
-        inert[i - 1, 10] = arm[i - 1]
+        frame = joint_frame(joint_axis(pm, i)[1])
+        m = float(body.mass)
+        cx, cy, cz = frame.T @ np.asarray(body.lever, dtype=float)
+        ic = (frame.T @ np.asarray(body.inertia, dtype=float) @ frame)[np.triu_indices(3)]
+        # I_O = I_c + m (|c|² 1 − c cᵀ)
+        cc = cx * cx + cy * cy + cz * cz
+        inert[i - 1] = (
+            m,
+            m * cx,
+            m * cy,
+            m * cz,
+            ic[0] + m * (cc - cx * cx),
+            ic[1] - m * cx * cy,
+            ic[2] - m * cx * cz,
+            ic[3] + m * (cc - cy * cy),
+            ic[4] - m * cy * cz,
+            ic[5] + m * (cc - cz * cz),
+            arm[i - 1],
+        )
     return inert
 
 
 _KIN_TOL = 1e-12
 
 
-def _kinematics_difference(kin: Array, ref: Array) -> tuple[int, str] | None:
-    """(first differing joint index, what differs), or None if ``kin`` matches ``ref``."""
+def _kinematics_difference(raw: Array, ref: Array) -> tuple[int, str] | None:
+    """(first differing joint index, what differs), or None if the joints ``raw`` match
+    ``ref`` (both :func:`_raw_kinematics`)."""
     for j in range(ref.shape[0]):
-        a, b = kin[j], ref[j]
+        a, b = raw[j], ref[j]
         if a[0] != b[0]:
             kinds = ("revolute", "prismatic")
             return j, f"joint type {kinds[int(a[0])]} vs {kinds[int(b[0])]}"
@@ -1053,17 +1086,17 @@ class ChainDynamics:
         names = [str(getattr(m, "name", f"models[{k}]")) for k, m in enumerate(models)]
         for pm, name in zip(pms, names, strict=True):
             check_serial(pm, name)
-        ref = pack_kinematics(pms[0])
+        ref = _raw_kinematics(pms[0])
         g_ref = np.array(pms[0].gravity.linear, dtype=float)
         inert = np.empty((len(pms), ref.shape[0], INERT_COLS))
         for k, (pm, name) in enumerate(zip(pms, names, strict=True)):
-            kin = ref if k == 0 else pack_kinematics(pm)
-            if kin.shape != ref.shape:
+            raw = ref if k == 0 else _raw_kinematics(pm)
+            if raw.shape != ref.shape:
                 raise ModelError(
-                    f"{name} (models[{k}]) has {kin.shape[0]} joints, {names[0]} has "
+                    f"{name} (models[{k}]) has {raw.shape[0]} joints, {names[0]} has "
                     f"{ref.shape[0]}: plants must share kinematics"
                 )
-            diff = _kinematics_difference(kin, ref)
+            diff = _kinematics_difference(raw, ref)
             if diff is not None:
                 j, what = diff
                 raise ModelError(
@@ -1077,7 +1110,7 @@ class ChainDynamics:
                     f"plants must share kinematics and gravity"
                 )
             inert[k] = pack_inertials(pm)
-        return cls(ref, inert, g_ref)
+        return cls(pack_kinematics(pms[0]), inert, g_ref)
 
     @classmethod
     def from_model(cls, model: Any) -> ChainDynamics:

@@ -122,52 +122,14 @@ def blend_vector(w, a, b, out):
 def blend_inertials(w, inert0, inert1, out):
     """Packed inertials (n, 11) at weight ``w`` between ``inert0`` and ``inert1``.
 
-    Each link's ten inertial parameters are blended in their lumped (linear) form: mass m,
-    first moment m c and rotational inertia I_O about the joint frame's origin, and the
-    armature with them; the result is converted back to the packed form (centre of mass,
-    inertia about it). M(q), C(q, q̇) and G(q) are linear in the lumped parameters, so the
-    blended plant's dynamics are the same blend of the two plants' dynamics.
+    The packed parameters are each link's lumped (linear) ones — mass m, first moment m c,
+    rotational inertia I_O about the joint frame's origin — and the armature
+    (:func:`armcontrol.models.kernels.pack_inertials`): M(q), C(q, q̇) and G(q) are linear in
+    them, so blending them entry by entry gives the same blend of the two plants' dynamics.
     """
     for j in range(out.shape[0]):
-        m0, m1 = inert0[j, 0], inert1[j, 0]
-        m = (1.0 - w) * m0 + w * m1
-        hx = (1.0 - w) * m0 * inert0[j, 1] + w * m1 * inert1[j, 1]
-        hy = (1.0 - w) * m0 * inert0[j, 2] + w * m1 * inert1[j, 2]
-        hz = (1.0 - w) * m0 * inert0[j, 3] + w * m1 * inert1[j, 3]
-        io0 = _about_origin(inert0, j)
-        io1 = _about_origin(inert1, j)
-        if m > 0.0:
-            cx, cy, cz = hx / m, hy / m, hz / m
-        else:
-            cx, cy, cz = 0.0, 0.0, 0.0  # a massless link: no first moment either
-        # back to the centre of mass: I_c = I_O − m (|c|² 1 − c cᵀ)
-        shift = (
-            m * (cy * cy + cz * cz),
-            -m * cx * cy,
-            -m * cx * cz,
-            m * (cx * cx + cz * cz),
-            -m * cy * cz,
-            m * (cx * cx + cy * cy),
-        )
-        out[j, 0] = m
-        out[j, 1], out[j, 2], out[j, 3] = cx, cy, cz
-        for i in range(6):
-            out[j, 4 + i] = (1.0 - w) * io0[i] + w * io1[i] - shift[i]
-        out[j, 10] = (1.0 - w) * inert0[j, 10] + w * inert1[j, 10]
-
-
-@numba.njit(cache=True, inline="always")
-def _about_origin(inert, j):
-    """Rotational inertia of packed link j about its joint frame's origin, sym 6-tuple."""
-    m, cx, cy, cz = inert[j, 0], inert[j, 1], inert[j, 2], inert[j, 3]
-    return (
-        inert[j, 4] + m * (cy * cy + cz * cz),
-        inert[j, 5] - m * cx * cy,
-        inert[j, 6] - m * cx * cz,
-        inert[j, 7] + m * (cx * cx + cz * cz),
-        inert[j, 8] - m * cy * cz,
-        inert[j, 9] + m * (cx * cx + cy * cy),
-    )
+        for i in range(out.shape[1]):
+            out[j, i] = (1.0 - w) * inert0[j, i] + w * inert1[j, i]
 
 
 class RK4Plant:
