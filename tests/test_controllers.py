@@ -25,6 +25,7 @@ from armcontrol.controllers import (
     SlidingModeControl,
     make_controller,
 )
+from armcontrol.controllers.base import StaticController
 from armcontrol.disturbances import BandLimitedNoise, ConstantDisturbance
 from armcontrol.errors import InvalidParameterError, InvalidTypeError
 from armcontrol.models import ROBOTS, Manipulator
@@ -630,3 +631,62 @@ def test_parameters_are_read_from_the_constructor_and_rebuild_the_same_law(name:
     assert again.parameters() == params
     np.testing.assert_array_equal(again.parameter_vector(), ctrl.parameter_vector())
     np.testing.assert_array_equal(again.aux_data(), ctrl.aux_data())
+
+
+class _Spring(StaticController):
+    """τ = k (q_d − q) + d (q̇_d − q̇) + q̈_d + t, a user's own law written as a torque function."""
+
+    name = "spring"
+
+    def __init__(self, model: Manipulator, k: float = 2.0, d: float = 0.5) -> None:
+        super().__init__(model)
+        self.k, self.d = k, d
+
+    def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+        return self.k * (q_d - q) + self.d * (dq_d - dq) + ddq_d + t
+
+
+def test_a_users_own_law_runs_in_their_loop_through_the_object_api() -> None:
+    """``reset`` then ``ctrl(t, q, dq, q_d, dq_d, ddq_d)`` checks every input by name, passes
+    floats to the law and returns its torque; a static law's state stays empty."""
+    model = robot("two-link")
+    ctrl = _Spring(model, k=3.0)
+    with pytest.raises(InvalidParameterError) as info:
+        ctrl(0.0, [0, 0], [0, 0], [0, 0], [0, 0], [0, 0])
+    assert (
+        str(info.value) == "sample_time is not set: call reset(sample_time) before the first call"
+    )
+    ctrl.reset(1e-3)
+    tau = ctrl(0.5, [0, 1], [0, 0], [1, 1], [2, 0], [0, -1])
+    np.testing.assert_array_equal(tau, [3.0 * 1 + 0.5 * 2 + 0.5, 0.0 + 0.0 - 1.0 + 0.5])
+    assert ctrl.state == {} and ctrl.state_vector.shape == (0,) and ctrl.signals == {}
+    state = np.zeros(0)
+    tau2, nxt, sig = ctrl.step(
+        state,
+        0.5,
+        *(np.array(v, float) for v in ([0, 1], [0, 0], [1, 1], [2, 0], [0, -1])),
+        sample_time=1e-3,
+    )
+    np.testing.assert_array_equal(tau2, tau)
+    assert nxt is state and sig == {}
+    good = ([0.0, 0.0],) * 5
+    for i, name in enumerate(("q", "dq", "q_d", "dq_d", "ddq_d")):
+        args = list(good)
+        args[i] = [0.0, 0.0, 0.0]
+        with pytest.raises(InvalidParameterError) as info:
+            ctrl(0.0, *args)
+        assert str(info.value) == f"{name} must have shape (2,), got shape (3,)"
+    with pytest.raises(InvalidTypeError) as info:
+        ctrl("0", *good)  # type: ignore[arg-type]
+    assert str(info.value) == "t must be a number, got '0' of type str"
+
+
+def test_an_unknown_keyword_names_the_valid_parameters_and_the_closest() -> None:
+    model = robot("two-link")
+    with pytest.raises(TypeError) as info:
+        _Spring(model, kk=1.0)  # type: ignore[call-arg]
+    assert str(info.value) == (
+        "_Spring() got an unexpected keyword argument 'kk'; valid parameters: k, d; "
+        "did you mean 'k'?"
+    )
+    assert list(inspect.signature(_Spring).parameters) == ["model", "k", "d"]  # kept

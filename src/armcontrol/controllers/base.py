@@ -36,7 +36,7 @@ from numpy.typing import ArrayLike
 from .._names import did_you_mean
 from .._types import Array
 from .._validation import as_positive, as_scalar, as_vector, check_numbers, check_type
-from ..errors import InvalidParameterError, InvalidTypeError, UnknownParameterError
+from ..errors import InvalidParameterError, UnknownParameterError
 from ..models import Manipulator
 
 
@@ -377,10 +377,3 @@ def _checked_keywords(init: Any) -> Any:
         init(self, *args, **kwargs)
 
     return __init__
-
-
-def check_no_extra(name: str, kwargs: dict[str, Any]) -> None:
-    """Raise :class:`~armcontrol.errors.InvalidTypeError` (a TypeError, like Python's own) for
-    unknown keyword arguments."""
-    if kwargs:
-        raise InvalidTypeError(f"{name}() got unexpected keyword argument(s): {sorted(kwargs)}")
