@@ -304,3 +304,27 @@ def test_fidlc_with_the_decomposed_estimator_reports_parameters_that_rebuild_it(
     again = CONTROLLERS["fidlc"](model, **params)
     np.testing.assert_array_equal(again.aux_data(), ctrl.aux_data())
     assert again.parameters() == params
+
+
+def test_the_size_advice_names_the_largest_grid_that_fits_and_the_decomposed_size() -> None:
+    """40 sets on the 3-joint PUMA's 6 inputs: 40⁶ = 4 096 000 000 rules × 3 outputs × 8 B =
+    91.6 GiB. The advice names the largest m whose grid fits in 1 GiB (18: 18⁶ = 34 012 224
+    rules; 19 does not fit) and the decomposed base: 6 one-input bases of 40 sets and
+    4 pairs per joint of 40² rules, 6·40 + 12·1600 = 19 440 rules."""
+    from armcontrol.fuzzy import grid_fit_size
+
+    assert grid_fit_size(18, 6, 3).total_bytes <= 2**30 < grid_fit_size(19, 6, 3).total_bytes
+    with pytest.raises(SizeLimitError) as info:
+        FuzzyNonlinearEstimator(puma3(), 40)
+    assert str(info.value) == (
+        "FuzzyNonlinearEstimator: 4,096,000,000 rules × 3 outputs need 91.6 GiB for the "
+        "consequents and 91.6 GiB in all to fit, evaluating N̂ at 4,096,000,000 states; that "
+        "is over the limit of 1 GiB (max_bytes=1073741824). Use fewer sets_per_input (at most "
+        "18: 18^6 = 34,012,224 rules), fewer inputs (a model with fewer joints, e.g. some "
+        "locked), estimator='decomposed' (19,440 rules with 40 sets per input, 8.25 MiB to "
+        "fit), or a larger max_bytes."
+    )
+    # when not even 2 sets per input fit, the advice says so
+    with pytest.raises(SizeLimitError) as info:
+        FuzzyNonlinearEstimator(puma3(), 5, max_bytes=1000)
+    assert "fewer sets_per_input (even 2 per input is 64 rules here)" in str(info.value)
