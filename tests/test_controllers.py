@@ -690,3 +690,65 @@ def test_an_unknown_keyword_names_the_valid_parameters_and_the_closest() -> None
         "did you mean 'k'?"
     )
     assert list(inspect.signature(_Spring).parameters) == ["model", "k", "d"]  # kept
+
+
+def test_layout_packs_named_arrays_with_a_batch_axis_and_names_what_is_wrong() -> None:
+    """Fields in order, each flattened; leading batch axes broadcast across fields."""
+    from armcontrol.controllers.base import EMPTY, Layout
+
+    layout = Layout((("theta", (2, 3)), ("integral", (2,))))
+    assert layout.size == 8 and layout.names == ("theta", "integral")
+    values = {"theta": np.arange(6.0).reshape(2, 3), "integral": [7, 8]}
+    flat = layout.pack(values)
+    assert flat.tolist() == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 7.0, 8.0] and flat.dtype == float
+    batch = layout.pack({"theta": np.arange(24.0).reshape(4, 2, 3), "integral": [7.0, 8.0]})
+    assert batch.shape == (4, 8)
+    np.testing.assert_array_equal(batch[:, 6:], [[7.0, 8.0]] * 4)
+    np.testing.assert_array_equal(batch[2, :6], np.arange(12.0, 18.0))
+    back = layout.unpack(batch)
+    assert back["theta"].shape == (4, 2, 3) and back["integral"].shape == (4, 2)
+    assert EMPTY.pack({}).shape == (0,)
+    cases = [
+        (
+            {"theta": values["theta"]},
+            "state must have exactly the keys ['theta', 'integral'], got ['theta']",
+        ),
+        (
+            {**values, "integral": [1.0, 2.0, 3.0]},
+            "state['integral'] must have shape (2,), got (3,)",
+        ),
+        ({**values, "theta": np.full((2, 3), np.nan)}, "state['theta'] must be finite"),
+    ]
+    for bad, message in cases:
+        with pytest.raises(InvalidParameterError) as info:
+            layout.pack(bad)
+        assert str(info.value) == message
+    with pytest.raises(InvalidTypeError) as info:
+        layout.pack({**values, "integral": ["a", "b"]}, what="gains")
+    assert str(info.value) == (
+        "gains['integral'] must be a number or an array of numbers, got 'a' of type str "
+        "(in ['a', 'b'])"
+    )
+
+
+def test_set_state_takes_a_flat_vector_or_named_arrays_and_refuses_a_wrong_length() -> None:
+    ctrl = make_controller("aidlc", robot("two-link"))
+    ctrl.reset(1e-3)
+    flat = np.arange(14.0)
+    ctrl.set_state(list(flat))
+    np.testing.assert_array_equal(ctrl.state_vector, flat)
+    np.testing.assert_array_equal(ctrl.state["theta"], flat.reshape(2, 7))
+    flat[0] = 99.0  # copied: the held state does not change with the caller's array
+    ctrl.set_state(flat)
+    flat[1] = -1.0
+    assert ctrl.state_vector[1] == 1.0 and ctrl.state_vector.dtype == float
+    ctrl.set_state({"theta": np.ones((2, 7))})
+    np.testing.assert_array_equal(ctrl.state_vector, np.ones(14))
+    with pytest.raises(InvalidParameterError) as info:
+        ctrl.set_state([1.0, 2.0])
+    assert str(info.value) == "state must have shape (14,), got shape (2,)"
+    static = _Spring(robot("two-link"))
+    static.set_state([])
+    with pytest.raises(InvalidParameterError) as info:
+        static.set_state([1.0])  # a static law has no state to set
+    assert str(info.value) == "state must have shape (0,), got shape (1,)"

@@ -287,7 +287,8 @@ class Controller(ABC):
         if isinstance(state, Mapping):
             flat = layout.pack(state)
         else:
-            flat = as_vector("state", state, layout.size) if layout.size else np.zeros(0)
+            # a static law's state is empty: anything else given for it is an error too
+            flat = as_vector("state", state, layout.size or None)
         if flat.shape != (layout.size,):
             raise InvalidParameterError(
                 f"state must have shape ({layout.size},), got shape {flat.shape}"
