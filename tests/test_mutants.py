@@ -39,7 +39,9 @@ from armcontrol.models.robots import TWO_LINK_LENGTHS, TWO_LINK_MASSES
 from armcontrol.references import Quintic
 from armcontrol.simulation.result import SimulationResult
 
-# The tuning mutants (min → max, either budget check removed) are killed by
+# The tuning mutants (min → max, either budget check removed) are killed by the fast tests of
+# tests/test_tuning.py (test_select_best_takes_the_lowest_feasible_objective,
+# test_tune_takes_the_best_point_within_the_budget) and by the slower
 # tests/test_experiments.py::test_tune_takes_the_best_point_within_the_budget.
 
 # --------------------------------------------------------------------------------------------
