@@ -18,6 +18,8 @@ import pytest
 
 from armcontrol.controllers import (
     CONTROLLERS,
+    DecomposedNonlinearEstimator,
+    FuzzyNonlinearEstimator,
     InverseDynamicControl,
     SlidingModeControl,
     make_controller,
@@ -46,7 +48,7 @@ from armcontrol.experiments.tuning import (
 from armcontrol.metrics import compute_metrics
 from armcontrol.models import two_link_arm
 from armcontrol.models.robots import TWO_LINK_LENGTHS, TWO_LINK_MASSES
-from armcontrol.references import Ramp
+from armcontrol.references import Ramp, Sinusoid
 from armcontrol.simulation import Plant, simulate
 
 # --------------------------------------------------------------------------------------------
@@ -125,6 +127,7 @@ def test_inertia_coupling_is_the_mean_of_inverse_times_diagonal(reference: Any) 
     model = two_link_arm()
     coarse = np.array([0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5])
     got = inertia_coupling(model, reference, 1.5, step=0.25)
+    assert got.shape == (2,)
     np.testing.assert_allclose(got, _coupling_mean(coarse), rtol=1e-12)
     assert np.all(got > 1.0)  # the two joints are coupled
     np.testing.assert_allclose(
@@ -163,9 +166,11 @@ def test_auto_ranges_widen_by_the_fraction_or_the_minimum() -> None:
 def test_auto_ranges_include_the_mean_speed_of_a_move_the_samples_miss(as_spec: bool) -> None:
     """A 4 ms move between the 10 ms samples: no sample sees its speed, the range of q̇ is
     still widened to include its mean speed (goal − start) / move time."""
-    start, goal = np.zeros(2), np.array([0.02, -0.01])
+    start, goal = np.array([0.1, 0.2]), np.array([0.12, 0.19])
     ref: Any = (
-        ReferenceSpec((0.0, 0.0), tuple(np.degrees(goal)), move_time=0.004, t_start=0.003)
+        ReferenceSpec(
+            tuple(np.degrees(start)), tuple(np.degrees(goal)), move_time=0.004, t_start=0.003
+        )
         if as_spec
         else Ramp(start, goal, duration=0.004, t_start=0.003)
     )
@@ -173,6 +178,18 @@ def test_auto_ranges_include_the_mean_speed_of_a_move_the_samples_miss(as_spec: 
     _, dq = auto_ranges(fr, ref, 0.05)
     np.testing.assert_allclose(dq[0], [-2.5, 7.5], rtol=1e-9)  # speed 5 rad/s
     np.testing.assert_allclose(dq[1], [-2.5 - 1.25, 1.25], rtol=1e-9)  # speed -2.5 rad/s
+
+
+def test_auto_ranges_of_a_sinusoid_sample_the_whole_horizon() -> None:
+    """q = o + A sin(πt) over 1 s: q from o to o + A (at t = 0.5 s), q̇ from πA to −πA; a
+    sinusoid has no move time."""
+    ref = Sinusoid(np.array([0.1, -0.2]), np.array([0.5, 0.05]), np.array([0.5, 0.5]))
+    five = math.radians(5.0)
+    q, dq = auto_ranges(FuzzyRangeSpec(), ref, 1.0)
+    np.testing.assert_allclose(q[0], [0.0, 0.7], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(q[1], [-0.2 - five, -0.15 + five], rtol=1e-9)
+    np.testing.assert_allclose(dq[0], [-math.pi, math.pi], rtol=1e-9)
+    np.testing.assert_allclose(dq[1], [-0.05 * math.pi - 0.2, 0.05 * math.pi + 0.2], rtol=1e-9)
 
 
 # --------------------------------------------------------------------------------------------
@@ -199,7 +216,7 @@ def test_matched_sliding_gains_are_the_roots_of_the_pd() -> None:
 
 @pytest.mark.parametrize(
     "kp, kv",
-    [(1.0, 1.9), (400.0, 39.0), ([1.0, 100.0], [2.0, 19.99])],
+    [(1.0, 1.9), (400.0, 39.0), ([1.0, 100.0], [2.0, 19.99]), (1, 1), ([4, 9], [3, 6])],
 )
 def test_matched_sliding_gains_need_real_roots(kp: Any, kv: Any) -> None:
     n = 2
@@ -222,6 +239,7 @@ def test_equivalent_pid_of_a_triple_pole() -> None:
     np.testing.assert_allclose(eq.kv, 3 * w, rtol=1e-12)
     np.testing.assert_allclose(eq.ki, w**3, rtol=1e-12)
     np.testing.assert_array_equal(eq.d, [0.0, 0.0])  # no d: no growing gain
+    assert eq.d.shape == (2,) and eq.as_dict()["d"] == [0.0, 0.0]
     np.testing.assert_array_equal(eq.growing_gain([3.0, 4.0]), [0.0, 0.0])
     for name, want in (("lam", w), ("a", 2 * w * inertia), ("gamma", gamma), ("c", c)):
         np.testing.assert_allclose(getattr(eq, name), want, rtol=1e-12)
@@ -304,9 +322,11 @@ def test_point_params_round_the_product_with_the_inertia() -> None:
         SearchDimension("x", 0.0, 20.0, times_inertia=True),
         SearchDimension("c", choices=(1.5, 3.0), times_inertia=True),
         SearchDimension("y", -1.0, 1.0),
+        SearchDimension("z", 0.1, 1000.0, "log"),
     )
-    got = point_params(space, [0.5, 0.7, 0.5], np.array([0.123456, 1.0]))
-    assert got == {"x": [1.235, 10.0], "c": [0.3704, 3.0], "y": 0.0}
+    got = point_params(space, [0.5, 0.7, 0.5, 0.25], np.array([0.123456, 1.0]))
+    assert got == {"x": [1.235, 10.0], "c": [0.3704, 3.0], "y": 0.0, "z": 1.0}
+    assert point_params(space, [0.0, 0.0, 0.0, 0.5], np.ones(2))["z"] == 10.0
 
 
 @pytest.mark.parametrize(
@@ -536,7 +556,7 @@ def test_reference_budget_is_the_factors_times_a_reference_idc() -> None:
     b = reference_budget(NOMINAL, PLANT, REF, duration=DURATION)
     assert b.peak_torque == pytest.approx(2.0 * want["peak_torque"], rel=1e-9)
     assert b.torque_variation == pytest.approx(5.0 * want["torque_variation"], rel=1e-9)
-    options = dict(sample_time=2e-3, substeps=3, disturbance=NOISE, seed=7)
+    options = dict(sample_time=2e-3, substeps=5, disturbance=NOISE, seed=7)
     ok, want = _single(InverseDynamicControl(NOMINAL, kp=225.0, kv=30.0), **options)
     assert ok
     b = reference_budget(
@@ -547,7 +567,7 @@ def test_reference_budget_is_the_factors_times_a_reference_idc() -> None:
         disturbance=NOISE,
         noise_seed=7,
         sample_time=2e-3,
-        substeps=3,
+        substeps=5,
         bandwidth=15.0,
         peak_factor=1.5,
         variation_factor=3.0,
@@ -589,7 +609,7 @@ def test_evaluate_points_of_a_controller_in_python(monkeypatch: pytest.MonkeyPat
     failure and simulate's message, a rejected one the constructor's message."""
     monkeypatch.setitem(CONTROLLERS, "python-pd", PythonPD)
     points = [{"kp": 400.0, "kv": 20.0}, {"kp": -1.0}, {"kp": 1e5, "kv": -200.0}, {"kv": 5.0}]
-    opts = dict(duration=DURATION, disturbance=NOISE, seed=5, sample_time=2e-3, substeps=3)
+    opts = dict(duration=DURATION, disturbance=NOISE, seed=5, sample_time=2e-3, substeps=5)
     runs = evaluate_points("python-pd", NOMINAL, points, PLANT, REF, fixed={"kv": 30.0}, **opts)
     assert len(runs) == 4
     batch_keys = set(evaluate_points("idc", NOMINAL, [{}], PLANT, REF, **opts)[0].totals)
@@ -604,7 +624,7 @@ def test_evaluate_points_of_a_controller_in_python(monkeypatch: pytest.MonkeyPat
     )
     with pytest.raises(SimulationError) as failure:
         simulate(PLANT, PythonPD(NOMINAL, 1e5, -200.0), REF, log_signals=False, **opts)
-    assert not runs[2].completed and runs[2].message == str(failure.value)
+    assert runs[2].completed is False and runs[2].message == str(failure.value)
     assert failure.value.result is not None
     want = compute_metrics(failure.value.result).totals
     assert runs[2].totals == pytest.approx(
@@ -643,26 +663,42 @@ def test_evaluate_points_of_compiled_controllers() -> None:
     assert str(info.value) == (f"controller_type must be one of {sorted(CONTROLLERS)}, got 'pid'")
 
 
-def test_evaluate_points_fit_one_estimator_per_set_of_options() -> None:
+def test_evaluate_points_fit_one_estimator_per_set_of_options(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     """FIDLC points of different rule bases, in one call, each equal its own controller's
-    run; an option of the other estimator kind, or an unknown kind, is the constructor's
-    error."""
+    run, and each distinct set of estimator options is fitted once; an option of the other
+    estimator kind, or an unknown kind, is the constructor's error."""
+    fits: list[tuple[str, int]] = []
+    for est in (FuzzyNonlinearEstimator, DecomposedNonlinearEstimator):
+
+        def counted(self: Any, _fit: Any = est.fit) -> Any:
+            if self.rule_base_ is None:
+                fits.append((type(self).__name__, self.sets_per_input))
+            return _fit(self)
+
+        monkeypatch.setattr(est, "fit", counted)
     opts = dict(duration=DURATION, seed=5)
     points: list[dict[str, Any]] = [
         {"kp": 400.0, "kv": 40.0, "sets_per_input": 2},
         {"kp": 400.0, "kv": 40.0, "sets_per_input": 3},
         {"kp": 900.0, "kv": 60.0, "sets_per_input": 2},
         {"kp": 400.0, "kv": 40.0, "estimator": "decomposed", "sets_per_input": 3},
+        {"kp": 900.0, "kv": 60.0, "estimator": "grid", "sets_per_input": 3},
         {"kp": 100.0, "kv": 20.0, "estimator": "grid", "pairs_per_joint": 1},
         {"kp": 100.0, "kv": 20.0, "estimator": "mystery"},
+        {"kp": 100.0, "kv": 20.0, "estimator": "decomposed", "overlap": 0.5},
     ]
     runs = evaluate_points("fidlc", NOMINAL, points, PLANT, REF, **opts)
-    for k in range(4):
+    grid, decomposed = "FuzzyNonlinearEstimator", "DecomposedNonlinearEstimator"
+    assert fits == [(grid, 2), (grid, 3), (decomposed, 3)]
+    assert len(runs) == len(points)
+    for k in range(5):
         ok, want = _single(make_controller("fidlc", NOMINAL, **points[k]), **opts)
         assert ok and runs[k].completed, k
         assert runs[k].totals["iae"] == pytest.approx(want["iae"], rel=1e-12, abs=0), k
     assert runs[0].totals["iae"] != runs[1].totals["iae"]
-    for k in (4, 5):
+    for k in (5, 6, 7):
         with pytest.raises(InvalidParameterError) as info:
             make_controller("fidlc", NOMINAL, **points[k])
         assert runs[k] == type(runs[k])(False, {}, f"rejected by the controller: {info.value}")
@@ -678,7 +714,7 @@ INERTIA = np.array([1.5, 0.2])
 TUNE_RUN = dict(
     duration=DURATION,
     sample_time=2e-3,
-    substeps=3,
+    substeps=5,
     disturbance=NOISE,
     seed=5,
 )
@@ -690,7 +726,7 @@ TUNE_OPTIONS = dict(
     disturbance=NOISE,
     noise_seed=5,
     sample_time=2e-3,
-    substeps=3,
+    substeps=5,
     objective="ise",
     inertia=INERTIA,
 )
@@ -784,6 +820,14 @@ def test_tune_takes_the_best_point_within_the_budget(limit: str) -> None:
         limit: sum(truth[i][2][limit] > cap for i in better),
     }
     assert r.binding()[limit] >= 1
+    # the second stage's box (0.25 wide by default) is around the winner within the budget
+    refined = tune(
+        "idc", NOMINAL, TUNE_SPACE, budget, PLANT, REF, refine_evaluations=2, **TUNE_OPTIONS
+    )  # type: ignore[arg-type]
+    low, high = _clip_box(np.array(r.best_evaluation.units), 0.25)
+    u2 = low + (high - low) * space_design(2, 2, 3)
+    units = [e.units for e in refined.evaluations[6:]]
+    np.testing.assert_allclose(units, u2, rtol=1e-12)
 
 
 def _tune_call(**changes: Any) -> Any:
@@ -984,3 +1028,113 @@ def test_tuning_errors_say_exactly_what_was_expected(
     with pytest.raises(error) as info:
         call()
     assert str(info.value) == message
+
+
+def test_tune_defaults() -> None:
+    """Without the options: design seed 0, noise seed 0, 1 ms samples, IAE, a Latin
+    hypercube; evaluate_points and reference_budget use noise seed 0 and 1 ms too."""
+    space = (SearchDimension("kp", 10.0, 1000.0, "log"), SearchDimension("kv", 2.0, 60.0, "log"))
+    units = space_design(2, 4, 0)
+    iae = []
+    for u in units:
+        ok, totals = _single(
+            InverseDynamicControl(NOMINAL, **point_params(space, u)), disturbance=NOISE
+        )
+        iae.append(totals["iae"] if ok else math.inf)
+    r = tune(
+        "idc", NOMINAL, space, None, PLANT, REF, duration=DURATION, evaluations=4, disturbance=NOISE
+    )
+    np.testing.assert_allclose([e.units for e in r.evaluations], units, rtol=1e-12)
+    assert [e.objective for e in r.evaluations] == pytest.approx(iae, rel=1e-9)
+    assert r.best == int(np.argmin(iae)) and r.objective == "iae"
+    run = evaluate_points("idc", NOMINAL, [{}], PLANT, REF, duration=DURATION, disturbance=NOISE)
+    ok, want = _single(InverseDynamicControl(NOMINAL), disturbance=NOISE)
+    assert ok and run[0].totals["iae"] == pytest.approx(want["iae"], rel=1e-12)
+    b = reference_budget(NOMINAL, PLANT, REF, duration=DURATION, disturbance=NOISE)
+    ok, want = _single(InverseDynamicControl(NOMINAL, kp=400.0, kv=40.0), disturbance=NOISE)
+    assert ok and b.peak_torque == pytest.approx(2.0 * want["peak_torque"], rel=1e-9)
+    # the tests' explicit substeps=5 is not what the plant would choose
+    _, other = _single(InverseDynamicControl(NOMINAL), disturbance=NOISE, substeps=5)
+    assert other["iae"] != want["iae"] or other["peak_torque"] != want["peak_torque"]
+
+
+def test_tune_with_a_sobol_design_refines_with_one_too() -> None:
+    space = (SearchDimension("kp", 10.0, 1000.0, "log"), SearchDimension("kv", 2.0, 60.0, "log"))
+    r = tune(
+        "idc",
+        NOMINAL,
+        space,
+        None,
+        PLANT,
+        REF,
+        duration=DURATION,
+        evaluations=4,
+        refine_evaluations=2,
+        sampler="sobol",
+        seed=3,
+    )
+    u1 = space_design(2, 4, 3, "sobol")
+    np.testing.assert_allclose([e.units for e in r.evaluations[:4]], u1, rtol=1e-12)
+    first = min(range(4), key=lambda i: (r.evaluations[i].objective, i))
+    low, high = _clip_box(u1[first], 0.25)
+    u2 = low + (high - low) * space_design(2, 2, 4, "sobol")
+    np.testing.assert_allclose([e.units for e in r.evaluations[4:]], u2, rtol=1e-12)
+
+
+def test_tune_counts_rejected_and_failed_points_as_failed_evaluations() -> None:
+    """A point the controller rejects and a run that diverges are failed evaluations: not
+    completed, objective inf, not feasible, with why; a rejected point's effort is undefined
+    (NaN) and exceeds both limits."""
+    space = (SearchDimension("kp", -300.0, 1000.0), SearchDimension("kv", 2.0, 60.0, "log"))
+    budget = Budget(peak_torque=1e4, torque_variation=1e5)
+    r = tune("idc", NOMINAL, space, budget, PLANT, FAST, duration=DURATION, evaluations=8, seed=4)
+    kinds = []
+    for e, u in zip(r.evaluations, space_design(2, 8, 4), strict=True):
+        p = point_params(space, u)
+        assert e.params == p
+        try:
+            ctrl = InverseDynamicControl(NOMINAL, **p)
+        except InvalidParameterError as exc:
+            kinds.append("rejected")
+            assert e.message == f"rejected by the controller: {exc}"
+            assert math.isnan(e.peak_torque) and math.isnan(e.torque_variation)
+            assert e.violations == ("peak_torque", "torque_variation")
+            assert e.completed is False and e.objective == math.inf and not e.feasible
+            continue
+        ok, totals = _single(ctrl, FAST)
+        kinds.append("completed" if ok else "failed")
+        assert e.completed is ok and e.feasible is ok
+        if ok:
+            assert e.message is None and e.violations == ()
+            assert e.objective == pytest.approx(totals["iae"], rel=1e-9)
+        else:
+            assert (e.message or "").startswith("failed at t = ")
+            assert e.objective == math.inf
+    assert {"rejected", "failed", "completed"} <= set(kinds), kinds
+    done = [i for i, k in enumerate(kinds) if k == "completed"]
+    assert r.best == min(done, key=lambda i: r.evaluations[i].objective)
+
+
+def test_tune_says_when_every_point_of_the_first_stage_failed() -> None:
+    space = (SearchDimension("kp", -300.0, -1.0),)
+    first = point_params(space, space_design(1, 3, 0)[0])
+    with pytest.raises(InvalidParameterError) as rejected:
+        InverseDynamicControl(NOMINAL, **first)
+    for refine in (0, 2):
+        with pytest.raises(SimulationError) as info:
+            tune(
+                "idc",
+                NOMINAL,
+                space,
+                None,
+                PLANT,
+                REF,
+                duration=DURATION,
+                evaluations=3,
+                refine_evaluations=refine,
+                name="negative",
+            )
+        assert str(info.value) == (
+            "tuning of 'negative': every evaluation failed "
+            f"(rejected by the controller: {rejected.value})"
+        )
