@@ -572,8 +572,9 @@ def test_reference_budget_is_the_factors_times_a_reference_idc() -> None:
         peak_factor=1.5,
         variation_factor=3.0,
     )
-    assert b.peak_torque == pytest.approx(1.5 * want["peak_torque"], rel=1e-9)
-    assert b.torque_variation == pytest.approx(3.0 * want["torque_variation"], rel=1e-9)
+    # to 1e-12: the run's explicit substeps change the totals by about 1e-11
+    assert b.peak_torque == pytest.approx(1.5 * want["peak_torque"], rel=1e-12)
+    assert b.torque_variation == pytest.approx(3.0 * want["torque_variation"], rel=1e-12)
 
 
 def test_reference_budget_says_when_its_idc_fails() -> None:
@@ -684,6 +685,7 @@ def test_evaluate_points_fit_one_estimator_per_set_of_options(
         {"kp": 400.0, "kv": 40.0, "sets_per_input": 3},
         {"kp": 900.0, "kv": 60.0, "sets_per_input": 2},
         {"kp": 400.0, "kv": 40.0, "estimator": "decomposed", "sets_per_input": 3},
+        {"kp": 900.0, "kv": 60.0, "estimator": "decomposed", "sets_per_input": 3},
         {"kp": 900.0, "kv": 60.0, "estimator": "grid", "sets_per_input": 3},
         {"kp": 100.0, "kv": 20.0, "estimator": "grid", "pairs_per_joint": 1},
         {"kp": 100.0, "kv": 20.0, "estimator": "mystery"},
@@ -693,12 +695,12 @@ def test_evaluate_points_fit_one_estimator_per_set_of_options(
     grid, decomposed = "FuzzyNonlinearEstimator", "DecomposedNonlinearEstimator"
     assert fits == [(grid, 2), (grid, 3), (decomposed, 3)]
     assert len(runs) == len(points)
-    for k in range(5):
+    for k in range(6):
         ok, want = _single(make_controller("fidlc", NOMINAL, **points[k]), **opts)
         assert ok and runs[k].completed, k
         assert runs[k].totals["iae"] == pytest.approx(want["iae"], rel=1e-12, abs=0), k
     assert runs[0].totals["iae"] != runs[1].totals["iae"]
-    for k in (5, 6, 7):
+    for k in (6, 7, 8):
         with pytest.raises(InvalidParameterError) as info:
             make_controller("fidlc", NOMINAL, **points[k])
         assert runs[k] == type(runs[k])(False, {}, f"rejected by the controller: {info.value}")
@@ -780,9 +782,10 @@ def test_tune_takes_the_lowest_objective_and_refines_around_it() -> None:
         assert e.completed == ok and e.violations == ()
         assert e.feasible == (ok and math.isfinite(totals["ise"]))
         want = totals["ise"] if ok else math.inf
-        assert e.objective == pytest.approx(want, rel=1e-9)
-        assert e.peak_torque == pytest.approx(totals["peak_torque"], rel=1e-9)
-        assert e.torque_variation == pytest.approx(totals["torque_variation"], rel=1e-9)
+        # to 1e-12: the explicit substeps change the totals by about 1e-11
+        assert e.objective == pytest.approx(want, rel=1e-12)
+        assert e.peak_torque == pytest.approx(totals["peak_torque"], rel=1e-12)
+        assert e.torque_variation == pytest.approx(totals["torque_variation"], rel=1e-12)
         assert (e.message is None) == ok
         objectives.append(want)
     assert r.best == int(np.argmin(objectives))  # the minimum, not the maximum
@@ -1053,9 +1056,12 @@ def test_tune_defaults() -> None:
     b = reference_budget(NOMINAL, PLANT, REF, duration=DURATION, disturbance=NOISE)
     ok, want = _single(InverseDynamicControl(NOMINAL, kp=400.0, kv=40.0), disturbance=NOISE)
     assert ok and b.peak_torque == pytest.approx(2.0 * want["peak_torque"], rel=1e-9)
-    # the tests' explicit substeps=5 is not what the plant would choose
-    _, other = _single(InverseDynamicControl(NOMINAL), disturbance=NOISE, substeps=5)
-    assert other["iae"] != want["iae"] or other["peak_torque"] != want["peak_torque"]
+    # the tests' explicit substeps=5 is not what the plant would choose: the totals differ
+    # by more than the 1e-12 the comparisons allow
+    idc = InverseDynamicControl(NOMINAL, kp=225.0, kv=30.0, ki=5.0)
+    _, other = _single(idc, **TUNE_RUN)
+    _, default = _single(idc, **{**TUNE_RUN, "substeps": None})
+    assert abs(other["iae"] / default["iae"] - 1) > 2e-12
 
 
 def test_tune_with_a_sobol_design_refines_with_one_too() -> None:
