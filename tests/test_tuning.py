@@ -929,8 +929,8 @@ def _tune_call(**changes: Any) -> Any:
         ),
         (
             lambda: refine_box(SPACE, [0.5] * 3, "0.5"),
-            InvalidParameterError,
-            "width must lie in (0, 1], got '0.5'",
+            InvalidTypeError,
+            "width must lie in (0, 1], got '0.5' of type str",
         ),
         (
             lambda: Budget(0.0, 1.0),
@@ -939,8 +939,8 @@ def _tune_call(**changes: Any) -> Any:
         ),
         (
             lambda: Budget(True, 1.0),
-            InvalidParameterError,
-            "peak_torque must be a number > 0 (N·m), got True",
+            InvalidTypeError,
+            "peak_torque must be a number > 0 (N·m), got True of type bool",
         ),
         (
             lambda: Budget(math.nan, 1.0),
@@ -954,8 +954,8 @@ def _tune_call(**changes: Any) -> Any:
         ),
         (
             lambda: Budget(1.0, "7"),
-            InvalidParameterError,
-            "torque_variation must be a number > 0 (N·m), got '7'",
+            InvalidTypeError,
+            "torque_variation must be a number > 0 (N·m), got '7' of type str",
         ),
         (
             _tune_call(space=[]),

@@ -455,7 +455,11 @@ def refine_box(
     -------
     low, high : (d,) arrays
     """
-    if not (isinstance(width, (int, float)) and 0 < width <= 1):
+    if isinstance(width, bool) or not isinstance(width, (int, float)):
+        raise InvalidTypeError(
+            f"width must lie in (0, 1], got {width!r} of type {type(width).__name__}"
+        )
+    if not 0 < width <= 1:
         raise InvalidParameterError(f"width must lie in (0, 1], got {width!r}")
     low, high = np.empty(len(space)), np.empty(len(space))
     for j, (dim, c) in enumerate(zip(space, center, strict=True)):
@@ -494,8 +498,13 @@ class Budget:
     def __post_init__(self) -> None:
         for name in ("peak_torque", "torque_variation"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (v > 0):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise InvalidTypeError(
+                    f"{name} must be a number > 0 (N·m), got {v!r} of type {type(v).__name__}"
+                )
+            if not v > 0:
                 raise InvalidParameterError(f"{name} must be a number > 0 (N·m), got {v!r}")
+            object.__setattr__(self, name, float(v))
 
     def violations(self, peak_torque: float, torque_variation: float) -> tuple[str, ...]:
         """Names of the limits a run's effort exceeds (an undefined effort exceeds both).
@@ -531,7 +540,7 @@ class Budget:
 
     def as_dict(self) -> dict[str, float]:
         """Both limits (N·m)."""
-        return {"peak_torque": float(self.peak_torque), "torque_variation": self.torque_variation}
+        return {"peak_torque": self.peak_torque, "torque_variation": self.torque_variation}
 
 
 @dataclass(frozen=True)
