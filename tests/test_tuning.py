@@ -1144,3 +1144,42 @@ def test_tune_says_when_every_point_of_the_first_stage_failed() -> None:
             "tuning of 'negative': every evaluation failed "
             f"(rejected by the controller: {rejected.value})"
         )
+
+
+def test_joint_inertia_averages_over_the_references_horizon() -> None:
+    """1/(M⁻¹)_jj (or M_jj) of the closed-form M, averaged over t = 0, step, ..., T where T is
+    the given duration, else the reference's end time, else one period of its slowest
+    joint; a reference with neither needs a duration."""
+    from armcontrol.controllers.gains import joint_inertia
+    from armcontrol.references import Sinusoid, Step
+
+    model = two_link_arm()
+
+    def by_hand(q2s: list[float], effective: bool = True) -> np.ndarray:
+        ms = [_mass_matrix(q2) for q2 in q2s]
+        per = [1.0 / np.diag(np.linalg.inv(m)) if effective else np.diag(m) for m in ms]
+        return np.mean(per, axis=0)
+
+    t = np.arange(0.0, 1.0 + 0.005, 0.01)  # the Ramp's end time, 1 s
+    np.testing.assert_allclose(joint_inertia(model, MOVE), by_hand(_q2_along(t)), rtol=1e-12)
+    np.testing.assert_allclose(
+        joint_inertia(model, MOVE, effective=False), by_hand(_q2_along(t), False), rtol=1e-12
+    )
+    t2 = np.arange(0.0, 2.0 + 0.025, 0.05)  # an explicit horizon and step
+    np.testing.assert_allclose(
+        joint_inertia(model, MOVE, duration=2.0, step=0.05), by_hand(_q2_along(t2)), rtol=1e-12
+    )
+    wave = Sinusoid([0.0, 0.0], [0.0, 1.0], [0.5, 2.0])  # slowest joint: 0.5 Hz, T = 2 s
+    t3 = np.arange(0.0, 2.0 + 0.005, 0.01)
+    q2 = list(np.sin(2 * np.pi * 2.0 * t3))
+    np.testing.assert_allclose(joint_inertia(model, wave), by_hand(q2), rtol=1e-12)
+    for endless in (Sinusoid([0.0, 0.0], [0.0, 1.0], [0.0, 2.0]), Step([0.0, 0.0], [0.0, 1.0])):
+        with pytest.raises(InvalidParameterError) as info:
+            joint_inertia(model, endless)
+        assert str(info.value) == (
+            f"duration is needed for a {type(endless).__name__}, which has no end time: give "
+            "the horizon to average the joint inertia over (s)"
+        )
+    with pytest.raises(InvalidParameterError) as info:
+        joint_inertia(model, MOVE, duration=0.0)
+    assert str(info.value) == "duration must be finite and > 0, got 0.0"
