@@ -752,3 +752,20 @@ def test_set_state_takes_a_flat_vector_or_named_arrays_and_refuses_a_wrong_lengt
     with pytest.raises(InvalidParameterError) as info:
         static.set_state([1.0])  # a static law has no state to set
     assert str(info.value) == "state must have shape (0,), got shape (1,)"
+
+
+def test_smc_sampled_loop_check_uses_the_gain_of_its_switching() -> None:
+    """With sgn the linear part is a alone; with sat it is a + k / boundary_layer, since the
+    saturation is k S / boundary_layer inside the layer. The check names the sum it tested."""
+    model = robot("two-link")
+    kw = {"a": 20.0, "k": 1000.0, "boundary_layer": 0.001}
+    make_controller("smc", model, switching="sgn", **kw).reset(1e-3)  # a = 20 is fine
+    with pytest.raises(InvalidParameterError) as info:
+        make_controller("smc", model, switching="sat", **kw).reset(1e-3)
+    assert str(info.value).startswith(
+        "a + k / boundary_layer is too large for sample_time = 0.001 s on two-link: "
+    )
+    with pytest.raises(InvalidParameterError) as info:
+        make_controller("smc", model, switching="sgn", a=5000.0).reset(1e-3)
+    assert str(info.value).startswith("a is too large for sample_time = 0.001 s on two-link: ")
+    assert SlidingModeControl(model).facts().signal_units == {"sliding_surface": "rad/s"}
