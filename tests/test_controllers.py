@@ -769,3 +769,24 @@ def test_smc_sampled_loop_check_uses_the_gain_of_its_switching() -> None:
         make_controller("smc", model, switching="sgn", a=5000.0).reset(1e-3)
     assert str(info.value).startswith("a is too large for sample_time = 0.001 s on two-link: ")
     assert SlidingModeControl(model).facts().signal_units == {"sliding_surface": "rad/s"}
+
+
+def test_fidlc_reports_its_rule_base_as_plain_parameters_and_facts() -> None:
+    """The estimator's kind and options are reported where they live (on the estimator);
+    the grid has m^(2n) rules: 3⁴ = 81 on the two-link arm."""
+    model = robot("two-link")
+    grid = make_controller("fidlc", model, sets_per_input=3)
+    p = grid.parameters()
+    assert p["estimator"] == "grid" and p["sets_per_input"] == 3 and p["refine"] is False
+    assert p["overlap"] == 0.5 and p["kp"] == [100.0, 100.0]
+    facts = grid.facts()
+    assert facts.n_rules == 81 and facts.estimator is grid.estimator
+    assert facts.signal_units == {"nonlinear_estimate": "N·m"}
+    refined = make_controller("fidlc", model, sets_per_input=2, refine=True, n_samples=50)
+    assert refined.parameters()["refine"] is True and refined.parameters()["n_samples"] == 50
+    assert (
+        make_controller("fidlc", model, sets_per_input=3, estimator="decomposed").parameters()[
+            "estimator"
+        ]
+        == "decomposed"
+    )
