@@ -61,17 +61,22 @@ def sweep_label(parameter: str) -> str:
 def render_figure(task: FigureTask) -> None:
     """Draw one figure of the report with Matplotlib's Agg canvas and save it as PNG.
 
-    The file is written atomically (:func:`armcontrol._io.atomic_open`): a worker killed while
-    it saves leaves no truncated PNG.
+    The figure is drawn once, its layout computed in that draw (``Figure.savefig`` would draw
+    it twice when a layout engine is set: a first pass only to lay it out). The file is
+    written atomically (:func:`armcontrol._io.atomic_open`): a worker killed while it saves
+    leaves no truncated PNG.
 
     Parameters
     ----------
     task : FigureTask
         What to draw and where.
     """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
     fig = make_figure(task)
+    fig.set_dpi(task.dpi)
     with atomic_open(task.path, "wb") as fh:
-        fig.savefig(fh, format="png", dpi=task.dpi)
+        FigureCanvasAgg(fig).print_png(fh)
 
 
 def make_figure(task: FigureTask) -> Figure:
