@@ -35,6 +35,7 @@ from armcontrol.experiments.tuning import (
     refine_box,
     select_best,
     space_design,
+    stage_designs,
     tune,
 )
 from armcontrol.metrics import compute_metrics
@@ -439,6 +440,34 @@ def test_tune_takes_the_best_point_within_the_budget() -> None:
     refined = tune("idc", nominal, space, None, plant, ref, refine_evaluations=4, **opts)
     assert [e.stage for e in refined.evaluations] == [1] * 10 + [2] * 4
     assert refined.best_objective <= free.best_objective
+
+
+def test_designs_drawn_elsewhere_give_the_same_tuning() -> None:
+    """A study's main process draws the stages' designs (stage_designs) and the worker tunes
+    with them: the same evaluations as designs drawn by tune itself; a design of the wrong
+    shape is refused before any run."""
+    nominal, plant, ref, noise = _two_link_case()
+    space = (SearchDimension("kp", 10.0, 1e4, "log"), SearchDimension("kv", 2.0, 200.0, "log"))
+    opts = dict(duration=0.2, evaluations=6, seed=2, disturbance=noise, noise_seed=5)
+    here = tune("idc", nominal, space, None, plant, ref, refine_evaluations=3, **opts)
+    designs = stage_designs(2, 6, 3, seed=2)
+    given = tune(
+        "idc", nominal, space, None, plant, ref, refine_evaluations=3, designs=designs, **opts
+    )
+    assert given.evaluations == here.evaluations and given.best == here.best
+    assert stage_designs(2, 6, 0, seed=2)[1] is None
+    with pytest.raises(InvalidParameterError, match="second stage needs 3 points"):
+        tune(
+            "idc",
+            nominal,
+            space,
+            None,
+            plant,
+            ref,
+            refine_evaluations=3,
+            designs=(designs[0], designs[1][:2]),
+            **opts,
+        )
 
 
 def test_adaptive_law_near_zero_is_the_integral_of_s() -> None:

@@ -31,6 +31,7 @@ from armcontrol.experiments import load_experiment, paper_experiment_path, valid
 from armcontrol.experiments.piltan2011.plan import _Planner, make_design
 from armcontrol.experiments.records import RunOutput
 from armcontrol.experiments.runs import execute
+from armcontrol.experiments.tuning import stage_designs
 from armcontrol.models import Manipulator, from_urdf
 from armcontrol.references import Quintic
 from armcontrol.simulation import Plant, simulate
@@ -363,7 +364,9 @@ def test_the_lock_reaches_the_tuning_and_the_seed_batches(tmp_path: pathlib.Path
     planner.add_tuning("idc")
     tune = planner.nodes["tuned/idc"].build({})
     assert tune.robot_lock == defn.robot_lock
-    tune = dataclasses.replace(tune, evaluations=3, refine_evaluations=0)
+    # a shorter tuning, with the designs of its settings (the main process draws them)
+    designs = stage_designs(len(tune.space), 3, 0, tune.seed, tune.sampler)
+    tune = dataclasses.replace(tune, evaluations=3, refine_evaluations=0, designs=designs)
     noisy = next(s for s in defn.scenarios if s.disturbance)
     seeds = planner.task("seeds", "idc", {}, noisy, tuned={"kp": 400.0, "kv": 40.0}, seeds=(1, 2))
     for task in (tune, seeds):

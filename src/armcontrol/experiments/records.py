@@ -154,6 +154,9 @@ class TuneTask:
     evaluations, refine_evaluations, refine_width, seed, sampler, objective
         The procedure's settings (``[tuning]``, see docs/reproduction.md), passed to
         :func:`~armcontrol.experiments.tuning.tune`; ``seed`` is the design's seed.
+    designs : (first, second)
+        The stages' unit designs (:func:`~armcontrol.experiments.tuning.stage_designs` of the
+        settings above; ``second`` None without a second stage), drawn by the main process.
     robot_lock, robot_tip_link
         As in :class:`RunTask`.
     """
@@ -181,6 +184,7 @@ class TuneTask:
     sampler: str
     objective: str
     #: The robot's locked joints and tip link, as in :class:`RunTask`.
+    designs: tuple[Array, Array | None]
     robot_lock: tuple[tuple[str, float], ...] = ()
     robot_tip_link: str | None = None
 

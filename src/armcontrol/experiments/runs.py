@@ -158,6 +158,7 @@ def _tune(task: TuneTask) -> TuningResult:
         refine_width=task.refine_width,
         sampler=task.sampler,
         name=task.key,
+        designs=task.designs,
     )
 
 

@@ -82,6 +82,7 @@ __all__ = [
     "representative_inertia",
     "select_best",
     "space_design",
+    "stage_designs",
     "tune",
 ]
 
@@ -377,6 +378,55 @@ def space_design(
             )
         return np.asarray(qmc.Sobol(d, scramble=True, rng=rng).random_base2(int(math.log2(n))))
     raise InvalidParameterError(f"sampler must be one of {list(SAMPLERS)}, got {sampler!r}")
+
+
+def stage_designs(
+    n_dims: int,
+    evaluations: int,
+    refine_evaluations: int,
+    seed: int,
+    sampler: str = "latin-hypercube",
+) -> tuple[Array, Array | None]:
+    """The unit designs of both stages of a tuning (:func:`tune`): ``evaluations`` points of
+    :func:`space_design` with ``seed``, and ``refine_evaluations`` points with ``seed + 1``
+    (None when there is no second stage), before the second's are mapped into its box.
+
+    A pure function of its arguments: a study draws them in its main process (which loads
+    SciPy for its statistics anyway) and passes them to :func:`tune` (``designs``), so that a
+    worker process that tunes does not import :mod:`scipy.stats` (about 1 s).
+
+    Parameters
+    ----------
+    n_dims : int, >= 1
+        Dimensions of the search space.
+    evaluations : int, >= 1
+        Points of the first stage.
+    refine_evaluations : int, >= 0
+        Points of the second stage (0: none).
+    seed : int, >= 0
+        Seed of the first stage's design.
+    sampler : str
+        :data:`SAMPLERS`.
+
+    Returns
+    -------
+    (evaluations, n_dims) array, and (refine_evaluations, n_dims) array or None
+    """
+    first = space_design(n_dims, evaluations, seed, sampler)
+    if not refine_evaluations:
+        return first, None
+    return first, space_design(n_dims, refine_evaluations, seed + 1, sampler)
+
+
+def _given_design(name: str, design: Any, rows: int, n_dims: int) -> Array:
+    """A design passed to :func:`tune`, checked: ``rows`` points of the unit cube."""
+    u = np.asarray(design, dtype=float)
+    if u.shape != (rows, n_dims) or not np.all((u >= 0) & (u < 1)):
+        raise InvalidParameterError(
+            f"designs: the {name} stage needs {rows} points of [0, 1)^{n_dims}, got an array "
+            f"of shape {u.shape}"
+        )
+    return u
 
 
 def _count(name: str, value: Any) -> int:
@@ -1030,6 +1080,7 @@ def tune(
     refine_width: float = 0.25,
     sampler: str = "latin-hypercube",
     name: str | None = None,
+    designs: tuple[ArrayLike, ArrayLike | None] | None = None,
 ) -> TuningResult:
     """Tune one controller: a space-filling design over its gains, judged on one scenario
     within one effort budget (see the module docstring).
@@ -1076,6 +1127,9 @@ def tune(
         :data:`SAMPLERS`.
     name : str, optional
         Name in messages and in the result (default ``controller_type``).
+    designs : (first, second), optional
+        The stages' unit designs as :func:`stage_designs` draws them for these settings
+        (``second`` None without a second stage); default: drawn here.
 
     Returns
     -------
@@ -1102,9 +1156,14 @@ def tune(
     inert = None if inertia is None else np.asarray(inertia, dtype=float)
     label = name or controller_type
     # both stages' designs are checked before any run
-    u1 = space_design(len(dims), n1, seed, sampler)
-    if refine_evaluations:
-        space_design(len(dims), refine_evaluations, seed + 1, sampler)
+    if designs is None:
+        u1, unit2 = stage_designs(len(dims), n1, refine_evaluations, seed, sampler)
+    else:
+        u1 = _given_design("first", designs[0], n1, len(dims))
+        unit2 = None
+        if refine_evaluations:
+            unit2 = _given_design("second", designs[1], refine_evaluations, len(dims))
+    if unit2 is not None:
         refine_box(dims, u1[0], refine_width)
     run_options = dict(
         duration=duration,
@@ -1122,10 +1181,10 @@ def tune(
 
     evs = stage(u1, 1, 0)
     sizes = [n1]
-    if refine_evaluations:
+    if unit2 is not None:
         first = select_best(label, evs, budget, space=dims, objective=objective)
         low, high = refine_box(dims, first.best_evaluation.units, refine_width)
-        u2 = low + (high - low) * space_design(len(dims), refine_evaluations, seed + 1, sampler)
+        u2 = low + (high - low) * unit2
         evs += stage(u2, 2, n1)
         sizes.append(refine_evaluations)
     return select_best(label, evs, budget, space=dims, stage_sizes=sizes, objective=objective)

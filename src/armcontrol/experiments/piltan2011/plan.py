@@ -46,6 +46,7 @@ from ..tuning import (
     inertia_coupling,
     match_sliding_gains,
     representative_inertia,
+    stage_designs,
 )
 from .definition import ExperimentDefinition
 from .reproduction import Reproduction
@@ -365,6 +366,9 @@ class _Planner:
                 seed=tun.seed,
                 sampler=tun.sampler,
                 objective=tun.objective,
+                designs=stage_designs(
+                    len(spec.tune), tun.evaluations, tun.refine_evaluations, tun.seed, tun.sampler
+                ),
                 robot_lock=run.robot_lock,
                 robot_tip_link=run.robot_tip_link,
             )
