@@ -278,3 +278,35 @@ def test_an_error_in_the_pool_block_stops_running_workers_at_once(tmp_path: Path
     assert time.monotonic() - t0 < GRACE  # not after the 120 s tasks
     assert not multiprocessing.active_children()
     assert all(f.done() for f in futures)
+
+
+def _nap(seconds: float) -> float:
+    time.sleep(seconds)
+    return seconds
+
+
+def test_a_released_pool_finishes_its_work_and_the_block_waits_for_its_workers() -> None:
+    import multiprocessing
+
+    with WorkerPool(2) as pool:
+        futures = [pool.submit(_nap, 0.5) for _ in range(2)]
+        pool.release()  # no more work: the workers end once theirs is done
+        with pytest.raises(RuntimeError):
+            pool.submit(_nap, 0.0)
+    assert [f.result() for f in futures] == [0.5, 0.5]
+    assert not multiprocessing.active_children()
+
+
+def test_an_error_after_release_still_stops_running_workers_at_once(tmp_path: Path) -> None:
+    import multiprocessing
+
+    flags = [tmp_path / f"running-{i}" for i in range(2)]
+    with pytest.raises(RuntimeError, match="stop"), WorkerPool(2) as pool:
+        futures = [pool.submit(_touch_and_nap, str(f)) for f in flags]
+        _wait(lambda: all(f.exists() for f in flags), START)
+        pool.release()
+        t0 = time.monotonic()
+        raise RuntimeError("stop")
+    assert time.monotonic() - t0 < GRACE
+    assert not multiprocessing.active_children()
+    assert all(f.done() for f in futures)

@@ -162,6 +162,9 @@ class _Inline:
     def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
         pass
 
+    def release(self) -> None:
+        pass
+
     def terminate(self) -> None:
         pass
 
@@ -211,8 +214,9 @@ class WorkerPool(ProcessPoolExecutor):
     """'spawn' worker processes that never outlive this process (see the module's text).
 
     Use it as a context manager: leaving the block normally shuts the pool down after the
-    work submitted; leaving it with an exception (an error, Ctrl-C, a signal) stops the workers
-    at once (:meth:`terminate`).
+    work submitted and waits for the workers to end; leaving it with an exception (an error,
+    Ctrl-C, a signal) stops the workers at once (:meth:`terminate`). :meth:`release`, once no
+    more work will come, lets the workers end while the block goes on.
 
     Parameters
     ----------
@@ -230,18 +234,32 @@ class WorkerPool(ProcessPoolExecutor):
             initializer=_worker_init,
             initargs=(os.getpid(), self._main_thread, max(1, (os.cpu_count() or 1) // count)),
         )
+        # the workers and the thread that ends them, kept past shutdown(wait=False), which
+        # forgets them
+        self._workers: list[multiprocessing.process.BaseProcess] = []
+        self._manager: threading.Thread | None = None
+
+    def _keep(self) -> None:
+        self._workers += [p for p in (self._processes or {}).values() if p not in self._workers]
+        self._manager = getattr(self, "_executor_manager_thread", None) or self._manager
+
+    def release(self) -> None:
+        """Take no more work and let each worker end once its work is done, without waiting:
+        they end (a worker's interpreter takes about a second to close) while this process
+        goes on; leaving the ``with`` block waits for them, or stops them after an error."""
+        self._keep()
+        self.shutdown(wait=False)
 
     def terminate(self) -> None:
         """Stop every worker now (work in progress is dropped) and release the pool."""
-        processes = list((self._processes or {}).values())
-        manager: threading.Thread | None = getattr(self, "_executor_manager_thread", None)
+        self._keep()
         self.shutdown(wait=False, cancel_futures=True)
-        for p in processes:
+        for p in self._workers:
             p.kill()
-        for p in processes:
+        for p in self._workers:
             p.join(timeout=5)
-        if manager is not None:
-            manager.join(timeout=5)
+        if self._manager is not None:
+            self._manager.join(timeout=5)
 
     def __exit__(
         self,
@@ -250,7 +268,10 @@ class WorkerPool(ProcessPoolExecutor):
         tb: TracebackType | None,
     ) -> None:
         if exc_type is None:
+            self._keep()
             self.shutdown(wait=True)
+            if self._manager is not None:  # after release(): it ends the workers, then itself
+                self._manager.join()
         else:
             self.terminate()
 

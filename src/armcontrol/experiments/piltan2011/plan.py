@@ -769,7 +769,9 @@ def run_experiment(
         A progress bar over the runs.
     pool : optional
         Workers already started with :func:`start_workers` (their start then overlaps with
-        whatever the caller does first); the caller shuts them down. Default: ``jobs``
+        whatever the caller does first). They are released once the runs are done
+        (:meth:`~armcontrol.experiments.tasks.WorkerPool.release`: they end while the report
+        is written) and the caller's ``with`` block waits for them. Default: ``jobs``
         workers started and shut down here.
     replace : bool
         Replace an earlier result in ``out`` (else a folder that holds one is refused).
@@ -808,56 +810,60 @@ def run_experiment(
         done = run_tasks(
             planner.nodes, execute, workers_pool, workers, progress=progress, label="reproduce"
         )
-    # in the plan's order, not the order the workers finished in: the files do not depend on
-    # the scheduling
-    values = {k: done[k] for k in planner.nodes if k in done}
-    runs = {k: v for k, v in values.items() if isinstance(v, RunOutput)}
-    seeds = {
-        k.split("/", 1)[1]: v
-        for k, v in values.items()
-        if isinstance(v, BatchOutput) and k.startswith("seeds/")
-    }
-    params = {}
-    for k in runs:
-        if k.startswith("main/"):
-            _, sname, ckey = k.split("/")
-            if sname == definition.scenarios[0].name:
-                s = definition.scenario(sname)
-                params[ckey] = planner.controller_params(
-                    ckey,
-                    values,
+        # no work is left: the workers end while the report is written
+        workers_pool.release()
+        # in the plan's order, not the order the workers finished in: the files do not depend on
+        # the scheduling
+        values = {k: done[k] for k in planner.nodes if k in done}
+        runs = {k: v for k, v in values.items() if isinstance(v, RunOutput)}
+        seeds = {
+            k.split("/", 1)[1]: v
+            for k, v in values.items()
+            if isinstance(v, BatchOutput) and k.startswith("seeds/")
+        }
+        params = {}
+        for k in runs:
+            if k.startswith("main/"):
+                _, sname, ckey = k.split("/")
+                if sname == definition.scenarios[0].name:
+                    s = definition.scenario(sname)
+                    params[ckey] = planner.controller_params(
+                        ckey,
+                        values,
+                        s.reference or definition.reference,
+                        s.duration or definition.duration,
+                    )
+        noise = {
+            s.name: list(
+                planner.noise_std(
                     s.reference or definition.reference,
                     s.duration or definition.duration,
+                    definition.disturbance.level,
                 )
-    noise = {
-        s.name: list(
-            planner.noise_std(
-                s.reference or definition.reference,
-                s.duration or definition.duration,
-                definition.disturbance.level,
             )
+            for s in definition.scenarios
+            if s.disturbance
+        }
+        repro = Reproduction(
+            definition=definition,
+            design=design,
+            tuning={k.split("/", 1)[1]: v for k, v in values.items() if k.startswith("tuned/")},
+            equivalents={
+                k.split("/", 1)[1]: v for k, v in values.items() if k.startswith("equivalent/")
+            },
+            runs=runs,
+            seeds=seeds,
+            figures={
+                k.split("/", 1)[1]: Path(v) for k, v in values.items() if k.startswith("figure/")
+            },
+            noise_std=noise,
+            out=out_path,
+            jobs=workers,
+            duration_scale=float(duration_scale),
+            runtime=0.0,
+            params=params,
         )
-        for s in definition.scenarios
-        if s.disturbance
-    }
-    repro = Reproduction(
-        definition=definition,
-        design=design,
-        tuning={k.split("/", 1)[1]: v for k, v in values.items() if k.startswith("tuned/")},
-        equivalents={
-            k.split("/", 1)[1]: v for k, v in values.items() if k.startswith("equivalent/")
-        },
-        runs=runs,
-        seeds=seeds,
-        figures={k.split("/", 1)[1]: Path(v) for k, v in values.items() if k.startswith("figure/")},
-        noise_std=noise,
-        out=out_path,
-        jobs=workers,
-        duration_scale=float(duration_scale),
-        runtime=0.0,
-        params=params,
-    )
-    repro.runtime = time.perf_counter() - t0
-    write_report(repro)
-    finish_folder(out_path, command="reproduce")
-    return repro
+        repro.runtime = time.perf_counter() - t0
+        write_report(repro)
+        finish_folder(out_path, command="reproduce")
+        return repro
