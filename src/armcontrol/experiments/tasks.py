@@ -39,11 +39,13 @@ by itself once the main process and every worker have closed their end of its pi
 
 from __future__ import annotations
 
+import atexit
 import graphlib
 import heapq
 import multiprocessing
 import os
 import signal
+import sys
 import threading
 from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -177,11 +179,23 @@ class _Inline:
 
 def _worker_init(parent_pid: int, main_thread: bool, threads: int) -> None:
     """First call in every worker (most of it already done when ``import armcontrol`` ran):
-    tie it to its parent, and give its compiled batches ``threads`` threads, so that the
-    pool's workers together use the cores once."""
+    tie it to its parent, give its compiled batches ``threads`` threads, so that the pool's
+    workers together use the cores once, and let it end at once when the pool shuts it down
+    (:func:`_end_now`)."""
     _lifeline.tie_to_parent(parent_pid, death_signal=main_thread)
     _lifeline.watch_parent(parent_pid)
     set_compiled_threads(threads)  # the worker runs its tasks in this thread
+    atexit.register(_end_now)
+
+
+def _end_now() -> None:
+    """A worker's exit handler, run when the pool has shut it down (registered after those of
+    the modules it imported as it started, it runs first): every task's files are closed and
+    its results sent, so it ends at once instead of tearing the interpreter down, which takes
+    it about half a second of CPU once Numba's compiled code and Matplotlib are loaded."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 def set_compiled_threads(threads: int) -> None:
