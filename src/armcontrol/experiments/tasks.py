@@ -33,6 +33,10 @@ Workers never outlive the main process, however it ends:
 - workers ignore SIGINT, so that Ctrl-C (sent to the whole process group by a terminal) is
   handled once, by the main process, without a traceback per worker.
 
+Once no more work will come, :meth:`WorkerPool.release` lets the workers end while the main
+process goes on (a study writes its report meanwhile); a worker shut down by its pool ends at
+once, without tearing its interpreter down.
+
 multiprocessing's resource tracker, which the 'spawn' context starts beside the workers, exits
 by itself once the main process and every worker have closed their end of its pipe.
 """
