@@ -62,8 +62,8 @@ def render_figure(task: FigureTask) -> None:
     """Draw one figure of the report with Matplotlib's Agg canvas and save it as PNG.
 
     The figure is drawn once, its layout computed in that draw (``Figure.savefig`` would draw
-    it twice when a layout engine is set: a first pass only to lay it out). The file is
-    written atomically (:func:`armcontrol._io.atomic_open`): a worker killed while it saves
+    it twice when a layout engine is set: a first pass only to lay it out; nor do the
+    ``savefig.*`` rcParams apply). The file is written atomically (:func:`armcontrol._io.atomic_open`): a worker killed while it saves
     leaves no truncated PNG.
 
     Parameters
