@@ -263,8 +263,8 @@ class WorkerPool(ProcessPoolExecutor):
 
     def release(self) -> None:
         """Take no more work and let each worker end once its work is done, without waiting:
-        they end (a worker's interpreter takes about a second to close) while this process
-        goes on; leaving the ``with`` block waits for them, or stops them after an error."""
+        they end while this process goes on; leaving the ``with`` block waits for them, or
+        stops them after an error."""
         self._keep()
         self.shutdown(wait=False)
 
