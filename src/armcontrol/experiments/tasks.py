@@ -33,17 +33,23 @@ Workers never outlive the main process, however it ends:
 - workers ignore SIGINT, so that Ctrl-C (sent to the whole process group by a terminal) is
   handled once, by the main process, without a traceback per worker.
 
+Once no more work will come, :meth:`WorkerPool.release` lets the workers end while the main
+process goes on (a study writes its report meanwhile); a worker shut down by its pool ends at
+once, without tearing its interpreter down.
+
 multiprocessing's resource tracker, which the 'spawn' context starts beside the workers, exits
 by itself once the main process and every worker have closed their end of its pipe.
 """
 
 from __future__ import annotations
 
+import atexit
 import graphlib
 import heapq
 import multiprocessing
 import os
 import signal
+import sys
 import threading
 from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -162,6 +168,9 @@ class _Inline:
     def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
         pass
 
+    def release(self) -> None:
+        pass
+
     def terminate(self) -> None:
         pass
 
@@ -174,11 +183,23 @@ class _Inline:
 
 def _worker_init(parent_pid: int, main_thread: bool, threads: int) -> None:
     """First call in every worker (most of it already done when ``import armcontrol`` ran):
-    tie it to its parent, and give its compiled batches ``threads`` threads, so that the
-    pool's workers together use the cores once."""
+    tie it to its parent, give its compiled batches ``threads`` threads, so that the pool's
+    workers together use the cores once, and let it end at once when the pool shuts it down
+    (:func:`_end_now`)."""
     _lifeline.tie_to_parent(parent_pid, death_signal=main_thread)
     _lifeline.watch_parent(parent_pid)
     set_compiled_threads(threads)  # the worker runs its tasks in this thread
+    atexit.register(_end_now)
+
+
+def _end_now() -> None:
+    """A worker's exit handler, run when the pool has shut it down (registered after those of
+    the modules it imported as it started, it runs first): every task's files are closed and
+    its results sent, so it ends at once instead of tearing the interpreter down, which takes
+    it about half a second of CPU once Numba's compiled code and Matplotlib are loaded."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 def set_compiled_threads(threads: int) -> None:
@@ -211,8 +232,9 @@ class WorkerPool(ProcessPoolExecutor):
     """'spawn' worker processes that never outlive this process (see the module's text).
 
     Use it as a context manager: leaving the block normally shuts the pool down after the
-    work submitted; leaving it with an exception (an error, Ctrl-C, a signal) stops the workers
-    at once (:meth:`terminate`).
+    work submitted and waits for the workers to end; leaving it with an exception (an error,
+    Ctrl-C, a signal) stops the workers at once (:meth:`terminate`). :meth:`release`, once no
+    more work will come, lets the workers end while the block goes on.
 
     Parameters
     ----------
@@ -230,18 +252,32 @@ class WorkerPool(ProcessPoolExecutor):
             initializer=_worker_init,
             initargs=(os.getpid(), self._main_thread, max(1, (os.cpu_count() or 1) // count)),
         )
+        # the workers and the thread that ends them, kept past shutdown(wait=False), which
+        # forgets them
+        self._workers: list[multiprocessing.process.BaseProcess] = []
+        self._manager: threading.Thread | None = None
+
+    def _keep(self) -> None:
+        self._workers += [p for p in (self._processes or {}).values() if p not in self._workers]
+        self._manager = getattr(self, "_executor_manager_thread", None) or self._manager
+
+    def release(self) -> None:
+        """Take no more work and let each worker end once its work is done, without waiting:
+        they end while this process goes on; leaving the ``with`` block waits for them, or
+        stops them after an error."""
+        self._keep()
+        self.shutdown(wait=False)
 
     def terminate(self) -> None:
         """Stop every worker now (work in progress is dropped) and release the pool."""
-        processes = list((self._processes or {}).values())
-        manager: threading.Thread | None = getattr(self, "_executor_manager_thread", None)
+        self._keep()
         self.shutdown(wait=False, cancel_futures=True)
-        for p in processes:
+        for p in self._workers:
             p.kill()
-        for p in processes:
+        for p in self._workers:
             p.join(timeout=5)
-        if manager is not None:
-            manager.join(timeout=5)
+        if self._manager is not None:
+            self._manager.join(timeout=5)
 
     def __exit__(
         self,
@@ -250,7 +286,10 @@ class WorkerPool(ProcessPoolExecutor):
         tb: TracebackType | None,
     ) -> None:
         if exc_type is None:
+            self._keep()
             self.shutdown(wait=True)
+            if self._manager is not None:  # after release(): it ends the workers, then itself
+                self._manager.join()
         else:
             self.terminate()
 
