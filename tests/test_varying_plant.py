@@ -497,48 +497,112 @@ def _run(plant: Any, **kw: Any) -> None:
 
 
 @pytest.mark.parametrize(
-    ("build", "error", "match"),
+    ("build", "error", "message"),
     [
-        (lambda: VaryingPlant(Plant(puma()), Plant(two_link_arm()), 0.1), ValueError, "2 joints"),
+        (
+            lambda: VaryingPlant(Plant(puma()), Plant(two_link_arm()), 0.1),
+            ValueError,
+            "after has 2 joints, before has 3: a varying plant changes its parameters, not its "
+            "kinematic chain",
+        ),
         (
             lambda: VaryingPlant(
                 Plant(two_link_arm()), Plant(two_link_arm(lengths=(0.7, 0.5))), 0.1
             ),
             ValueError,
-            "kinematic chain",
+            "after must share before's kinematic chain and gravity (only inertial parameters, "
+            "rotor inertias and friction may change): two-link (models[1]): joint 'joint2' "
+            "(joint 2) differs from two-link's (placement translation [0.7 0.  0. ] vs "
+            "[0.6 0.  0. ]): plants must share kinematics",
         ),
-        (lambda: VaryingPlant(puma(), Plant(puma()), 0.1), TypeError, "before must be a Plant"),
-        (lambda: VaryingPlant(Plant(puma()), Plant(puma()), -1.0), ValueError, "start"),
-        (lambda: VaryingPlant(Plant(puma()), Plant(puma()), 0.1, ramp=np.nan), ValueError, "ramp"),
-        (lambda: PlantChange(0.1, ramp=-1.0), ValueError, "change.ramp"),
-        (lambda: PlantChange(0.1), ValueError, "change sets nothing"),
-        (lambda: PlantChange(0.1, payload_mass=-1.0), ValueError, "change.payload_mass"),
-        (lambda: PlantChange(0.1, mass_scale=[1.0, 0.0, 1.0]), ValueError, "change.mass_scale"),
-        (lambda: PlantChange(0.1, friction_scale="1"), TypeError, "change.friction_scale"),
-        (lambda: PlantChange("1", payload_mass=1.0), TypeError, "change.start"),
+        (
+            lambda: VaryingPlant(puma(), Plant(puma()), 0.1),
+            TypeError,
+            "before must be a Plant (the built-in plant), got Manipulator",
+        ),
+        (
+            lambda: VaryingPlant(Plant(puma()), puma(), 0.1),
+            TypeError,
+            "after must be a Plant (the built-in plant), got Manipulator",
+        ),
+        (
+            lambda: VaryingPlant(Plant(puma()), Plant(puma()), -1.0),
+            ValueError,
+            "start must be finite and >= 0, got -1.0",
+        ),
+        (
+            lambda: VaryingPlant(Plant(puma()), Plant(puma()), 0.1, ramp=np.nan),
+            ValueError,
+            "ramp must be finite and >= 0, got nan",
+        ),
+        (
+            lambda: PlantChange(0.1, ramp=-1.0),
+            ValueError,
+            "change.ramp must be finite and >= 0, got -1.0",
+        ),
+        (
+            lambda: PlantChange(0.1),
+            ValueError,
+            "change sets nothing: give at least one of mass_scale, inertia_scale, payload_mass, "
+            "friction_scale",
+        ),
+        (
+            lambda: PlantChange(0.1, payload_mass=-1.0),
+            ValueError,
+            "change.payload_mass must be finite and >= 0, got -1.0",
+        ),
+        (
+            lambda: PlantChange(0.1, mass_scale=[1.0, 0.0, 1.0]),
+            ValueError,
+            "change.mass_scale must be finite and > 0, got [1.0, 0.0, 1.0]",
+        ),
+        (
+            lambda: PlantChange(0.1, friction_scale="1"),
+            TypeError,
+            "change.friction_scale must be a number, got '1' of type str",
+        ),
+        (
+            lambda: PlantChange("1", payload_mass=1.0),
+            TypeError,
+            "change.start must be a number, got '1' of type str",
+        ),
         (
             lambda: make_plant(puma(), change={"start": 1.0}),
             TypeError,
-            "change must be a PlantChange",
+            "change must be a PlantChange or None, got dict",
         ),
         (
             lambda: make_plant(puma(), change=PlantChange(0.1, payload_mass=1e4)),
             ValueError,
-            "change.payload_mass = 10000 kg exceeds MAX_PAYLOAD_RATIO",
+            "change.payload_mass = 10000 kg exceeds MAX_PAYLOAD_RATIO × the arm's mass = 10 × "
+            "24.45 kg = 244.5 kg",
         ),
         (
             lambda: make_plant(puma(), engine="mujoco", change=PlantChange(0.1, payload_mass=1)),
             ValueError,
-            "engine='builtin'",
+            "change: a plant that changes during the run needs engine='builtin' (a MuJoCo plant "
+            "is fixed for a run)",
         ),
     ],
 )
 def test_bad_varying_plants_are_refused_before_any_work(
-    build: Any, error: type[Exception], match: str
+    build: Any, error: type[Exception], message: str
 ) -> None:
-    with pytest.raises(error, match=match) as info:
+    with pytest.raises(error) as info:
         build()
     assert isinstance(info.value, ArmControlError)
+    assert str(info.value) == message
+
+
+def test_a_varying_plant_describes_itself_as_plain_data() -> None:
+    heavy = puma().perturbed(payload_mass=1.0)
+    plant = VaryingPlant(Plant(puma()), Plant(heavy), 0.5, ramp=0.25)
+    assert plant.describe() == {
+        "before": puma().name,
+        "after": heavy.name,
+        "start": 0.5,
+        "ramp": 0.25,
+    }
 
 
 def test_after_must_keep_the_joint_limits_of_before() -> None:
