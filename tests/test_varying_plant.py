@@ -27,7 +27,12 @@ from armcontrol.controllers import CONTROLLERS, make_controller
 from armcontrol.controllers.base import Controller, Layout, StaticController
 from armcontrol.controllers.compiled import CompiledController
 from armcontrol.disturbances import BandLimitedNoise, SensorNoise
-from armcontrol.errors import ArmControlError, InvalidParameterError, SimulationError
+from armcontrol.errors import (
+    ArmControlError,
+    InvalidParameterError,
+    InvalidTypeError,
+    SimulationError,
+)
 from armcontrol.models import JointFriction, Manipulator, puma560, puma560_3dof, two_link_arm
 from armcontrol.models.kernels import pack_inertials
 from armcontrol.references import Quintic, Step
@@ -759,3 +764,38 @@ def test_a_massless_body_blends_to_its_rotational_inertia_alone() -> None:
     body = pin.Inertia(2.0, np.array([0.1, -0.2, 0.3]), np.diag([0.5, 0.6, 0.7]))
     back = _inertia_from_lumped(body.toDynamicParameters())
     np.testing.assert_allclose(back.toDynamicParameters(), body.toDynamicParameters(), rtol=1e-14)
+
+
+def test_make_plant_passes_every_number_to_both_sides_of_a_change() -> None:
+    """The plant before is ``nominal.perturbed`` of the numbers given; after, the same with the
+    change's numbers in their place (the others kept, the payload's position included), named
+    '<name> (after the change)'."""
+    com = np.array([0.0, 0.05, 0.1])
+    plant = make_plant(
+        puma(),
+        mass_scale=1.2,
+        inertia_scale=0.9,
+        payload_mass=0.5,
+        payload_com=com,
+        name="uncertain",
+        change=PlantChange(1.0, inertia_scale=2.0, payload_mass=1.5),
+    )
+    assert isinstance(plant, VaryingPlant)
+    before = puma().perturbed(mass_scale=1.2, inertia_scale=0.9, payload_mass=0.5, payload_com=com)
+    after = puma().perturbed(mass_scale=1.2, inertia_scale=2.0, payload_mass=1.5, payload_com=com)
+    q = puma().poses["ready"] + 0.2
+    np.testing.assert_allclose(plant.before.model.mass_matrix(q), before.mass_matrix(q), rtol=1e-14)
+    np.testing.assert_allclose(plant.after.model.mass_matrix(q), after.mass_matrix(q), rtol=1e-14)
+    np.testing.assert_allclose(
+        plant.after.model.gravity_torque(q), after.gravity_torque(q), rtol=1e-14
+    )
+    assert plant.before.model.name == "uncertain"
+    assert plant.after.model.name == "uncertain (after the change)"
+    unnamed = make_plant(puma(), change=PlantChange(1.0, payload_mass=1.0))
+    assert unnamed.after.model.name == f"{puma().name} (after the change)"
+    with pytest.raises(InvalidTypeError) as info:
+        make_plant(None)  # type: ignore[arg-type]
+    assert str(info.value) == "nominal must be a Manipulator, got NoneType"
+    with pytest.raises(InvalidParameterError) as info:
+        make_plant(puma(), engine="bullet")
+    assert str(info.value).startswith("engine must be one of ")
