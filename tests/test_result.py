@@ -407,3 +407,30 @@ def test_to_npz_appends_the_suffix_and_writes_info_as_json(aidlc, tmp_path: Path
     assert back.info == {"a": [0, 1, 2], "b": 0.5, "c": [1, 2], "d": [3], "e": repr(Path("x"))}
     odd.to_npz(str(tmp_path / "named.npz"))
     assert (tmp_path / "named.npz").exists() and not (tmp_path / "named.npz.npz").exists()
+
+
+def test_a_missing_signal_names_the_controller_and_what_it_logged(aidlc) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(SignalNotLoggedError) as info:
+        aidlc.signal("gain")
+    assert str(info.value) == (
+        "signal 'gain' was not logged: 'aidlc' logged compensation, lyapunov, sliding_surface, theta"
+    )
+    bare = dataclasses.replace(aidlc, signals={}, info={})
+    with pytest.raises(SignalNotLoggedError) as info:
+        bare.signal("theta")
+    assert str(info.value) == (
+        "signal 'theta' was not logged: 'the controller' logged none (was the run made with "
+        "log_signals=False?)"
+    )
+
+
+def test_signal_units_come_from_the_controller_then_the_accessor(aidlc) -> None:  # type: ignore[no-untyped-def]
+    bare = dataclasses.replace(aidlc, info={})
+    assert [bare.signal_unit(k) for k in ("theta", "sliding_surface", "lyapunov", "other")] == [
+        "N·m",
+        "rad/s",
+        "J",
+        "",
+    ]
+    declared = dataclasses.replace(aidlc, info={"signal_units": {"theta": "V", "other": "A"}})
+    assert declared.signal_unit("theta") == "V" and declared.signal_unit("other") == "A"
