@@ -23,7 +23,12 @@ import pinocchio as pin
 import pytest
 
 from armcontrol.controllers.idc import InverseDynamicControl
-from armcontrol.errors import DependencyNotInstalled, InvalidParameterError, ModelError
+from armcontrol.errors import (
+    DependencyNotInstalled,
+    InvalidParameterError,
+    InvalidTypeError,
+    ModelError,
+)
 from armcontrol.models import (
     JointFriction,
     Manipulator,
@@ -386,3 +391,6 @@ def test_user_mjcf_errors_name_the_source_and_the_text_is_kept(
     arm.write_text(text, encoding="utf-8")
     assert MujocoPlant(robot, mjcf=arm).mjcf == text
     assert MujocoPlant(robot, mjcf="  " + text).mjcf == "  " + text
+    with pytest.raises(InvalidTypeError) as info:
+        MujocoPlant(None)  # type: ignore[arg-type]
+    assert str(info.value) == "model must be a Manipulator, got NoneType"
