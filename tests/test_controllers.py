@@ -15,6 +15,7 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from armcontrol.controllers import (
@@ -790,3 +791,26 @@ def test_fidlc_reports_its_rule_base_as_plain_parameters_and_facts() -> None:
         ]
         == "decomposed"
     )
+
+
+def test_fidlc_refinement_is_the_damped_least_squares_step_from_the_grid() -> None:
+    """θ = θ₀ + δ with δ = argmin ‖Z δ − (y − Z θ₀)‖² + λ²‖δ‖², solved densely here:
+    Z the firing strengths (below 1e-10 dropped) at the estimator's own random states, y
+    Pinocchio's N(q, q̇) there, λ = damping; lsqr's tolerance (1e-10) bounds the match."""
+    model = robot("two-link")
+    plain = FuzzyNonlinearEstimator(model, 3).fit()
+    refined = FuzzyNonlinearEstimator(
+        model, 3, refine=True, n_samples=300, seed=5, damping=0.2
+    ).fit()
+    x = refined.sample_states(300, 5)
+    pm = model.pinocchio_model
+    data = pm.createData()
+    y = np.array([pin.nonLinearEffects(pm, data, r[:2], r[2:]) for r in x])
+    rb = plain.rule_base
+    z = rb.firing_strengths(x)
+    z[z < 1e-10] = 0.0
+    t0 = rb.theta.reshape(rb.n_rules, -1)
+    delta = np.linalg.solve(z.T @ z + 0.2**2 * np.eye(rb.n_rules), z.T @ (y - z @ t0))
+    got = refined.rule_base.theta.reshape(rb.n_rules, -1)
+    np.testing.assert_allclose(got, t0 + delta, rtol=0, atol=1e-7 * np.max(np.abs(delta)) + 1e-9)
+    assert np.max(np.abs(delta)) > 1.0  # the step is not negligible
