@@ -814,3 +814,12 @@ def test_fidlc_refinement_is_the_damped_least_squares_step_from_the_grid() -> No
     got = refined.rule_base.theta.reshape(rb.n_rules, -1)
     np.testing.assert_allclose(got, t0 + delta, rtol=0, atol=1e-7 * np.max(np.abs(delta)) + 1e-9)
     assert np.max(np.abs(delta)) > 1.0  # the step is not negligible
+
+
+def test_fidlc_refinement_blocks_hold_at_most_32_mib_of_firing_strengths() -> None:
+    """256 samples a block, fewer for a large grid so that a dense block of firing strengths
+    (samples × rules × 8 B) stays within 2²² entries (32 MiB), and at least one."""
+    chunk = FuzzyNonlinearEstimator._refine_chunk
+    assert chunk(16) == 256 and chunk(2**14) == 256
+    assert chunk(2**16) == 64 and chunk(3**12) == (1 << 22) // 3**12 == 7
+    assert chunk(2**22) == 1 and chunk(2**23) == 1
