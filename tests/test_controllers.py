@@ -823,3 +823,28 @@ def test_fidlc_refinement_blocks_hold_at_most_32_mib_of_firing_strengths() -> No
     assert chunk(16) == 256 and chunk(2**14) == 256
     assert chunk(2**16) == 64 and chunk(3**12) == (1 << 22) // 3**12 == 7
     assert chunk(2**22) == 1 and chunk(2**23) == 1
+
+
+@pytest.mark.parametrize(
+    ("n_sets", "overlap", "half_width"), [(2, 0.5, 1.0), (5, 0.5, 2.0), (7, 0.3, 0.5)]
+)
+def test_basis_energy_is_the_basis_and_its_slope_at_zero(
+    n_sets: int, overlap: float, half_width: float
+) -> None:
+    """c = Σ ζ_i(0)² and d = Σ ζ_i'(0)², here with ζ from the fuzzy module and ζ' by central
+    differences (h = 1e-5 of the range); d scales as 1 / range²."""
+    from armcontrol.controllers.gains import basis_energy
+    from armcontrol.fuzzy import evenly_spaced_gaussians, normalized_gaussian_basis
+
+    centers, widths = evenly_spaced_gaussians(-half_width, half_width, n_sets, overlap)
+
+    def zeta(s: float) -> np.ndarray:
+        return normalized_gaussian_basis(np.array([s]), centers[None, :], widths[None, :])[0]
+
+    h = 1e-5 * half_width
+    slope = (zeta(h) - zeta(-h)) / (2 * h)
+    c, d = basis_energy(n_sets, overlap, [half_width, 2 * half_width])
+    np.testing.assert_allclose(c, np.sum(zeta(0.0) ** 2), rtol=1e-12)
+    np.testing.assert_allclose(d[0], np.sum(slope**2), rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(d[1], d[0] / 4, rtol=1e-10, atol=1e-14)
+    assert c.shape == d.shape == (2,)
