@@ -848,3 +848,50 @@ def test_basis_energy_is_the_basis_and_its_slope_at_zero(
     np.testing.assert_allclose(d[0], np.sum(slope**2), rtol=1e-6, atol=1e-12)
     np.testing.assert_allclose(d[1], d[0] / 4, rtol=1e-10, atol=1e-14)
     assert c.shape == d.shape == (2,)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        (
+            {"pairs_per_joint": 2},
+            "pairs_per_joint applies to estimator='decomposed', got pairs_per_joint=2 with "
+            "estimator='grid'",
+        ),
+        (
+            {"completions": 8},
+            "completions applies to estimator='decomposed', got completions=8 with "
+            "estimator='grid'",
+        ),
+        (
+            {"estimator": "decomposed", "refine": True},
+            "refine and overlap apply to estimator='grid' (the decomposed estimator has "
+            "triangular sets and no refinement), got refine=True, overlap=None",
+        ),
+        (
+            {"estimator": "decomposed", "overlap": 0.5},
+            "refine and overlap apply to estimator='grid' (the decomposed estimator has "
+            "triangular sets and no refinement), got refine=False, overlap=0.5",
+        ),
+        ({"estimator": "kd"}, "estimator must be one of ['grid', 'decomposed'], got 'kd'"),
+    ],
+)
+def test_fidlc_options_of_the_other_estimator_are_refused(
+    kwargs: dict[str, Any], message: str
+) -> None:
+    with pytest.raises(InvalidParameterError) as info:
+        make_controller("fidlc", robot("two-link"), sets_per_input=3, **kwargs)
+    assert str(info.value) == message
+
+
+def test_fidlc_passes_its_options_to_the_estimator_it_builds() -> None:
+    model = robot("two-link")
+    dec = make_controller(
+        "fidlc", model, sets_per_input=3, estimator="decomposed", pairs_per_joint=1, completions=8
+    )
+    p = dec.parameters()
+    assert (p["estimator"], p["pairs_per_joint"], p["completions"]) == ("decomposed", 1, 8)
+    assert dec.estimator.kind == "decomposed" and dec.estimator.sets_per_input == 3
+    grid = make_controller("fidlc", model, sets_per_input=2, q_range=[[-1.0, 1.0]] * 2)
+    centers = grid.estimator.rule_base.centers[0]
+    assert centers.tolist() == [-1.0, 1.0]
