@@ -734,7 +734,6 @@ _T = np.zeros((2, 3))
             lambda: RuleBase([[GaussianMF(0, 1)], [GaussianMF(0, 1), None]], [0, 1]),
             "antecedents[1]",
         ),
-        (lambda: RuleBase([[GaussianMF(0, 1), 3.0]], [0.0]), "antecedents[0][1]"),
         (lambda: RuleBase([[GaussianMF(0, 1)]], [0.0, 1.0]), "consequents"),
         (lambda: RuleBase([[GaussianMF(0, 1)]], [np.inf]), "consequents"),
         (lambda: RuleBase([[GaussianMF(0, 1)]], [0.0], no_fire="nan"), "no_fire"),
@@ -792,6 +791,8 @@ def test_bad_parameters_raise_named_error(make, name):
 def test_a_wrong_type_of_term_is_a_type_error() -> None:
     with pytest.raises(InvalidTypeError, match=r"terms\[0\] must pair .* GridRuleBase, got str"):
         AdditiveRuleBase(2, [((0, 1), "grid")])
+    with pytest.raises(InvalidTypeError, match=r"antecedents\[0\]\[1\] must be a GaussianMF"):
+        RuleBase([[GaussianMF(0, 1), 3.0]], [0.0])
 
 
 @pytest.mark.parametrize(

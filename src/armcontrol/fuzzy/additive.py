@@ -42,16 +42,24 @@ class AdditiveRuleBase:
 
     Raises
     ------
+    InvalidTypeError
+        If ``terms`` is not a sequence of pairs, a term's rule base is not a
+        :class:`GridRuleBase` or an index is not an integer.
     InvalidParameterError
-        On no terms, an index out of range or repeated, a term whose rule base has another
-        number of inputs than its index tuple, or terms with different output shapes.
+        On no terms, an item that is not a pair, an index out of range or repeated, a term
+        whose rule base has another number of inputs than its index tuple, or terms with
+        different output shapes.
     """
 
     def __init__(self, n_inputs: int, terms: Sequence[tuple[Sequence[int], GridRuleBase]]) -> None:
         p = as_int("n_inputs", n_inputs)
         try:
             items = [(tuple(inputs), grid) for inputs, grid in terms]
-        except (TypeError, ValueError) as exc:
+        except TypeError as exc:  # not a sequence, or an item or its inputs not one
+            raise InvalidTypeError(
+                f"terms must be a sequence of (inputs, GridRuleBase) pairs, got {terms!r}"
+            ) from exc
+        except ValueError as exc:  # an item that is not a pair
             raise InvalidParameterError(
                 f"terms must be a sequence of (inputs, GridRuleBase) pairs, got {terms!r}"
             ) from exc
@@ -75,7 +83,9 @@ class AdditiveRuleBase:
                 or len(set(idx)) != len(idx)
                 or any(not 0 <= i < p for i in idx)
             ):
-                raise InvalidParameterError(
+                # a non-integer index is a wrong type, a bad integer a wrong value
+                error = InvalidParameterError if whole else InvalidTypeError
+                raise error(
                     f"terms[{t}] inputs must be {grid.n_inputs} distinct indices in [0, {p}) "
                     f"(one per input of its rule base), got {inputs!r}"
                 )

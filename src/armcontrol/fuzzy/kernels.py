@@ -30,7 +30,7 @@ import numpy as np
 
 from .._borrowed import borrow
 from .._types import Array
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, InvalidTypeError
 from .additive import AdditiveRuleBase
 from .membership import _D_MAX
 from .rulebase import GridRuleBase
@@ -192,7 +192,7 @@ def pack_sum(rule_base: GridRuleBase | AdditiveRuleBase) -> Array:
     elif isinstance(rule_base, AdditiveRuleBase):
         terms, p = rule_base.terms, rule_base.n_inputs
     else:
-        raise InvalidParameterError(
+        raise InvalidTypeError(
             f"rule_base must be a GridRuleBase or an AdditiveRuleBase, got "
             f"{type(rule_base).__name__}"
         )

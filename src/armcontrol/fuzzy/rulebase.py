@@ -472,11 +472,16 @@ class GridRuleBase:
         membership = one_of("membership", membership, MEMBERSHIPS)
         lo = as_vector("low", low)
         hi = as_vector("high", high, lo.shape[0])
-        ms = [m] * lo.shape[0] if isinstance(m, (int, np.integer)) else list(m)
+        want = f"m must be an int or have one entry per input ({lo.shape[0]}), got {m!r}"
+        if isinstance(m, (int, np.integer)):  # a bool too: as_int rejects it below
+            ms = [m] * lo.shape[0]
+        else:
+            try:
+                ms = list(m)
+            except TypeError as exc:
+                raise InvalidTypeError(want) from exc
         if len(ms) != lo.shape[0]:
-            raise InvalidParameterError(
-                f"m must be an int or have one entry per input ({lo.shape[0]}), got {m!r}"
-            )
+            raise InvalidParameterError(want)
         if membership == "triangular":
             for i, k in enumerate(ms):
                 as_int(f"m[{i}]" if len(ms) > 1 else "m", k, minimum=2)
@@ -729,10 +734,12 @@ class RuleBase:
 
     Raises
     ------
+    InvalidTypeError
+        If ``antecedents`` is not a sequence of sequences, or an entry is not a membership
+        function or ``None``.
     InvalidParameterError
-        On an empty rule list, rules of unequal length, an entry that is not a membership
-        function or ``None``, consequents of the wrong shape or not finite, or a bad
-        ``no_fire``.
+        On an empty rule list, rules of unequal length, consequents of the wrong shape or not
+        finite, or a bad ``no_fire``.
     """
 
     def __init__(
@@ -764,7 +771,7 @@ class RuleBase:
                 )
             for i, s in enumerate(rule):
                 if s is not None and not isinstance(s, allowed):
-                    raise InvalidParameterError(
+                    raise InvalidTypeError(
                         f"antecedents[{l_idx}][{i}] must be a GaussianMF, TriangularMF, "
                         f"TrapezoidalMF or None, got {s!r}"
                     )
