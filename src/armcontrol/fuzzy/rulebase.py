@@ -329,7 +329,7 @@ class GridRuleBase:
         centers: Sequence[ArrayLike],
         widths: Sequence[ArrayLike] | None,
         consequents: Array,
-        membership: str = "gaussian",
+        membership: str,
     ) -> GridRuleBase:
         """A rule base that takes ownership of ``consequents`` instead of copying it.
 
