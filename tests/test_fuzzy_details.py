@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 from collections.abc import Callable
 
 import numpy as np
@@ -20,11 +21,16 @@ import pytest
 from armcontrol.errors import InvalidParameterError, InvalidTypeError
 from armcontrol.fuzzy import (
     AdditiveRuleBase,
+    GaussianMF,
     GridRuleBase,
+    RuleBase,
+    TrapezoidalMF,
+    TriangularMF,
     anova_fit_size,
     fit_anova,
     fit_grid,
     grid_fit_size,
+    normalized_gaussian_basis,
 )
 from armcontrol.fuzzy.kernels import (
     grid_scratch_size,
@@ -460,3 +466,283 @@ def test_compiled_layout_errors_say_exactly_what_was_expected() -> None:
     with pytest.raises(InvalidTypeError) as info:
         pack_sum("grid")  # type: ignore[arg-type]
     assert str(info.value) == "rule_base must be a GridRuleBase or an AdditiveRuleBase, got str"
+
+
+# --------------------------------------------------------------------------------------------
+# rule bases: errors
+# --------------------------------------------------------------------------------------------
+
+_GRID = GridRuleBase([[0.0, 1.0], [0.0, 1.0, 2.0]], [[1.0, 1.0], [1.0, 1.0, 1.0]], np.zeros((2, 3)))
+_HAT = TriangularMF(0.0, 1.0, 2.0)
+_ONE_RULE = RuleBase([[_HAT]], [0.0])
+_NO_FIRE = (
+    "x must activate at least one rule (all firing strengths are exactly 0 outside the "
+    "supports of the sets), got x = "
+)
+
+RULE_BASE_ERRORS = [
+    (
+        lambda: normalized_gaussian_basis([np.nan, 1.0], np.zeros((2, 3)), np.ones((2, 3))),
+        "x must be finite (no NaN or inf), got [nan  1.]",
+    ),
+    (
+        lambda: normalized_gaussian_basis(["a", 1.0], np.zeros((2, 3)), np.ones((2, 3))),
+        "x must be a number or an array of numbers, got 'a' of type str (in ['a', 1.0])",
+    ),
+    (
+        lambda: normalized_gaussian_basis([0.0, 1.0], [[0.0, np.inf]], np.ones((2, 2))),
+        "centers must be finite (no NaN or inf), got [[ 0. inf]]",
+    ),
+    (
+        lambda: normalized_gaussian_basis([0.0, 1.0], "c", np.ones((2, 2))),
+        "centers must be a number or an array of numbers, got 'c' of type str",
+    ),
+    (
+        lambda: normalized_gaussian_basis([0.0, 1.0], np.zeros((2, 2)), [[1.0, 0.0]]),
+        "widths must be > 0 everywhere, got [[1. 0.]]",
+    ),
+    (
+        lambda: normalized_gaussian_basis([0.0, 1.0], np.zeros((2, 2)), "w"),
+        "widths must be a number or an array of numbers, got 'w' of type str",
+    ),
+    (
+        lambda: normalized_gaussian_basis([0.0, 1.0], np.zeros((3, 2)), np.ones((2, 2))),
+        "centers and widths must have shape (n, M) matching x of shape (n,), got x(2,), "
+        "centers(3, 2), widths(2, 2)",
+    ),
+    (
+        lambda: normalized_gaussian_basis([0.0, 1.0], np.zeros((2, 2)), np.ones((3, 2))),
+        "centers and widths must have shape (n, M) matching x of shape (n,), got x(2,), "
+        "centers(2, 2), widths(3, 2)",
+    ),
+    (
+        lambda: normalized_gaussian_basis([0.0, 1.0], np.zeros((2, 0)), np.ones((2, 0))),
+        "centers must have a non-empty last (set) axis, got shape (2, 0)",
+    ),
+    (
+        lambda: normalized_gaussian_basis(np.zeros((2, 2)), np.zeros((2, 0)), np.ones((2, 0))),
+        "centers must have a non-empty last (set) axis, got shape (2, 0)",
+    ),
+    (
+        lambda: GridRuleBase.evenly_spaced([0], [1], 2, membership="bell"),
+        "membership must be one of ['gaussian', 'triangular'], got 'bell'",
+    ),
+    (
+        lambda: GridRuleBase.evenly_spaced(["a"], [1], 2),
+        "low must be a number or an array of numbers, got 'a' of type str (in ['a'])",
+    ),
+    (
+        lambda: GridRuleBase.evenly_spaced([0], ["b"], 2),
+        "high must be a number or an array of numbers, got 'b' of type str (in ['b'])",
+    ),
+    (
+        lambda: GridRuleBase.evenly_spaced([0], [1, 2], 2),
+        "high must have shape (1,), got shape (2,)",
+    ),
+    (
+        lambda: GridRuleBase.evenly_spaced([0, 0], [1, 1], [2]),
+        "m must be an int or have one entry per input (2), got [2]",
+    ),
+    (
+        lambda: GridRuleBase.evenly_spaced([0, 0], [1, 1], 2.5),
+        "TYPE: m must be an int or have one entry per input (2), got 2.5",
+    ),
+    (
+        lambda: GridRuleBase.evenly_spaced([0], [1], 1, membership="triangular"),
+        "m must be an integer >= 2, got 1",
+    ),
+    (
+        lambda: GridRuleBase.evenly_spaced([0, 0], [1, 1], [3, 1], membership="triangular"),
+        "m[1] must be an integer >= 2, got 1",
+    ),
+    (
+        lambda: GridRuleBase.evenly_spaced([0, 0], [1, 0], 3, membership="triangular"),
+        "high must be > low for every input, got [0. 0.], [1. 0.]",
+    ),
+    (
+        lambda: _GRID.with_consequents("a"),
+        "theta must be a number or an array of numbers, got 'a' of type str",
+    ),
+    (
+        lambda: _GRID.with_consequents(np.zeros(5)),
+        "theta must have shape (2, 3) or (2, 3, n_out) (or flattened (6,) / (6, n_out)), got "
+        "shape (5,)",
+    ),
+    (
+        lambda: _ONE_RULE.with_consequents("a"),
+        "theta must be a number or an array of numbers, got 'a' of type str",
+    ),
+    (
+        lambda: _ONE_RULE.with_consequents(np.zeros((1, 1, 1))),
+        "theta must have shape (1,) or (1, n_out), got shape (1, 1, 1)",
+    ),
+    (
+        lambda: _ONE_RULE.with_consequents(np.zeros(2)),
+        "theta must have shape (1,) or (1, n_out), got shape (2,)",
+    ),
+    (
+        lambda: _ONE_RULE.with_consequents(np.zeros((1, 0))),
+        "theta must have shape (1,) or (1, n_out), got shape (1, 0)",
+    ),
+    (
+        lambda: RuleBase([[_HAT]], [0.0], no_fire="nan"),
+        "no_fire must be one of ['raise', 'zero'], got 'nan'",
+    ),
+    (
+        lambda: RuleBase(5, [0.0]),  # type: ignore[arg-type]
+        "TYPE: antecedents must be a sequence of rules, each a sequence of membership "
+        "functions or None, got 5",
+    ),
+    (lambda: RuleBase([], [0.0]), "antecedents must contain at least one rule, got 0"),
+    (lambda: RuleBase([[]], [0.0]), "antecedents[0] must have at least one input, got 0"),
+    (
+        lambda: RuleBase([[_HAT]], [np.inf]),
+        "consequents must be finite (no NaN or inf), got [inf]",
+    ),
+    (
+        lambda: RuleBase([[_HAT]], ["a"]),
+        "consequents must be a number or an array of numbers, got 'a' of type str (in ['a'])",
+    ),
+    (
+        lambda: _ONE_RULE([[5.0], [6.0]]),
+        _NO_FIRE + "[[5.0], [6.0]]; use no_fire='zero' to return 0 instead",
+    ),
+    (
+        lambda: _ONE_RULE([[5.0], [6.0], [7.0]]),
+        _NO_FIRE + "[[5.0], [6.0], [7.0]]; use no_fire='zero' to return 0 instead",
+    ),
+    (
+        lambda: _ONE_RULE([[5.0], [1.0], [6.0], [7.0], [8.0]]),
+        _NO_FIRE + "[[5.0], [6.0], [7.0]] ...; use no_fire='zero' to return 0 instead",
+    ),
+]
+
+
+@pytest.mark.parametrize(("call", "message"), RULE_BASE_ERRORS)
+def test_rule_base_errors_say_exactly_what_was_expected(
+    call: Callable[[], object], message: str
+) -> None:
+    _check_message(call, message)
+
+
+_OWNED = "consequents must be a C-contiguous float64 array of shape (2,) + (n_out,), got "
+
+
+@pytest.mark.parametrize(
+    ("consequents", "message"),
+    [
+        ([[0.0], [1.0]], _OWNED + "[[0.0], [1.0]]"),
+        (np.zeros((2, 1), dtype=np.float32), _OWNED + "(2, 1)"),
+        (np.zeros(2), _OWNED + "(2,)"),
+        (np.zeros((3, 1)), _OWNED + "(3, 1)"),
+        (np.zeros((2, 0)), _OWNED + "(2, 0)"),
+        (np.zeros((2, 3), order="F"), _OWNED + "(2, 3)"),
+        (np.array([[0.0], [np.nan]]), "consequents must be finite (no NaN or inf)"),
+    ],
+)
+def test_an_owned_table_is_checked(consequents: object, message: str) -> None:
+    """The table a fit hands over must already be what the constructor would make of it."""
+    _check_message(
+        lambda: GridRuleBase._from_owned([[0.0, 1.0]], None, consequents, "triangular"), message
+    )
+
+
+def test_an_owned_table_is_used_in_place_and_made_read_only() -> None:
+    table = np.arange(12.0).reshape(2, 3, 2)
+    grid = GridRuleBase._from_owned(
+        [[0.0, 1.0], [0.0, 1.0, 2.0]], [[1.0, 1.0], [1.0, 1.0, 1.0]], table, "gaussian"
+    )
+    assert grid.consequents is table
+    assert not table.flags.writeable
+    assert grid.output_shape == (2,)
+    _check_message(
+        lambda: GridRuleBase._from_owned(
+            [[0.0, 1.0], [0.0, 1.0, 2.0]], None, np.zeros((2, 3, 0)), "triangular"
+        ),
+        "consequents must be a C-contiguous float64 array of shape (2, 3) + (n_out,), got "
+        "(2, 3, 0)",
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# rule bases: behaviour
+# --------------------------------------------------------------------------------------------
+
+
+def _gauss(x: np.ndarray, c: np.ndarray, w: np.ndarray) -> np.ndarray:
+    return np.exp(-(((x - c) / w) ** 2))
+
+
+def test_normalized_basis_of_any_shape_is_the_closed_form() -> None:
+    """eq 54 written out, for a batch of rows (x of shape (B, n)), a scalar x against one row
+    of sets, and a single set (the basis is 1)."""
+    rng = np.random.default_rng(4)
+    x = rng.uniform(-2, 2, size=(4, 3))
+    c = np.sort(rng.uniform(-2, 2, size=(3, 5)), axis=1)
+    w = rng.uniform(0.4, 1.5, size=(3, 5))
+    mu = _gauss(x[..., None], c, w)
+    np.testing.assert_allclose(
+        normalized_gaussian_basis(x, c, w), mu / mu.sum(axis=-1, keepdims=True), rtol=1e-12
+    )
+    mu = _gauss(0.3, np.array([0.0, 1.0]), np.array([1.0, 0.5]))
+    np.testing.assert_allclose(
+        normalized_gaussian_basis(0.3, [0.0, 1.0], [1.0, 0.5]), mu / mu.sum(), rtol=1e-12
+    )
+    np.testing.assert_array_equal(normalized_gaussian_basis([0.3, 9.0], [[0.0]], [[1.0]]), 1.0)
+
+
+def test_far_inputs_give_no_overflow_warning() -> None:
+    """Far outside every set the memberships underflow and their squares overflow; the
+    validated functions say nothing and stay finite."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        basis = normalized_gaussian_basis([1e200, -1e300], np.zeros((2, 3)), np.ones((2, 3)))
+        assert np.all(np.isfinite(basis))
+        assert np.all(np.isfinite(_GRID.with_consequents(np.ones(6))([1e200, -1e300])))
+
+
+def test_evenly_spaced_grids_take_the_given_consequents() -> None:
+    theta = np.arange(6.0).reshape(2, 3)
+    tri = GridRuleBase.evenly_spaced(
+        [0.0, 1.0], [1.0, 2.0], [2, 3], consequents=theta, membership="triangular"
+    )
+    np.testing.assert_array_equal(tri.consequents, theta)
+    np.testing.assert_array_equal(tri(tri.rule_centers()), theta.ravel())  # exact at centres
+    gauss = GridRuleBase.evenly_spaced([0.0, 1.0], [1.0, 2.0], [2, 3], consequents=theta)
+    np.testing.assert_array_equal(gauss.consequents, theta)
+    assert GridRuleBase.evenly_spaced([0.0], [1.0], 2, membership="triangular").n_rules == 2
+
+
+def test_rule_base_with_consequents_of_one_output() -> None:
+    base = RuleBase([[_HAT], [TriangularMF(1.0, 2.0, 3.0)]], [0.0, 1.0])
+    new = base.with_consequents([[2.0], [4.0]])
+    assert new.output_shape == (1,)
+    np.testing.assert_allclose(new([1.5]), [3.0])
+    np.testing.assert_allclose(new([[1.5], [1.0]]), [[3.0], [2.0]])
+    three = base.with_consequents(np.arange(6.0).reshape(2, 3))
+    assert three.output_shape == (3,)
+    np.testing.assert_allclose(three([1.5]), [1.5, 2.5, 3.5])
+
+
+def _brute_force(rules: list, theta: np.ndarray, x: np.ndarray) -> np.ndarray:
+    w = np.array(
+        [
+            np.prod([1.0 if s is None else float(s(v)) for s, v in zip(r, x, strict=True)])
+            for r in rules
+        ]
+    )
+    return w / w.sum()
+
+
+def test_inputs_that_every_rule_ignores_or_that_one_set_covers() -> None:
+    """Input 0 is "don't care" in every rule (the inputs after it still count); input 2 has
+    a single set, used by one rule only."""
+    a, b = GaussianMF(0.0, 1.0), GaussianMF(1.0, 0.5)
+    only = TrapezoidalMF(-1.0, 0.0, 0.5, 2.0)
+    rules = [[None, a, only], [None, b, None], [None, a, None]]
+    theta = np.array([1.0, -2.0, 5.0])
+    base = RuleBase(rules, theta)
+    for x in ([0.0, 0.2, 1.2], [3.0, 0.9, 0.1], [0.0, -0.4, 5.0]):
+        zeta = _brute_force(rules, theta, np.array(x))
+        np.testing.assert_allclose(base.firing_strengths(x), zeta, rtol=1e-12)
+        assert float(base(x)) == pytest.approx(float(zeta @ theta), rel=1e-12)
