@@ -27,10 +27,15 @@ from armcontrol.fuzzy import (
     TrapezoidalMF,
     TriangularMF,
     anova_fit_size,
+    evenly_spaced_gaussians,
     fit_anova,
     fit_grid,
+    gaussian,
     grid_fit_size,
+    log_gaussian,
     normalized_gaussian_basis,
+    trapezoidal,
+    triangular,
 )
 from armcontrol.fuzzy.kernels import (
     grid_scratch_size,
@@ -746,3 +751,54 @@ def test_inputs_that_every_rule_ignores_or_that_one_set_covers() -> None:
         zeta = _brute_force(rules, theta, np.array(x))
         np.testing.assert_allclose(base.firing_strengths(x), zeta, rtol=1e-12)
         assert float(base(x)) == pytest.approx(float(zeta @ theta), rel=1e-12)
+
+
+# --------------------------------------------------------------------------------------------
+# membership functions
+# --------------------------------------------------------------------------------------------
+
+
+def test_memberships_far_out_and_log_memberships_outside_the_support_warn_nothing() -> None:
+    """+-1e200 is far outside a Gaussian (its square overflows), 1.7e308 outside a ramp (the
+    ramp overflows); the log-membership outside a compact support is -inf. All silently."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        np.testing.assert_array_equal(gaussian([1e200, -1e200], 0.0, 1.0), [0.0, 0.0])
+        np.testing.assert_array_equal(log_gaussian([1e200], 0.0, 1.0), [-1e300])
+        np.testing.assert_array_equal(GaussianMF(0.0, 1.0).log_membership(1e200), -1e300)
+        big = [1.7e308, -1.7e308]
+        np.testing.assert_array_equal(triangular(big, -1e308, 0.0, 1e308), [0.0, 0.0])
+        np.testing.assert_array_equal(trapezoidal(big, -1e308, 0.0, 1.0, 1e308), [0.0, 0.0])
+        np.testing.assert_array_equal(TriangularMF(0.0, 1.0, 2.0).log_membership(3.0), -np.inf)
+        np.testing.assert_array_equal(
+            TrapezoidalMF(0.0, 1.0, 2.0, 3.0).log_membership([-1.0, 1.5]), [-np.inf, 0.0]
+        )
+
+
+def test_a_single_gaussian_set_crosses_overlap_at_both_bounds() -> None:
+    """m = 1 on [1, 3]: centred at 2 with h = high - low = 2, so exp(-(1 / delta)^2) = overlap
+    at 1 and 3."""
+    centers, widths = evenly_spaced_gaussians(1.0, 3.0, 1, overlap=0.3)
+    np.testing.assert_array_equal(centers, [2.0])
+    np.testing.assert_allclose(widths, [2.0 / (2.0 * math.sqrt(math.log(1 / 0.3)))], rtol=1e-15)
+    np.testing.assert_allclose(gaussian([1.0, 3.0], centers, widths), [0.3, 0.3], rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (
+            lambda: evenly_spaced_gaussians(1.0, 1.0, 3),
+            "high must be > low, got low=1.0, high=1.0",
+        ),
+        (
+            lambda: evenly_spaced_gaussians(0.0, 1.0, 3, overlap=0.0),
+            "overlap must be in the open interval (0, 1), got 0.0",
+        ),
+        (lambda: evenly_spaced_gaussians(0.0, 1.0, 0), "m must be an integer >= 1, got 0"),
+    ],
+)
+def test_evenly_spaced_gaussians_refuse_the_closed_ends(
+    call: Callable[[], object], message: str
+) -> None:
+    _check_message(call, message)
