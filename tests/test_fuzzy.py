@@ -606,7 +606,7 @@ def test_sum_seconds_per_call_sizes_its_burst_from_the_clock(
     clock = iter(ticks).__next__
     kwargs = {} if budget is None else {"budget": budget}
     got = sum_seconds_per_call(packed, np.zeros(2), clock=clock, **kwargs)
-    assert got == pytest.approx(per_call, rel=1e-12)
+    assert got == pytest.approx(per_call, rel=1e-12, abs=0)
     with pytest.raises(StopIteration):  # the clock was read exactly four times
         clock()
 
