@@ -228,11 +228,11 @@ def test_workers_die_with_their_parent_while_they_start(tmp_path: Path, tag: str
 
 
 WATCHDOG_ONLY = """
-import threading, time
+import os, threading, time
 from armcontrol.experiments.tasks import WorkerPool
 
 def nap(i):
-    print("napping", flush=True)
+    os.write(1, b"napping\\n")  # one write: the two workers' lines cannot interleave
     time.sleep(120)
 
 def start(made):
