@@ -155,6 +155,30 @@ def test_a_wrong_type_is_a_type_error_naming_the_argument(
     assert isinstance(info.value, TypeError) and not isinstance(info.value, ValueError)
 
 
+RAGGED = [[0.1, 0.2], [0.3]]
+
+#: (what, call) pairs whose only fault is a ragged nesting of numbers.
+RAGGED_ARRAYS: list[tuple[str, Callable[[], Any]]] = [
+    ("kp", lambda: make_controller("idc", M3, kp=RAGGED)),
+    ("theta0", lambda: make_controller("aidlc", M3, theta0=RAGGED)),
+    ("theta_star", lambda: make_controller("aidlc", M3, base="model", theta_star=RAGGED)),
+    ("q_range", lambda: make_controller("fidlc", M3, sets_per_input=2, q_range=RAGGED)),
+    ("t", lambda: R3.evaluate(RAGGED)),
+    ("x", lambda: ac.fuzzy.triangular(RAGGED, 0.0, 0.5, 1.0)),
+    ("centers", lambda: ac.fuzzy.gaussian(0.0, RAGGED, 1.0)),
+    ("x", lambda: ac.fuzzy.GridRuleBase([[-1.0, 1.0], [-1.0, 1.0]], [0.5, 0.5], np.zeros((2, 2)))(RAGGED)),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("what", "call"), RAGGED_ARRAYS, ids=[f"{i}-{w}" for i, (w, _) in enumerate(RAGGED_ARRAYS)])  # fmt: skip
+def test_a_ragged_array_is_a_value_error_naming_the_argument(
+    what: str, call: Callable[[], Any]
+) -> None:
+    message = f"{what} must be a regular array of numbers, got {RAGGED!r}"
+    with pytest.raises(InvalidParameterError, match=f"^{re.escape(message)}$"):
+        call()
+
+
 def test_the_object_api_refuses_a_string_time(puma: ac.models.Manipulator) -> None:
     for name in ("idc", "aidlc"):
         ctrl = make_controller(name, puma)

@@ -86,15 +86,21 @@ def check_type(name: str, value: Any, types: type | tuple[type, ...], expected: 
         raise InvalidTypeError(f"{name} must be {expected}, got {type(value).__name__}")
 
 
-def as_vector(name: str, value: ArrayLike, n: int | None = None, *, finite: bool = True) -> Array:
-    """Return ``value`` as a float array of shape ``(n,)``; a scalar is broadcast to ``(n,)``."""
+def as_float_array(name: str, value: Any, *, copy: bool = False) -> Array:
+    """Return ``value`` (numbers, or nested sequences or arrays of them) as a float array of
+    any shape; a new array if ``copy``. Nothing is checked beyond the types and regularity."""
     check_numbers(name, value)
     try:
-        arr = np.array(value, dtype=float)
+        return np.array(value, dtype=float) if copy else np.asarray(value, dtype=float)
     except ValueError as exc:  # ragged nesting: the types were checked above
         raise InvalidParameterError(
             f"{name} must be a regular array of numbers, got {_short(value)}"
         ) from exc
+
+
+def as_vector(name: str, value: ArrayLike, n: int | None = None, *, finite: bool = True) -> Array:
+    """Return ``value`` as a float array of shape ``(n,)``; a scalar is broadcast to ``(n,)``."""
+    arr = as_float_array(name, value, copy=True)
     if arr.ndim == 0 and n is not None:
         arr = np.full(n, float(arr))
     if arr.ndim != 1 or (n is not None and arr.shape[0] != n):

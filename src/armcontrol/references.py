@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._types import Array
-from ._validation import as_positive, as_vector, check_numbers, one_of
+from ._validation import as_float_array, as_positive, as_vector, one_of
 from .errors import InvalidParameterError
 
 
@@ -41,8 +41,7 @@ class Reference(ABC):
 
     def evaluate(self, t: ArrayLike) -> tuple[Array, Array, Array]:
         """q_d, q̇_d, q̈_d at time(s) ``t`` (s)."""
-        check_numbers("t", t)
-        t_arr = np.asarray(t, dtype=float)
+        t_arr = as_float_array("t", t)
         scalar = t_arr.ndim == 0
         tt = np.atleast_1d(t_arr)
         if tt.ndim != 1 or not np.all(np.isfinite(tt)):

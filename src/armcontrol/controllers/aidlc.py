@@ -18,11 +18,11 @@ from numpy.typing import ArrayLike
 
 from .._types import Array
 from .._validation import (
+    as_float_array,
     as_fraction,
     as_gain,
     as_int,
     as_positive,
-    check_numbers,
     check_type,
     one_of,
 )
@@ -51,8 +51,7 @@ def _theta_array(name: str, value: ArrayLike | None, n: int, m: int) -> Array | 
     """θ-shaped (n, M) array from a scalar, a per-joint (n,) vector or an (n, M) array."""
     if value is None:
         return None
-    check_numbers(name, value)
-    arr = np.array(value, dtype=float)
+    arr = as_float_array(name, value, copy=True)
     if arr.ndim == 0:
         arr = np.full((n, m), float(arr))
     elif arr.shape == (n,):

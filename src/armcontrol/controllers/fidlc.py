@@ -27,11 +27,11 @@ from numpy.typing import ArrayLike
 
 from .._types import Array
 from .._validation import (
+    as_float_array,
     as_fraction,
     as_gain,
     as_int,
     as_positive,
-    check_numbers,
     one_of,
 )
 from ..errors import InvalidParameterError, InvalidTypeError, SizeLimitError
@@ -63,9 +63,7 @@ _SPARSE_ENTRY = 12  # bytes of one CSR entry (float64 value, int32 column index)
 
 
 def _ranges(name: str, value: ArrayLike | None, default: Array, n: int) -> Array:
-    if value is not None:
-        check_numbers(name, value)
-    arr = default if value is None else np.array(value, dtype=float)
+    arr = default if value is None else as_float_array(name, value, copy=True)
     if arr.shape != (n, 2) or not np.all(np.isfinite(arr)) or not np.all(arr[:, 0] < arr[:, 1]):
         raise InvalidParameterError(
             f"{name} must be an ({n}, 2) array of finite [low, high] with low < high, got {arr}"

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
-from .._validation import as_int, as_positive, as_scalar, check_numbers
+from .._validation import as_float_array, as_int, as_positive, as_scalar
 from ..errors import InvalidParameterError
 
 __all__ = [
@@ -52,13 +52,7 @@ __all__ = [
 
 def _as_float_array(name: str, value: ArrayLike) -> Array:
     """Return ``value`` as a finite float array of any shape."""
-    check_numbers(name, value)  # a string, bool or None is a wrong type, not a wrong value
-    try:
-        arr = np.asarray(value, dtype=float)
-    except ValueError as exc:  # ragged nesting
-        raise InvalidParameterError(
-            f"{name} must be a regular array of numbers, got {value!r}"
-        ) from exc
+    arr = as_float_array(name, value)  # a string, bool or None is a wrong type, not a value
     if not np.all(np.isfinite(arr)):
         raise InvalidParameterError(f"{name} must be finite (no NaN or inf), got {arr}")
     return arr
@@ -91,11 +85,7 @@ def _check_ordered(names: tuple[str, ...], arrays: tuple[Array, ...]) -> None:
 
 def _as_input(x: ArrayLike) -> Array:
     """Return the evaluation point(s) ``x`` as a float array; NaN is rejected."""
-    check_numbers("x", x)
-    try:
-        arr = np.asarray(x, dtype=float)
-    except ValueError as exc:  # ragged nesting
-        raise InvalidParameterError(f"x must be a regular array of numbers, got {x!r}") from exc
+    arr = as_float_array("x", x)
     if np.any(np.isnan(arr)):
         raise InvalidParameterError(f"x must not contain NaN, got {arr}")
     return arr

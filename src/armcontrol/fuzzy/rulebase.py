@@ -53,7 +53,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._types import Array
-from .._validation import as_int, as_vector, check_numbers, one_of
+from .._validation import as_float_array, as_int, as_vector, one_of
 from ..errors import InvalidParameterError, InvalidTypeError
 from .membership import (
     _D_MAX,
@@ -167,11 +167,7 @@ def _basis_unchecked(x: ArrayLike, centers: ArrayLike, widths: ArrayLike) -> Arr
 
 def _as_points(x: ArrayLike, p: int) -> tuple[Array, tuple[int, ...]]:
     """Return ``x`` as ``(B, p)`` plus its leading (batch) shape."""
-    check_numbers("x", x)
-    try:
-        arr = np.asarray(x, dtype=float)
-    except ValueError as exc:  # ragged nesting
-        raise InvalidParameterError(f"x must be a regular array of numbers, got {x!r}") from exc
+    arr = as_float_array("x", x)
     if arr.ndim == 0 and p == 1:
         arr = arr.reshape(1)
     if arr.ndim == 0 or arr.shape[-1] != p:
