@@ -10,7 +10,7 @@ Usage, from the repository root with the project's venv::
 
 The modules and the test files that cover each are ``[tool.armcontrol.mutation.<module>]`` in
 pyproject.toml; the settings shared by all are ``[tool.mutmut]`` there. For each module this
-script lays out a workspace ``.mutation/<module>/`` (links to ``src`` and ``tests`` and a
+script lays out a workspace ``.mutation/<module>/`` (links to ``src``, ``tests`` and ``docs``, and a
 pyproject.toml whose ``[tool.mutmut]`` mutates only that module and runs only its tests), runs
 ``mutmut run --max-children N`` in it (N = 1 by default: one test process at a time), and
 writes ``.mutation/<module>/summary.json`` and ``survivors.txt`` (the diff of every mutant
@@ -111,13 +111,14 @@ def prepare(name: str, spec: dict[str, list[str]], common: dict[str, Any], fresh
     if fresh and ws.exists():
         shutil.rmtree(ws)
     ws.mkdir(parents=True, exist_ok=True)
-    for link in ("src", "tests"):
+    for link in ("src", "tests", "docs"):  # some tests check the docs against the code
         target = ws / link
         if not target.exists():
             target.symlink_to(ROOT / link, target_is_directory=True)
     settings = {
         **common,
         "only_mutate": spec["mutate"],
+        "also_copy": ["docs"],
         "pytest_add_cli_args_test_selection": spec["tests"],
     }
     lines = [
