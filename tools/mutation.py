@@ -15,9 +15,7 @@ pyproject.toml whose ``[tool.mutmut]`` mutates only that module and runs only it
 ``mutmut run --max-children N`` in it (N = 1 by default: one test process at a time), and
 writes ``.mutation/<module>/summary.json`` and ``survivors.txt`` (the diff of every mutant
 that no test killed). A workspace keeps mutmut's cache, so a second run only re-tests mutants
-of functions that changed and the earlier survivors; ``--fresh`` starts over. The workspace's
-copies of the modules not mutated are refreshed before each run (mutmut itself copies them
-only once).
+of functions that changed; ``--fresh`` starts over.
 
 Numba's threading layer is set to ``workqueue`` for these runs: mutmut forks each mutant's
 test process, and a child forked from a process that has used GNU OpenMP is terminated when
@@ -32,8 +30,6 @@ reported, not scored; the next run re-tests them together with the survivors.
 from __future__ import annotations
 
 import argparse
-import filecmp
-import fnmatch
 import json
 import os
 import shutil
@@ -164,43 +160,8 @@ def retest_survivors(ws: Path) -> int:
     return count
 
 
-def refresh_copies(ws: Path, spec: dict[str, list[str]]) -> int:
-    """Bring the workspace's copies of the files this module does not mutate up to date.
-
-    mutmut copies ``src`` into ``mutants/`` once and never refreshes a file that is already
-    there; a workspace kept from an earlier run would test today's mutated module against
-    yesterday's other modules. Returns how many files were copied or removed."""
-    changed = 0
-    mutants = ws / "mutants"
-    if not mutants.exists():
-        return 0  # mutmut copies everything on its first run
-    source = ROOT / "src"
-
-    def mutated(rel: str) -> bool:
-        return any(fnmatch.fnmatch(rel, pattern) for pattern in spec["mutate"])
-
-    for path in source.rglob("*"):
-        rel = path.relative_to(ROOT).as_posix()
-        if not path.is_file() or "__pycache__" in path.parts or mutated(rel):
-            continue
-        target = mutants / rel
-        if not target.exists() or not filecmp.cmp(path, target, shallow=False):
-            target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(path, target)
-            changed += 1
-    for target in (mutants / "src").rglob("*.py"):
-        rel = target.relative_to(mutants).as_posix()
-        if "__pycache__" not in target.parts and not mutated(rel) and not (ROOT / rel).exists():
-            target.unlink()  # a module removed since the workspace was made
-            changed += 1
-    return changed
-
-
-def run(name: str, ws: Path, spec: dict[str, list[str]], max_children: int) -> float:
+def run(name: str, ws: Path, max_children: int) -> float:
     """``mutmut run`` in the workspace; returns the wall-clock time in s."""
-    refreshed = refresh_copies(ws, spec)
-    if refreshed:
-        print(f"{name}: refreshed {refreshed} copies of modules it does not mutate")
     again = retest_survivors(ws)
     if again:
         print(f"{name}: re-testing {again} earlier survivors")
@@ -326,7 +287,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--max-children must be >= 1")
     for name in names:
         ws = prepare(name, modules[name], common, args.fresh and not args.report)
-        elapsed = None if args.report else run(name, ws, modules[name], args.max_children)
+        elapsed = None if args.report else run(name, ws, args.max_children)
         print_summary(summarise(name, ws, elapsed))
     return 0
 
