@@ -20,10 +20,10 @@ Slotine–Li term M̂ q̈_r + Ĉ(q, q̇) q̇_r + Ĝ with Pinocchio's (Christoffe
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from .._borrowed import borrow
+from .._jit import njit
 from ..fuzzy.kernels import grid_eval, normalized_basis, sum_eval
 from ..models.kernels import WORK_COLS, rnea, slotine_li
 
@@ -34,7 +34,7 @@ IDC, SMC, FIDLC, AIDLC = 0, 1, 2, 3
 BASE_FUZZY, BASE_MODEL, BASE_GRAVITY, BASE_NONE = 0, 1, 2, 3
 
 
-@numba.njit(cache=True)
+@njit()
 def _sliding(lam, q, dq, qd, dqd, ddqd, S, dq_r, ddq_r):
     """S = ė + Λe, q̇_r = q̇_d + Λe, q̈_r = q̈_d + Λė (eq 18, 51)."""
     for j in range(q.shape[0]):
@@ -46,7 +46,7 @@ def _sliding(lam, q, dq, qd, dqd, ddqd, S, dq_r, ddq_r):
         ddq_r[j] = ddqd[j] + lam[j] * de
 
 
-@numba.njit(cache=True)
+@njit()
 def idc_law(
     ts, t, q, dq, qd, dqd, ddqd, p, aux, s, s_next, tau, sig, log, kin, inert, g, dwork, cwork
 ):
@@ -73,7 +73,7 @@ def idc_law(
     rnea(kin, inert, g, q, dq, v, True, dwork, tau)
 
 
-@numba.njit(cache=True)
+@njit()
 def smc_law(
     ts, t, q, dq, qd, dqd, ddqd, p, aux, s, s_next, tau, sig, log, kin, inert, g, dwork, cwork
 ):
@@ -97,7 +97,7 @@ def smc_law(
             sig[j] = S[j]
 
 
-@numba.njit(cache=True)
+@njit()
 def fidlc_law(
     ts, t, q, dq, qd, dqd, ddqd, p, aux, s, s_next, tau, sig, log, kin, inert, g, dwork, cwork
 ):
@@ -122,7 +122,7 @@ def fidlc_law(
             sig[j] = nhat[j]
 
 
-@numba.njit(cache=True)
+@njit()
 def aidlc_law(
     ts, t, q, dq, qd, dqd, ddqd, p, aux, s, s_next, tau, sig, log, kin, inert, g, dwork, cwork
 ):
@@ -208,7 +208,7 @@ def aidlc_law(
             s_next[j * m + i] = th
 
 
-@numba.njit(cache=True)
+@njit()
 def control_law(
     kind, ts, t, q, dq, qd, dqd, ddqd, p, aux, s, s_next, tau, sig, log, kin, inert, g, dwork, cwork
 ):
@@ -325,7 +325,7 @@ def control_law(
         raise ValueError("unknown control law")
 
 
-@numba.njit(cache=True)
+@njit()
 def control_batch(
     kind, ts, t, q, dq, qd, dqd, ddqd, p, aux, s, s_next, tau, sig, log, kin, inert, g, cwork_size
 ):
@@ -361,7 +361,7 @@ def control_batch(
         )
 
 
-@numba.njit(cache=True)
+@njit()
 def control_one(
     kind, ts, t, q, dq, qd, dqd, ddqd, p, aux, s, s_next, tau, sig, log, kin, inert, g, dwork, cwork
 ):

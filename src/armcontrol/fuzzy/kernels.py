@@ -25,10 +25,10 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-import numba
 import numpy as np
 
 from .._borrowed import borrow
+from .._jit import njit
 from .._types import Array
 from ..errors import InvalidParameterError, InvalidTypeError
 from .additive import AdditiveRuleBase
@@ -73,7 +73,7 @@ def grid_scratch_size(packed: Array) -> int:
     return int(m.sum() + np.prod(m) * n_out // m[0])
 
 
-@numba.njit(cache=True)
+@njit()
 def grid_eval(packed, x, out, scratch):  # type: ignore[no-untyped-def]
     """f(x) of the packed grid rule base into ``out`` (n_out,); ``scratch`` as sized above."""
     p = int(packed[0])
@@ -142,7 +142,7 @@ def grid_eval(packed, x, out, scratch):  # type: ignore[no-untyped-def]
         out[o] = buf[o]
 
 
-@numba.njit(cache=True)
+@njit()
 def normalized_basis(x, centers, widths, out):  # type: ignore[no-untyped-def]
     """ζ_i(x) = μ_i(x) / Σ_k μ_k(x) of eq 54 for one input ``x`` and M sets, into ``out``."""
     m = centers.shape[0]
@@ -224,7 +224,7 @@ def sum_scratch_size(packed: Array) -> int:
     return p + n_out + most
 
 
-@numba.njit(cache=True)
+@njit()
 def triangular_eval(packed, x, out, scratch):  # type: ignore[no-untyped-def]
     """f(x) of a packed triangular grid into ``out`` (n_out,); ``scratch`` of 2p floats.
 
@@ -236,7 +236,7 @@ def triangular_eval(packed, x, out, scratch):  # type: ignore[no-untyped-def]
     _triangular_at(packed, 0, x, out, scratch)
 
 
-@numba.njit(cache=True, inline="always")  # inlined: halves the cost of a small term
+@njit(inline="always")  # inlined: halves the cost of a small term
 def _triangular_at(packed, pos, x, out, scratch):  # type: ignore[no-untyped-def]
     """:func:`triangular_eval` of the grid packed from ``packed[pos]`` on (no slice made)."""
     p = int(packed[pos])
@@ -310,7 +310,7 @@ def _triangular_at(packed, pos, x, out, scratch):  # type: ignore[no-untyped-def
                 out[o] += w * packed[base + o]
 
 
-@numba.njit(cache=True)
+@njit()
 def sum_eval(packed, x, out, scratch):  # type: ignore[no-untyped-def]
     """f(x) of a packed sum of grids (module docstring) into ``out`` (n_out,).
 
@@ -345,7 +345,7 @@ def sum_eval(packed, x, out, scratch):  # type: ignore[no-untyped-def]
         pos += 3 + pt + length
 
 
-@numba.njit(cache=True)
+@njit()
 def _sum_loop(packed, x, calls, scratch):  # type: ignore[no-untyped-def]
     out = np.empty(int(packed[1]))
     total = 0.0

@@ -55,8 +55,8 @@ Q(v) = rnea(q, v, 0, no gravity) = Γ(q)[v, v], its column j is
 C e_j = Γ[q̇, e_j] = Q((q̇ + e_j)/2) − Q((q̇ − e_j)/2) (polarisation). :func:`slotine_li`
 uses the same identity to compute M q̈_r + C(q, q̇) q̇_r + G in two Newton–Euler passes.
 
-All kernels are ``@numba.njit(cache=True, fastmath=False)``: they follow IEEE arithmetic (no
-reassociation, no FMA contraction) and agree with Pinocchio to rounding (≈ 1e-15 relative).
+All kernels are ``@njit(fastmath=False)`` (:func:`armcontrol._jit.njit`, cached): they follow
+IEEE arithmetic (no reassociation, no FMA contraction) and agree with Pinocchio to rounding (≈ 1e-15 relative).
 Arrays passed to them must be C-contiguous float64 (a row ``a[b]`` of a C-contiguous 2-D array
 is); each thread needs its own ``work``. A zero pivot D_j in :func:`aba` (a massless distal
 body without armature) raises ``ZeroDivisionError``, where Pinocchio would return inf/NaN.
@@ -78,6 +78,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from .._borrowed import borrow
+from .._jit import njit
 from .._types import Array
 from ..errors import InvalidParameterError, InvalidTypeError, ModelError
 from .joints import check_serial, joint_axis
@@ -125,34 +126,34 @@ def WORK_SHAPE(n: int) -> tuple[int, int]:
     return (int(n), WORK_COLS)
 
 
-_JIT: dict[str, Any] = {"cache": True, "fastmath": False}
-_PJIT: dict[str, Any] = {"cache": True, "fastmath": False, "parallel": True}
+_JIT: dict[str, Any] = {"fastmath": False}
+_PJIT: dict[str, Any] = {"fastmath": False, "parallel": True}
 #: Inlined into the caller at Numba-IR level: no call, no reference counting of the arrays.
-_IJIT: dict[str, Any] = {"cache": True, "fastmath": False, "inline": "always"}
+_IJIT: dict[str, Any] = {"fastmath": False, "inline": "always"}
 
 
 # -- 3-vector / 3x3 helpers (tuples of floats, inlined by LLVM) ---------------------------
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _cross(a, b):  # type: ignore[no-untyped-def]
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _dot(a, b):  # type: ignore[no-untyped-def]
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _add(a, b):  # type: ignore[no-untyped-def]
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _sub(a, b):  # type: ignore[no-untyped-def]
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _mv(m, x):  # type: ignore[no-untyped-def]
     """M x for a row-major 3x3 ``m`` (9-tuple)."""
     return (
@@ -162,7 +163,7 @@ def _mv(m, x):  # type: ignore[no-untyped-def]
     )
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _mtv(m, x):  # type: ignore[no-untyped-def]
     """Mᵀ x."""
     return (
@@ -172,7 +173,7 @@ def _mtv(m, x):  # type: ignore[no-untyped-def]
     )
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _symv(s, x):  # type: ignore[no-untyped-def]
     """S x for a symmetric 3x3 stored as (s00, s01, s02, s11, s12, s22)."""
     return (
@@ -182,7 +183,7 @@ def _symv(s, x):  # type: ignore[no-untyped-def]
     )
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _mm(a, b):  # type: ignore[no-untyped-def]
     """A B for row-major 3x3 matrices."""
     return (
@@ -198,7 +199,7 @@ def _mm(a, b):  # type: ignore[no-untyped-def]
     )
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _rsr(r, s):  # type: ignore[no-untyped-def]
     """R S Rᵀ for symmetric S (6-tuple in, 6-tuple out)."""
     # T = S Rᵀ (row i of T = S_i · rows of R)
@@ -221,7 +222,7 @@ def _rsr(r, s):  # type: ignore[no-untyped-def]
     )
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _rmr(r, m):  # type: ignore[no-untyped-def]
     """R M Rᵀ for a general row-major 3x3 M."""
     t = _mm(r, m)
@@ -238,7 +239,7 @@ def _rmr(r, m):  # type: ignore[no-untyped-def]
     )
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _mskew(m, p):  # type: ignore[no-untyped-def]
     """M [p]× for a general row-major 3x3 M."""
     return (
@@ -254,30 +255,30 @@ def _mskew(m, p):  # type: ignore[no-untyped-def]
     )
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _sym_full(s):  # type: ignore[no-untyped-def]
     return (s[0], s[1], s[2], s[1], s[3], s[4], s[2], s[4], s[5])
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _transpose(m):  # type: ignore[no-untyped-def]
     return (m[0], m[3], m[6], m[1], m[4], m[7], m[2], m[5], m[8])
 
 
 # -- spatial helpers ---------------------------------------------------------------------------
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _get3(w, j, c):  # type: ignore[no-untyped-def]
     return (w[j, c], w[j, c + 1], w[j, c + 2])
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _set3(w, j, c, x):  # type: ignore[no-untyped-def]
     w[j, c] = x[0]
     w[j, c + 1] = x[1]
     w[j, c + 2] = x[2]
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _get_rot(w, j):  # type: ignore[no-untyped-def]
     return (
         w[j, 0],
@@ -292,20 +293,20 @@ def _get_rot(w, j):  # type: ignore[no-untyped-def]
     )
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _motion_to_child(r, p, vl, va):  # type: ignore[no-untyped-def]
     """liMi.actInv: a motion in the parent frame expressed in the child frame."""
     return _mtv(r, _sub(vl, _cross(p, va))), _mtv(r, va)
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _force_to_parent(r, p, fl, fa):  # type: ignore[no-untyped-def]
     """liMi.act: a force in the child frame expressed in the parent frame."""
     gl = _mv(r, fl)
     return gl, _add(_mv(r, fa), _cross(p, gl))
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _inertial(inert, j):  # type: ignore[no-untyped-def]
     """Mass, first moment h = m c and rotational inertia about the origin (sym 6-tuple) of
     body j."""
@@ -316,20 +317,20 @@ def _inertial(inert, j):  # type: ignore[no-untyped-def]
     )
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _rigid_apply(m, h, io, vl, va):  # type: ignore[no-untyped-def]
     """Spatial rigid-body inertia times motion: momentum (m v − h × ω, I_O ω + h × v)."""
     fl = _sub((m * vl[0], m * vl[1], m * vl[2]), _cross(h, va))
     return fl, _add(_symv(io, va), _cross(h, vl))
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _cross_force(vl, va, fl, fa):  # type: ignore[no-untyped-def]
     """v ×* f."""
     return _cross(va, fl), _add(_cross(va, fa), _cross(vl, fl))
 
 
-@numba.njit(**_IJIT)
+@njit(**_IJIT)
 def _placement(kin, q, j):  # type: ignore[no-untyped-def]
     """liMi of joint j: (R, p) = jointPlacement ∘ joint motion(q_j), a turn about or a shift
     along the joint frame's z axis: R_pl rot(e_z, q) turns columns 0 and 1 only."""
@@ -362,7 +363,7 @@ def _placement(kin, q, j):  # type: ignore[no-untyped-def]
     ), p
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _store_placement(work, j, r, p):  # type: ignore[no-untyped-def]
     work[j, 0] = r[0]
     work[j, 1] = r[1]
@@ -378,7 +379,7 @@ def _store_placement(work, j, r, p):  # type: ignore[no-untyped-def]
     work[j, 11] = p[2]
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _kinematics(kin, q, work):  # type: ignore[no-untyped-def]
     """liMi = jointPlacement ∘ joint motion (q) for every joint, into work[:, 0:12]."""
     for j in range(kin.shape[0]):
@@ -386,7 +387,7 @@ def _kinematics(kin, q, work):  # type: ignore[no-untyped-def]
         _store_placement(work, j, r, p)
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def _ne_pass(kin, inert, gx, gy, gz, work):  # type: ignore[no-untyped-def]
     """Newton–Euler: work[:, TAU] = M q̈ + C q̇ + (g-term) for q̇ = work[:, QD], q̈ = work[:, QDD].
 
@@ -442,7 +443,7 @@ def _ne_pass(kin, inert, gx, gy, gz, work):  # type: ignore[no-untyped-def]
 
 
 # -- public kernels ----------------------------------------------------------------------------
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def rnea(kin, inert, gravity, q, dq, ddq, with_gravity, work, out):  # type: ignore[no-untyped-def]
     """Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ (+ G(q)), armature included, into ``out``.
 
@@ -476,7 +477,7 @@ def rnea(kin, inert, gravity, q, dq, ddq, with_gravity, work, out):  # type: ign
         out[j] = work[j, _TAU]
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def slotine_li(kin, inert, gravity, q, dq, dq_r, ddq_r, work, out):  # type: ignore[no-untyped-def]
     """``out`` = M(q) q̈_r + C(q, q̇) q̇_r + G(q) (the Slotine–Li regressor product Y θ).
 
@@ -499,7 +500,7 @@ def slotine_li(kin, inert, gravity, q, dq, dq_r, ddq_r, work, out):  # type: ign
         out[j] -= work[j, _TAU]
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def coriolis(kin, inert, q, dq, work, out_nn):  # type: ignore[no-untyped-def]
     """Coriolis matrix C(q, q̇), (n, n), into ``out_nn``; equals Pinocchio's
     ``computeCoriolisMatrix``.
@@ -539,7 +540,7 @@ def coriolis(kin, inert, q, dq, work, out_nn):  # type: ignore[no-untyped-def]
             out_nn[k, j] = (out_nn[k, j] - work[k, _TAU]) / scale
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def crba(kin, inert, q, work, out_nn):  # type: ignore[no-untyped-def]
     """Joint-space inertia matrix M(q), full symmetric (n, n), armature on the diagonal.
 
@@ -595,7 +596,7 @@ def crba(kin, inert, q, work, out_nn):  # type: ignore[no-untyped-def]
             )
 
 
-@numba.njit(**_JIT)
+@njit(**_JIT)
 def aba(kin, inert, gravity, q, dq, tau, work, out):  # type: ignore[no-untyped-def]
     """Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)) by the articulated-body algorithm.
 
@@ -847,7 +848,7 @@ _OP_CORIOLIS = 3
 _OP_SLOTINE_LI = 4
 
 
-@numba.njit(**_PJIT)
+@njit(**_PJIT)
 def _batch_kernel(op, kin, inert, gravity, x1, x2, x3, x4, with_gravity, vec, mat, chunks):  # type: ignore[no-untyped-def]
     """One kernel (``op``) for every row b of the inputs, in parallel: x1..x4 are (B, n),
     ``inert`` (B, n, 11) or (1, n, 11) (one plant for every row), ``vec`` (B, n) or ``mat``

@@ -32,6 +32,7 @@ import numba
 import numpy as np
 
 from .._borrowed import borrow
+from .._jit import njit
 from ..controllers.laws import control_law
 from ..models.kernels import WORK_COLS
 from .integrators import blend_inertials, blend_vector, rk4_plant_step
@@ -54,7 +55,7 @@ ACC_IAE, ACC_ISE, ACC_ITAE, ACC_E2, ACC_EXCESS, ACC_PEAK, ACC_TV, ACC_TAU2 = ran
 N_ACC = 8
 
 
-@numba.njit(cache=True)
+@njit()
 def _state_fault(q, dq, qb, vb, lim):
     """(reason, joint) of the first fault of the state: a non-finite value or one out of the
     absolute bounds (q before q̇, joint by joint), else the first joint out of its limits
@@ -79,7 +80,7 @@ def _state_fault(q, dq, qb, vb, lim):
     return OK, -1
 
 
-@numba.njit(cache=True)
+@njit()
 def _accumulate_error(acc, e_prev, e, t_prev, t, t0, first):
     """Trapezoidal IAE, ISE, ITAE over [t_prev, t]; Σe² (for RMS); e_prev then becomes e."""
     n = e.shape[0]
@@ -94,7 +95,7 @@ def _accumulate_error(acc, e_prev, e, t_prev, t, t0, first):
         e_prev[j] = b
 
 
-@numba.njit(cache=True)
+@njit()
 def run_member(
     kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref, q0, dq0,
     p, aux, s0, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
@@ -143,7 +144,7 @@ def run_member(
     status_out[:] = status
 
 
-@numba.njit(cache=True)
+@njit()
 def _member_loop(
     kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref,
     p, aux, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
@@ -281,7 +282,7 @@ def _member_loop(
     state[:] = s
 
 
-@numba.njit(cache=True, parallel=True)
+@njit(parallel=True)
 def run_batch(
     kind, ts, m_sub, n_steps, t_grid, qref, dqref, ddqref, q0, dq0,
     p, aux, s0, kin, nom_inert, g, plant_inert, visc, c_odd, c_even,
@@ -310,7 +311,7 @@ def run_batch(
         )  # fmt: skip
 
 
-@numba.njit(cache=True)
+@njit()
 def time_law(kind, ts, t, q, dq, qd, dqd, ddqd, p, aux, s, kin, inert, g, cwork_size, calls):
     """Call the law ``calls`` times on the same inputs (for timing it from outside)."""
     n = q.shape[0]

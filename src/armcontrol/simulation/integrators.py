@@ -18,10 +18,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-import numba
 import numpy as np
 
 from .._borrowed import borrow
+from .._jit import njit
 from .._types import Array
 from ..models import JointFriction, Manipulator
 from ..models.kernels import WORK_COLS, ChainDynamics, aba
@@ -39,14 +39,14 @@ def rk4_step(f: Callable[[Array], Array], x: Array, h: float) -> Array:
     return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
-@numba.njit(cache=True, inline="always")
+@njit(inline="always")
 def _net_torque(u, visc, c_odd, c_even, v):
     """u − F(v): the input less viscous B v and Coulomb friction, odd and even parts in sign(v)."""
     s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
     return u - visc * v - s * (c_odd + c_even * s)
 
 
-@numba.njit(cache=True)
+@njit()
 def rk4_plant_step(kin, inert, g, visc, c_odd, c_even, q, dq, u, h, w, dwork):
     """One RK4 step of q̈ = M⁻¹(u − N − F(q̇)) in place; ``w`` is (11, n) scratch.
 
@@ -111,14 +111,14 @@ def pack_friction(friction: JointFriction | None, n: int) -> Array:
     return out
 
 
-@numba.njit(cache=True)
+@njit()
 def blend_vector(w, a, b, out):
     """out = (1 − w) a + w b, elementwise (friction coefficients part way through a change)."""
     for j in range(out.shape[0]):
         out[j] = (1.0 - w) * a[j] + w * b[j]
 
 
-@numba.njit(cache=True)
+@njit()
 def blend_inertials(w, inert0, inert1, out):
     """Packed inertials (n, 11) at weight ``w`` between ``inert0`` and ``inert1``.
 
