@@ -15,7 +15,7 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 #: the ones below.
 LAYERS: dict[str, int] = {
     **dict.fromkeys(
-        ["errors", "_types", "_borrowed", "_validation", "_names", "_docstrings", "_io"], 1
+        ["errors", "_types", "_borrowed", "_jit", "_validation", "_names", "_docstrings", "_io"], 1
     ),
     "_lifeline": 1,
     "models": 2,
