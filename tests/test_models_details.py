@@ -421,6 +421,7 @@ def test_lock_errors_carry_argument_and_joint(two_link: Manipulator) -> None:
 @pytest.mark.parametrize(
     ("value", "kind"),
     [
+        ("0.5", JointLockTypeError),
         (True, JointLockTypeError),
         (None, JointLockTypeError),
         (float("nan"), JointLockError),

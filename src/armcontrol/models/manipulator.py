@@ -490,8 +490,8 @@ def check_lock_value(joint: str, value: Any, limits: Array | None, unit: str) ->
         x = float(value)
     except (TypeError, ValueError):
         x = float("nan")
-    if not np.isfinite(x) or isinstance(value, bool):
-        # a string or a bool is a wrong type; nan or inf a wrong value
+    if not np.isfinite(x) or isinstance(value, (str, bytes, bool)):
+        # a string (even "0.5") or a bool is a wrong type; nan or inf a wrong value
         wrong_type = isinstance(value, (str, bytes, bool)) or not isinstance(
             value, (int, float, np.number)
         )
