@@ -114,6 +114,7 @@ WRONG_TYPES: list[tuple[str, Callable[[], Any]]] = [
     ("nope", lambda: make_controller("idc", M3, nope=1.0)),
     ("controller", lambda: make_controller(None, M3)),  # type: ignore[arg-type]
     ("model", lambda: make_controller("idc", None)),  # type: ignore[arg-type]
+    ("joint_limits", lambda: ac.models.Manipulator(M3.pinocchio_model, joint_limits=[["-1", "1"]] * 3)),
     ("robot", lambda: load_robot(None)),  # type: ignore[arg-type]
     ("robot", lambda: load_robot(3)),  # type: ignore[arg-type]
     ("model", lambda: Plant(None)),  # type: ignore[arg-type]

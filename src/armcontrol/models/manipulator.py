@@ -14,7 +14,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from .._types import Array
-from .._validation import as_positive, as_vector
+from .._validation import as_float_array, as_positive, as_vector
 from ..errors import InvalidParameterError, JointLockError, JointLockTypeError, ModelError
 from .inertia import body_link_name, refuse_unphysical
 from .joints import joint_axis
@@ -162,7 +162,7 @@ class Manipulator:
         if joint_limits is None:
             lim = np.column_stack([np.full(n, -np.pi), np.full(n, np.pi)])
         else:
-            lim = np.array(joint_limits, dtype=float)
+            lim = as_float_array("joint_limits", joint_limits, copy=True)
             if lim.shape != (n, 2) or not np.all(lim[:, 0] < lim[:, 1]):
                 raise InvalidParameterError(
                     f"joint_limits must have shape ({n}, 2) with lower < upper, got {lim}"
