@@ -8,8 +8,11 @@ Expected dynamics come from Pinocchio's own URDF parser (``pin.buildModelFromXML
 
 from __future__ import annotations
 
+import os
 import pathlib
 import re
+import subprocess
+import sys
 import types
 import warnings
 
@@ -137,6 +140,22 @@ def test_a_source_of_another_type_is_a_type_error() -> None:
         InvalidTypeError, "path_or_string must be a path or a URDF XML string, got <class 'int'>"
     ):
         from_urdf(42)  # type: ignore[arg-type]
+
+
+def test_a_file_is_read_as_utf_8_whatever_the_locale(tmp_path: pathlib.Path) -> None:
+    """Under an ASCII locale (the C locale, without Python's UTF-8 mode) too."""
+    path = tmp_path / "arm.urdf"
+    path.write_text(_arm().replace('name="test"', 'name="bras-\u00e9"'), encoding="utf-8")
+    code = (
+        "import sys\n"
+        "from armcontrol.models.urdf import from_urdf\n"
+        "assert from_urdf(sys.argv[1]).name == 'bras-\\u00e9'\n"
+    )
+    env = {**os.environ, "LC_ALL": "C", "LANG": "C", "PYTHONUTF8": "0", "PYTHONCOERCECLOCALE": "0"}
+    done = subprocess.run(
+        [sys.executable, "-c", code, str(path)], env=env, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
 
 
 # -- each malformed piece, with its message in full ------------------------------------------
