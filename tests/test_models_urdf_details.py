@@ -259,6 +259,21 @@ def test_malformed_piece_is_named_in_full(old: str, new: str, message: str) -> N
         from_urdf(text.replace(old, new, 1))
 
 
+def test_a_tiny_axis_is_a_direction_not_the_zero_vector() -> None:
+    """Only the zero vector is refused; a short axis is normalised (here: the x axis)."""
+    robot = from_urdf(_arm().replace('<axis xyz="0 0 1"/>', '<axis xyz="1e-12 0 0"/>', 1))
+    ref = from_urdf(_arm().replace('<axis xyz="0 0 1"/>', '<axis xyz="1 0 0"/>', 1))
+    q = np.array([0.4, -0.7])
+    np.testing.assert_allclose(robot.mass_matrix(q), ref.mass_matrix(q), atol=1e-15)
+
+
+def test_non_ascii_names_reach_pinocchio_unchanged() -> None:
+    text = _arm().replace('"j2"', '"Gelenk-\u00e4"').replace('"l2"', '"Glied-\u00f6"')
+    robot = from_urdf(text)
+    assert robot.joint_names == ["j1", "Gelenk-\u00e4"]
+    assert robot.pinocchio_model.getFrameId("Glied-\u00f6") < len(robot.pinocchio_model.frames)
+
+
 @pytest.mark.parametrize("attr", ["multiplier", "offset"])
 def test_bad_mimic_number_is_named_in_full(attr: str) -> None:
     head, tail = _arm().rsplit(LIMIT, 1)  # the last <limit> is j2's
