@@ -1,0 +1,126 @@
+"""MJCF writer in detail: argument checks and refusals with their messages in full, how close
+Coulomb friction must be to symmetric, the options written (read back by MuJoCo)."""
+
+from __future__ import annotations
+
+import re
+from types import ModuleType
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from armcontrol.errors import InvalidParameterError, InvalidTypeError, ModelError
+from armcontrol.models import (
+    JointFriction,
+    Manipulator,
+    check_physical_inertials,
+    friction_to_mujoco,
+    puma560_3dof,
+    to_mjcf,
+    two_link_arm,
+)
+
+
+@pytest.fixture(scope="module")
+def mujoco() -> ModuleType:
+    return pytest.importorskip("mujoco")
+
+
+def _raises(exc: type[Exception], expected: str) -> pytest.RaisesContext[Exception]:
+    return pytest.raises(exc, match=f"^{re.escape(expected)}$")
+
+
+def _friction(pos: list[float], neg: list[float]) -> JointFriction:
+    return JointFriction(np.zeros(len(pos)), np.array(pos), np.array(neg))
+
+
+def test_coulomb_friction_must_be_symmetric_to_1e_12_relative() -> None:
+    """Only rounding is forgiven: a relative asymmetry of 1e-8, or of tiny values, is not."""
+    friction_to_mujoco(_friction([1.0], [-(1.0 + 1e-13)]))
+    with pytest.raises(InvalidParameterError, match="symmetric_coulomb=True"):
+        friction_to_mujoco(_friction([1.0], [-(1.0 + 1e-8)]))
+    with pytest.raises(InvalidParameterError, match="symmetric_coulomb=True"):
+        friction_to_mujoco(_friction([1e-10], [-2e-10]))
+
+
+def test_asymmetric_coulomb_message_names_each_joint() -> None:
+    with _raises(
+        InvalidParameterError,
+        "friction: MuJoCo's frictionloss is symmetric, but the Coulomb friction is not "
+        "(joint 2: T_c+ = 0.5, T_c- = -0.25, joint 3: T_c+ = 1, T_c- = -2); pass "
+        "symmetric_coulomb=True to use the mean magnitude (T_c+ + |T_c-|)/2 and drop the "
+        "asymmetric part (T_c+ + T_c-)/2",
+    ):
+        friction_to_mujoco(_friction([0.3, 0.5, 1.0], [-0.3, -0.25, -2.0]))
+
+
+def test_to_mjcf_refuses_asymmetric_coulomb_friction_by_default() -> None:
+    robot = puma560_3dof()
+    asymmetric = _friction([0.3, 0.5, 1.0], [-0.3, -0.25, -2.0])
+    with pytest.raises(InvalidParameterError, match="symmetric_coulomb=True"):
+        to_mjcf(robot, asymmetric, repair_inertials=True)
+    assert 'frictionloss="0.375"' in to_mjcf(
+        robot, asymmetric, repair_inertials=True, symmetric_coulomb=True
+    )
+
+
+def test_argument_errors_in_full() -> None:
+    with _raises(InvalidTypeError, "model must be a Manipulator, got NoneType"):
+        to_mjcf(None)  # type: ignore[arg-type]
+    robot = puma560_3dof()
+    with pytest.raises(
+        InvalidParameterError,
+        match=r"^integrator must be one of \['RK4', 'Euler', 'implicitfast', 'implicit'\], "
+        r"got 'RK45'",
+    ):
+        to_mjcf(robot, integrator="RK45", repair_inertials=True)
+    with pytest.raises(InvalidParameterError, match=r"^timestep must be .*got 0\.0"):
+        to_mjcf(robot, timestep=0.0, repair_inertials=True)
+
+
+def test_refusal_of_unphysical_inertials_in_full() -> None:
+    robot = two_link_arm()
+    problems = check_physical_inertials(robot)
+    assert len(problems) > 1
+    with _raises(
+        ModelError,
+        f"{robot.name}: MuJoCo would refuse these inertials: {'; '.join(problems)}. Pass "
+        "repair_inertials=True to use make_inertials_physical(model), an exact repair that "
+        "leaves M, C and G unchanged (MuJoCo's balanceinertia would change the dynamics)",
+    ):
+        to_mjcf(robot)
+
+
+def test_a_tree_is_refused_naming_the_model() -> None:
+    inertial = (
+        '<inertial><mass value="1"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" '
+        'izz="0.03"/></inertial>'
+    )
+    links = "".join(f'<link name="{s}">{inertial}</link>' for s in ("l1", "a", "b"))
+    joints = "".join(
+        f'<joint name="{j}" type="revolute"><parent link="{p}"/><child link="{c}"/>'
+        f'<origin xyz="{xyz}"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        for j, p, c, xyz in (
+            ("j1", "base", "l1", "0 0 0.1"),
+            ("ja", "l1", "a", "0.3 0 0"),
+            ("jb", "l1", "b", "0 0.3 0"),
+        )
+    )
+    text = f'<robot name="hand"><link name="base"/>{links}{joints}</robot>'
+    tree = Manipulator(pin.buildModelFromXML(text), "hand")
+    with pytest.raises(ModelError, match=r"^hand: joint 'j\w' hangs off joint 'j1'"):
+        to_mjcf(tree)
+
+
+def test_options_are_read_back_by_mujoco(mujoco: ModuleType) -> None:
+    robot = puma560_3dof()
+    mj = mujoco.MjModel.from_xml_string(
+        to_mjcf(robot, repair_inertials=True, timestep=2e-3, integrator="Euler")
+    )
+    assert mj.opt.timestep == 2e-3
+    assert mj.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
+    default = mujoco.MjModel.from_xml_string(to_mjcf(robot, repair_inertials=True))
+    assert default.opt.timestep == 1e-3
+    assert default.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
