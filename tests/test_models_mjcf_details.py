@@ -66,8 +66,8 @@ def test_to_mjcf_refuses_asymmetric_coulomb_friction_by_default() -> None:
 
 
 def test_argument_errors_in_full() -> None:
-    with _raises(InvalidTypeError, "model must be a Manipulator, got NoneType"):
-        to_mjcf(None)  # type: ignore[arg-type]
+    with _raises(InvalidTypeError, "model must be a Manipulator, got str"):
+        to_mjcf("puma560")  # type: ignore[arg-type]
     robot = puma560_3dof()
     with pytest.raises(
         InvalidParameterError,
