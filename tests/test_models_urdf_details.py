@@ -468,13 +468,15 @@ def test_a_lock_agrees_with_its_mimic_to_1e_9_relative_or_absolute_below_1() -> 
 def _warning_of(text: str) -> str | None:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        line = sys._getframe().f_lineno + 1
         from_urdf(text)
     messages = [w for w in caught if w.category is ModelWarning]
     assert len(messages) <= 1
     if not messages:
         return None
-    # the warning points at the caller of from_urdf
+    # the warning points at the line that called from_urdf
     assert pathlib.Path(messages[0].filename) == pathlib.Path(__file__)
+    assert messages[0].lineno == line
     return str(messages[0].message)
 
 
