@@ -621,3 +621,18 @@ def test_transfer_cannot_fix_a_short_perpendicular_moment() -> None:
     suffix = ") of the joint frame. " + NO_REPAIR.format(k=2)
     with pytest.raises(ModelError, match=f"^{re.escape(prefix)}[-0-9e., ]+{re.escape(suffix)}$"):
         make_inertials_physical(raw)
+
+
+def test_zero_component_of_the_largest_axis_is_written_without_a_sign() -> None:
+    """The largest principal axis of this tensor lies in the y-z plane: eigenvector of
+    [[0.6, 0.25], [0.25, 0.5]] for 0.55 + √(0.05² + 0.25²), ∝ (0.25, 0.204951); its x
+    component is 0 (LAPACK returns it as −0.0 here), and written as 0."""
+    tensor = np.array([[0.1, 0.0, 0.0], [0.0, 0.6, 0.25], [0.0, 0.25, 0.5]])
+    (msg,) = check_physical_inertials(chain(("RZ", np.eye(3), body(1.0, tensor))))
+    head = (
+        f"{W1}: principal moments (0.1, 0.295049, 0.804951) kg·m² break the triangle "
+        "inequality 0.1 + 0.295049 >= 0.804951 (short by 0.41 kg·m²); the largest is about axis "
+    )
+    # either sign of the axis, the same for both components
+    tail = r"\(0, (?P<sign>-?)0\.773, (?P=sign)0\.634\) of the joint frame"
+    assert re.fullmatch(re.escape(head) + tail, msg), msg
