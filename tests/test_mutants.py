@@ -364,6 +364,14 @@ def test_sampled_loop_threshold_is_two(factor: float, stable: bool) -> None:
                 ctrl.reset(sample_time=TS)
 
 
+def test_sampled_loop_refusal_states_the_product() -> None:
+    """The message prints T_s·λ_max, here 3 (the gain at 1.5 × the critical one)."""
+    a = 1.5 * _critical_scale() * G_DIR
+    with pytest.raises(InvalidParameterError) as info:
+        SlidingModeControl(two_link_arm(), a=a, k=0.0, switching="sgn").reset(sample_time=TS)
+    assert "T_s·λ_max(M̂⁻¹·gain) = 3 >= 2 makes the sampled loop diverge" in str(info.value)
+
+
 def test_sampled_loop_gain_of_smc_includes_the_boundary_layer() -> None:
     """Inside the boundary layer SMC's feedback gain is A + K/Φ: A alone at half the critical
     gain is accepted, A + K/Φ at 1.2 times it is refused; with ``sgn`` only A counts."""
