@@ -15,16 +15,23 @@ import pinocchio as pin
 import pytest
 
 from armcontrol.controllers import (
+    FuzzyInverseDynamicControl,
+    FuzzyNonlinearEstimator,
     InverseDynamicControl,
     SlidingModeControl,
     make_controller,
 )
 from armcontrol.controllers.base import Controller, Layout, StaticController
+from armcontrol.controllers.fidlc import DecomposedNonlinearEstimator
 from armcontrol.errors import (
     InvalidParameterError,
+    InvalidTypeError,
+    SizeLimitError,
     UnknownParameterError,
 )
+from armcontrol.fuzzy import GridRuleBase, grid_fit_size
 from armcontrol.models import Manipulator, two_link_arm
+from armcontrol.models.dh import DHLink, LinkInertial, from_dh
 
 RANGE = [[-1.0, 1.0], [-1.0, 1.0]]  # q and q̇ ranges of the two-link estimators here
 
@@ -220,3 +227,281 @@ def test_smc_defaults_are_the_documented_rule_for_its_boundary_layer(arm: Manipu
     np.testing.assert_allclose(ctrl.lam, [10.0, 10.0], rtol=0)
     np.testing.assert_allclose(ctrl.a, 10.0 * m_jj, rtol=1e-12)
     np.testing.assert_allclose(ctrl.k, 10.0 * 0.5 * m_jj, rtol=1e-12)
+
+
+# -------------------------------------------------------------------------------------------
+# FIDLC: the estimators' approximation report
+# -------------------------------------------------------------------------------------------
+
+
+def one_link(gravity: tuple[float, float, float]) -> Manipulator:
+    """One revolute joint about the base z axis: N = G(q) only (no Coriolis term on one
+    joint), zero when gravity is along z."""
+    return from_dh(
+        [DHLink(d=0.0, a=0.3, alpha=0.0)],
+        [LinkInertial(1.0, com=(-0.15, 0.0, 0.0), inertia=(0.01, 0.01, 0.01))],
+        gravity=gravity,
+    )
+
+
+def test_approximation_error_is_measured_on_1000_states_drawn_with_seed_12345(
+    arm: Manipulator,
+) -> None:
+    # the documented defaults (1000 held-out states, seed 12345), each figure recomputed from
+    # Pinocchio's N and the rule base's firing strengths at those states
+    est = FuzzyNonlinearEstimator(arm, 3, q_range=RANGE, dq_range=RANGE).fit()
+    got = est.approximation_error()
+    assert set(got) == {"max_abs", "rms", "rms_of_N", "relative_rms", "seconds_per_call"}
+    x = est.sample_states(1000, 12345)
+    y = np.array([nle(arm, r[:2], r[2:]) for r in x])
+    rb = est.rule_base
+    err = rb.firing_strengths(x) @ rb.theta.reshape(rb.n_rules, -1) - y
+    rms, ref = np.sqrt(np.mean(err**2)), np.sqrt(np.mean(y**2))
+    assert got["max_abs"] == pytest.approx(np.max(np.abs(err)), rel=1e-9)
+    assert got["rms"] == pytest.approx(rms, rel=1e-9)
+    assert got["rms_of_N"] == pytest.approx(ref, rel=1e-12)
+    assert got["relative_rms"] == pytest.approx(rms / ref, rel=1e-9)
+    # the cost of one compiled evaluation: a positive time, far below a millisecond
+    per_call = got["seconds_per_call"]
+    assert isinstance(per_call, float) and 0.0 < per_call < 1e-3
+
+
+def test_relative_error_is_nan_only_when_n_is_zero() -> None:
+    # with gravity along the joint axis N ≡ 0: no ratio; with a weak sideways gravity the
+    # RMS of N is below 1 N·m and the ratio is still reported
+    ranges = {"q_range": [[-1.0, 1.0]], "dq_range": [[-1.0, 1.0]]}
+    flat = FuzzyNonlinearEstimator(one_link((0.0, 0.0, -9.81)), 3, **ranges).fit()
+    zero = flat.approximation_error(200, 1)
+    assert zero["rms_of_N"] == 0.0 and zero["rms"] == 0.0 and np.isnan(zero["relative_rms"])
+    weak = FuzzyNonlinearEstimator(one_link((0.5, 0.0, 0.0)), 3, **ranges).fit()
+    got = weak.approximation_error(200, 1)
+    assert 0.0 < got["rms_of_N"] < 1.0
+    assert got["relative_rms"] == pytest.approx(got["rms"] / got["rms_of_N"], rel=1e-12)
+
+
+# -------------------------------------------------------------------------------------------
+# FIDLC: the grid estimator's options, a user's rule base, its size and its refusals
+# -------------------------------------------------------------------------------------------
+
+
+def test_grid_estimator_defaults_are_those_fidlc_documents(arm: Manipulator) -> None:
+    # m = 5 (docs/fuzzy.md: 5^12 rules on the UR5 with the defaults), damping 0.2
+    # (docs/conventions.md); FIDLC passes its own defaults on, so building the estimator
+    # directly gives the same one
+    est = FuzzyNonlinearEstimator(arm)
+    assert est.sets_per_input == 5 and est.n_rules == 5**4 and est.damping == 0.2
+    fidlc = inspect.signature(FuzzyInverseDynamicControl).parameters
+    for name in ("sets_per_input", "n_samples", "seed", "damping"):
+        assert getattr(est, name) == fidlc[name].default, name
+    assert est.overlap == 0.5 and est.refined is False
+
+
+def user_rule_base(n_inputs: int, n_out: int, value: float = 1.5) -> GridRuleBase:
+    centers = [[-1.0, 0.0, 1.0]] * n_inputs
+    return GridRuleBase(centers, [[0.6] * 3] * n_inputs, np.full((3**n_inputs, n_out), value))
+
+
+def test_a_users_rule_base_replaces_the_fit(arm: Manipulator) -> None:
+    rb = user_rule_base(4, 2)
+    est = FuzzyNonlinearEstimator(arm, rule_base=rb)
+    assert est.fitted and est.rule_base is rb and est.sets_per_input == 3
+    assert est.fit() is est and est.rule_base is rb  # fitting keeps the user's rules
+    np.testing.assert_allclose(est(np.zeros(2), np.zeros(2)), [1.5, 1.5], rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("rule_base", "error", "message"),
+    [
+        ("rules", InvalidTypeError, "rule_base must be a GridRuleBase, got str"),
+        (
+            user_rule_base(4, 3),
+            InvalidParameterError,
+            "rule_base must have 4 inputs (q, q̇) and 2 outputs, got 4 inputs and output shape (3,)",
+        ),
+        (
+            user_rule_base(2, 2),
+            InvalidParameterError,
+            "rule_base must have 4 inputs (q, q̇) and 2 outputs, got 2 inputs and output shape (2,)",
+        ),
+    ],
+)
+def test_a_users_rule_base_of_the_wrong_kind_or_shape_is_refused(
+    arm: Manipulator, rule_base: Any, error: type[Exception], message: str
+) -> None:
+    with pytest.raises(error, match=exactly(message)):
+        FuzzyNonlinearEstimator(arm, rule_base=rule_base)
+
+
+def test_fit_uses_the_overlap_given(arm: Manipulator) -> None:
+    # neighbouring Gaussians cross at membership `overlap`: μ(midpoint) = exp(−(h/2δ)²)
+    est = FuzzyNonlinearEstimator(arm, 3, q_range=RANGE, dq_range=RANGE, overlap=0.3).fit()
+    c, w = est.rule_base.centers[0], est.rule_base.widths[0]
+    mid = 0.5 * (c[0] + c[1])
+    assert np.exp(-(((mid - c[0]) / w[0]) ** 2)) == pytest.approx(0.3, rel=1e-12)
+
+
+def test_refinement_size_counts_its_samples_one_block_and_two_tables(arm: Manipulator) -> None:
+    # samples x (2n) and their N̂ (n): 3n floats each; one block of 256 samples × 81 rules of
+    # firing strengths; the refined table and its copy; evaluations: the grid's 81 + samples
+    n_samples = 20_000
+    est = FuzzyNonlinearEstimator(arm, 3, refine=True, n_samples=n_samples)
+    grid = grid_fit_size(3, 4, 2)
+    table = 81 * 2 * 8
+    work = n_samples * 3 * 2 * 8 + 256 * 81 * 8 + 2 * table
+    assert work > grid.work_bytes  # so the refinement's memory is what counts
+    size = est.size()
+    assert (size.n_rules, size.n_outputs, size.table_bytes) == (81, 2, table)
+    assert size.work_bytes == work
+    assert size.evaluations == 81 + n_samples
+
+
+def test_the_fit_evaluates_n_at_as_many_states_as_its_size_says(arm: Manipulator) -> None:
+    # grid: one evaluation per rule centre, then one per refinement sample
+    est = FuzzyNonlinearEstimator(arm, 2, q_range=RANGE, dq_range=RANGE, refine=True, n_samples=40)
+    rows = []
+    nominal = est._nominal
+
+    def counted(x: np.ndarray) -> np.ndarray:
+        rows.append(x.shape[0])
+        return nominal(x)
+
+    est._nominal = counted  # type: ignore[method-assign]
+    est.fit()
+    assert sum(rows) == est.size().evaluations == 2**4 + 40
+
+
+@pytest.mark.parametrize(("m", "fits"), [(4, 3), (3, 2)])
+def test_the_size_advice_names_a_grid_that_fits_exactly(
+    arm: Manipulator, m: int, fits: int
+) -> None:
+    # max_bytes equal to the smaller grid's total: that grid fits (the limit is inclusive)
+    limit = grid_fit_size(fits, 4, 2).total_bytes
+    assert grid_fit_size(m, 4, 2).total_bytes > limit
+    with pytest.raises(SizeLimitError) as info:
+        FuzzyNonlinearEstimator(arm, m, max_bytes=limit)
+    want = f"Use fewer sets_per_input (at most {fits}: {fits}^4 = {fits**4:,} rules), "
+    assert want in str(info.value)
+
+
+def refinement_case(arm: Manipulator, extra: int) -> tuple[FuzzyNonlinearEstimator, int]:
+    """A refined m = 2 grid on 300 samples whose limit leaves room for 2·E·12 + ``extra``
+    bytes of design matrix beside the fit's table and work (E: its kept entries)."""
+    kw: dict[str, Any] = {"q_range": RANGE, "dq_range": RANGE, "refine": True, "n_samples": 300}
+    probe = FuzzyNonlinearEstimator(arm, 2, **kw)
+    plain = FuzzyNonlinearEstimator(arm, 2, q_range=RANGE, dq_range=RANGE).fit()
+    z = plain.rule_base.firing_strengths(probe.sample_states(300, 0))
+    entries = int(np.count_nonzero(z >= 1e-10))
+    limit = probe.size().total_bytes + 2 * entries * 12 + extra
+    return FuzzyNonlinearEstimator(arm, 2, max_bytes=limit, **kw), entries
+
+
+def test_the_refinement_fits_when_its_matrix_and_copy_take_exactly_what_is_left(
+    arm: Manipulator,
+) -> None:
+    est, _ = refinement_case(arm, 0)
+    assert est.fit().fitted
+
+
+def test_the_refinement_refusal_names_the_entries_the_samples_and_the_memory(
+    arm: Manipulator,
+) -> None:
+    # one byte short: refused at the second block of 256 samples, after all 300
+    est, entries = refinement_case(arm, -1)
+    gib = f"{2 * entries * 12 / 2**30:.3g} GiB"
+    message = (
+        f"FuzzyNonlinearEstimator: the refinement's design matrix has more than {entries:,} "
+        f"entries after 300 of 300 samples ({gib} with its copy), over what "
+        f"max_bytes={est.max_bytes} leaves beside the table. Use fewer n_samples or "
+        "sets_per_input, refine=False, or a larger max_bytes."
+    )
+    with pytest.raises(SizeLimitError, match=exactly(message)):
+        est.fit()
+    assert not est.fitted
+
+
+# -------------------------------------------------------------------------------------------
+# FIDLC: the decomposed estimator
+# -------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"sets_per_input": 1}, "sets_per_input must be an integer >= 2, got 1"),
+        ({"pairs_per_joint": -1}, "pairs_per_joint must be an integer >= 0, got -1"),
+        ({"completions": 0}, "completions must be an integer >= 1, got 0"),
+    ],
+)
+def test_decomposed_options_are_checked_by_name(
+    arm: Manipulator, kwargs: dict[str, Any], message: str
+) -> None:
+    with pytest.raises(InvalidParameterError, match=exactly(message)):
+        DecomposedNonlinearEstimator(arm, **kwargs)
+
+
+def test_decomposed_size_advice_names_its_own_options(arm: Manipulator) -> None:
+    with pytest.raises(SizeLimitError) as info:
+        DecomposedNonlinearEstimator(arm, 3, max_bytes=1000)
+    assert str(info.value).endswith(
+        "(max_bytes=1000). Use fewer sets_per_input, pairs_per_joint or completions, or a "
+        "larger max_bytes."
+    )
+
+
+def test_decomposed_fit_uses_its_completions_and_seed(arm: Manipulator) -> None:
+    # evaluations S (1 + p m + p(p−1)/2 m²) with S = 8 completions, p = 4, m = 2: 8·33;
+    # the fitted attributes are unset (None) until fit, then pairs_ and every pair's share
+    kw: dict[str, Any] = {"q_range": RANGE, "dq_range": RANGE, "completions": 8}
+    est = DecomposedNonlinearEstimator(arm, 2, **kw)
+    assert est.pairs_ is None and est.pair_importance_ is None
+    assert est.size().evaluations == 8 * 33
+    rows = []
+    nominal = est._nominal
+
+    def counted(x: np.ndarray) -> np.ndarray:
+        rows.append(x.shape[0])
+        return nominal(x)
+
+    est._nominal = counted  # type: ignore[method-assign]
+    est.fit()
+    assert sum(rows) == 8 * 33
+    assert est.pair_importance_ is not None
+    assert sorted(est.pair_importance_) == [(i, k) for i in range(4) for k in range(i + 1, 4)]
+    # other completions (another seed) give other averages
+    again = DecomposedNonlinearEstimator(arm, 2, seed=0, **kw).fit()
+    other = DecomposedNonlinearEstimator(arm, 2, seed=7, **kw).fit()
+    x = est.sample_states(50, 3)
+    np.testing.assert_array_equal(est.rule_base(x), again.rule_base(x))
+    assert np.max(np.abs(np.asarray(other.rule_base(x)) - np.asarray(again.rule_base(x)))) > 1e-6
+
+
+def test_decomposed_input_names(arm: Manipulator) -> None:
+    est = DecomposedNonlinearEstimator(arm, 2)
+    assert [est.input_name(i) for i in range(4)] == ["q1", "q2", "dq1", "dq2"]
+    with pytest.raises(InvalidParameterError, match=exactly("index must be < 4, got 4")):
+        est.input_name(4)
+    with pytest.raises(
+        InvalidParameterError, match=exactly("index must be an integer >= 0, got -1")
+    ):
+        est.input_name(-1)
+    with pytest.raises(
+        InvalidTypeError, match=exactly("index must be an integer >= 0, got 1.0 of type float")
+    ):
+        est.input_name(1.0)  # type: ignore[arg-type]
+
+
+def test_fidlc_reports_the_grid_options_of_a_decomposed_estimator_as_its_defaults(
+    arm: Manipulator,
+) -> None:
+    # an option of the other kind is reported as the constructor's default
+    p = make_controller("fidlc", arm, sets_per_input=2, estimator="decomposed").parameters()
+    assert p["refine"] is False and p["damping"] == 0.2 and p["n_samples"] == 4000
+
+
+def test_the_advice_for_a_refined_grid_names_fewer_sets_than_asked(arm: Manipulator) -> None:
+    # here the refinement's samples, not the grid, pass the limit: a grid of 4 sets would fit,
+    # but the advice is for fewer sets than the 3 asked
+    limit = grid_fit_size(4, 4, 2).total_bytes
+    with pytest.raises(SizeLimitError) as info:
+        FuzzyNonlinearEstimator(arm, 3, refine=True, n_samples=100_000, max_bytes=limit)
+    assert "Use fewer sets_per_input (at most 2: 2^4 = 16 rules), " in str(info.value)
