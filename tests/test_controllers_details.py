@@ -505,3 +505,56 @@ def test_the_advice_for_a_refined_grid_names_fewer_sets_than_asked(arm: Manipula
     with pytest.raises(SizeLimitError) as info:
         FuzzyNonlinearEstimator(arm, 3, refine=True, n_samples=100_000, max_bytes=limit)
     assert "Use fewer sets_per_input (at most 2: 2^4 = 16 rules), " in str(info.value)
+
+
+def test_the_estimators_keep_copies_of_the_ranges_given(arm: Manipulator) -> None:
+    # the ranges are checked when the estimator is built; a later change to the caller's
+    # array must not reach it
+    q_range, dq_range = np.array(RANGE), np.array(RANGE)
+    est = FuzzyNonlinearEstimator(arm, 3, q_range=q_range, dq_range=dq_range)
+    q_range[0, 0], dq_range[1, 1] = 5.0, -5.0
+    assert est.q_range.tolist() == RANGE and est.dq_range.tolist() == RANGE
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        ({"model": "arm"}, InvalidTypeError, "model must be a Manipulator, got str"),
+        ({"max_bytes": 0}, InvalidParameterError, "max_bytes must be an integer >= 1, got 0"),
+    ],
+)
+def test_the_estimators_check_model_and_max_bytes_by_name(
+    arm: Manipulator, kwargs: dict[str, Any], error: type[Exception], message: str
+) -> None:
+    args: dict[str, Any] = {"model": arm, "sets_per_input": 2, **kwargs}
+    for kind in (FuzzyNonlinearEstimator, DecomposedNonlinearEstimator):
+        with pytest.raises(error, match=exactly(message)):
+            kind(**args)
+
+
+def test_fidlc_defaults_and_the_options_it_passes_to_its_estimator(arm: Manipulator) -> None:
+    # kp, kv "as in IDC" (docs/gains.md: 100 and 20); the grid estimator it builds is the
+    # estimator's own default one; max_bytes and seed reach whichever estimator it builds
+    ctrl = FuzzyInverseDynamicControl(arm, sets_per_input=2)
+    assert ctrl.kp.tolist() == [100.0, 100.0] and ctrl.kv.tolist() == [20.0, 20.0]
+    est, own = ctrl.estimator, FuzzyNonlinearEstimator(arm, 2)
+    for name in ("n_samples", "seed", "damping", "overlap", "refined", "max_bytes"):
+        assert getattr(est, name) == getattr(own, name), name
+    assert est.n_samples == 4000 and est.damping == 0.2  # docs/conventions.md: damping 0.2
+    with pytest.raises(SizeLimitError, match=r"\(max_bytes=1000\)"):
+        FuzzyInverseDynamicControl(arm, sets_per_input=2, max_bytes=1000)
+    dec = FuzzyInverseDynamicControl(
+        arm, sets_per_input=2, estimator="decomposed", seed=7, max_bytes=2**25
+    )
+    assert dec.estimator.seed == 7 and dec.estimator.max_bytes == 2**25
+    grid = FuzzyInverseDynamicControl(arm, sets_per_input=2, seed=3, max_bytes=2**25)
+    assert grid.estimator.seed == 3 and grid.estimator.max_bytes == 2**25
+
+
+def test_fidlc_refuses_an_estimator_of_another_type(arm: Manipulator) -> None:
+    message = (
+        "estimator must be 'grid', 'decomposed', a FuzzyNonlinearEstimator or a "
+        "DecomposedNonlinearEstimator, got 3"
+    )
+    with pytest.raises(InvalidTypeError, match=exactly(message)):
+        FuzzyInverseDynamicControl(arm, estimator=3)  # type: ignore[arg-type]
