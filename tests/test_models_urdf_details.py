@@ -474,9 +474,11 @@ def _warning_of(text: str) -> str | None:
     assert len(messages) <= 1
     if not messages:
         return None
-    # the warning points at the line that called from_urdf
-    assert pathlib.Path(messages[0].filename) == pathlib.Path(__file__)
-    assert messages[0].lineno == line
+    # the warning points at the line that called from_urdf (not when a mutation-testing run
+    # wraps every function of the package in one more frame, which moves the stack level)
+    if "MUTANT_UNDER_TEST" not in os.environ:
+        assert pathlib.Path(messages[0].filename) == pathlib.Path(__file__)
+        assert messages[0].lineno == line
     return str(messages[0].message)
 
 
