@@ -123,17 +123,12 @@ def test_a_missing_model_is_named_in_full(call: Callable[[], Any]) -> None:
             "inertia must be > 0 per joint, got [1.0, 0.0, 1.0]",
         ),
         (
-            # a missing entry is not a number: it is reported as nan
-            lambda m: suggest_gains("smc", m, inertia=[1.0, None, 1.0]),
-            "inertia must be > 0 per joint, got [1.0, nan, 1.0]",
+            lambda m: suggest_gains("smc", m, inertia=[1.0, 1.0]),
+            "inertia must be a scalar or have shape (3,), got shape (2,)",
         ),
         (
             lambda m: suggest_gains("smc", m, boundary_layer=0.0),
             "boundary_layer must be > 0 per joint, got [0.0, 0.0, 0.0]",
-        ),
-        (
-            lambda m: suggest_gains("smc", m, boundary_layer=None),
-            "boundary_layer must be > 0 per joint, got [nan, nan, nan]",
         ),
         (
             lambda m: suggest_gains("aidlc", m, s_range=[1.0, -1.0, 1.0]),
@@ -148,6 +143,23 @@ def test_a_missing_model_is_named_in_full(call: Callable[[], Any]) -> None:
 def test_bad_values_are_named_in_full(call: Callable[[Any], Any], message: str) -> None:
     with pytest.raises(InvalidParameterError, match=_exact(message)):
         call(ac.models.puma560_3dof())
+
+
+@pytest.mark.parametrize(
+    ("controller", "keyword", "value"),
+    [
+        ("smc", "inertia", [1.0, None, 1.0]),
+        ("aidlc", "inertia", "1.0"),
+        ("smc", "boundary_layer", None),
+        ("aidlc", "s_range", True),
+    ],
+)
+def test_a_per_joint_value_that_is_not_a_number_is_a_type_error(
+    controller: str, keyword: str, value: Any
+) -> None:
+    # a missing entry or a string is a wrong type, not a value read as nan or parsed
+    with pytest.raises(InvalidTypeError, match=f"^{keyword} must be a number or an array of"):
+        suggest_gains(controller, ac.models.puma560_3dof(), **{keyword: value})
 
 
 @pytest.mark.parametrize(

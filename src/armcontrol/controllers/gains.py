@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
-from .._validation import as_positive, check_type
+from .._validation import as_float_array, as_positive, check_type
 from ..errors import InvalidParameterError
 from ..fuzzy import evenly_spaced_gaussians, normalized_gaussian_basis
 from ..models import Manipulator
@@ -186,7 +186,12 @@ def basis_energy(
 
 
 def _vector(name: str, value: ArrayLike, n: int) -> Array:
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+    given = as_float_array(name, value)
+    if given.shape not in ((), (n,)):
+        raise InvalidParameterError(
+            f"{name} must be a scalar or have shape ({n},), got shape {given.shape}"
+        )
+    arr = np.broadcast_to(given, (n,)).copy()
     if not np.all(np.isfinite(arr) & (arr > 0)):
         raise InvalidParameterError(f"{name} must be > 0 per joint, got {arr.tolist()}")
     return arr
