@@ -7,6 +7,8 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
+from armcontrol.controllers.base import Controller, Layout
+from armcontrol.controllers.compiled import CompiledController
 from armcontrol.models import ROBOTS, Manipulator, puma560, two_link_arm
 
 #: Every registered robot (so that a newly registered one is tested too), by its registry
@@ -43,3 +45,23 @@ def sample_states() -> Callable[..., tuple[np.ndarray, np.ndarray]]:
     """``sample_states(robot, rng, count)`` -> (q, dq), each (count, n), uniform in
     ``joint_limits`` and ``±velocity_limits``."""
     return _sample_states
+
+
+class InPython(Controller):
+    """A compiled law run by the Python loop of ``simulate`` (it is not a CompiledController)."""
+
+    name = "in-python"
+
+    def __init__(self, inner: CompiledController) -> None:
+        super().__init__(inner.model)
+        self.inner = inner
+
+    @property
+    def state_layout(self) -> Layout:
+        return self.inner.state_layout
+
+    def initial_state(self, sample_time: float) -> np.ndarray:
+        return self.inner.initial_state(sample_time)
+
+    def step(self, state, t, q, dq, q_d, dq_d, ddq_d, *, sample_time, log=False):  # type: ignore[no-untyped-def]
+        return self.inner.step(state, t, q, dq, q_d, dq_d, ddq_d, sample_time=sample_time)

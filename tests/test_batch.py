@@ -31,7 +31,9 @@ from armcontrol.models import (
     puma560,
     puma560_3dof,
     puma560_friction,
+    two_link_arm,
 )
+from armcontrol.models.robots import TWO_LINK_LENGTHS
 from armcontrol.references import Ramp
 from armcontrol.simulation import Plant, simulate, simulate_batch
 from armcontrol.simulation.batch import ONLINE_METRICS
@@ -181,6 +183,10 @@ def test_diverging_member_is_marked_and_frozen_while_the_others_finish() -> None
     assert batch.failure_time[1] == pytest.approx(steps * 1e-3)
     assert "velocity limit" in fail[0]["reason"]
     assert 1 <= fail[0]["joint"] <= 3
+    # the reason names the joint counted from 1; joints and step counts are integers
+    assert batch.failure_reason[1].startswith(f"joint {batch.failure_joint[1] + 1}: dq ")
+    assert batch.failure_reason[0] == batch.failure_reason[2] == ""
+    assert batch.failure_joint.dtype == batch.steps_completed.dtype == np.int64
     # logs are finite up to and including the state that failed, NaN after
     assert np.all(np.isfinite(batch.tau[1, :steps])) and np.all(np.isnan(batch.tau[1, steps:]))
     assert np.all(np.isnan(batch.q[1, steps + 1 :]))
@@ -218,6 +224,84 @@ def test_online_metrics_equal_compute_metrics(name: str) -> None:
             np.testing.assert_allclose(
                 batch.metrics.totals[key][i], want.totals[key], rtol=1e-12, atol=1e-15
             )
+
+
+def test_online_metrics_of_moves_that_end_late_or_never_start() -> None:
+    """The overshoot is measured against the reference's last sample, also when the move is
+    still under way at the end of the run; a hold (no joint moves) has no overshoot (NaN)."""
+    members = plants(2)
+    ready = nominal().poses["ready"]
+    for ref, duration in ((reference(), 0.3), (Ramp(ready, ready, 0.4), 0.1)):
+        batch = simulate_batch(members, controller("idc"), ref, duration=duration)
+        for i, plant in enumerate(members):
+            want = compute_metrics(simulate(plant, controller("idc"), ref, duration=duration))
+            for key in ONLINE_METRICS:
+                np.testing.assert_allclose(
+                    batch.metrics.totals[key][i], want.totals[key], rtol=1e-12, atol=1e-15
+                )
+        assert batch.metrics.totals["overshoot"].shape == (2,)
+    assert np.isnan(batch.metrics.totals["overshoot"]).all()
+
+
+def test_the_batch_reports_its_settings() -> None:
+    ctrl = controller("idc")
+    run: dict[str, Any] = {"duration": 0.02, "sample_time": 2e-3, "seeds": [3, 4]}
+    batch = simulate_batch(
+        plants(2), ctrl, reference(), limit_margin=(0.1, 0.2), log="decimated", log_every=2, **run
+    )
+    assert batch.sample_time == 2e-3 and batch.log_every == 2
+    assert batch.info["controller"] == "idc"
+    assert batch.info["controller_parameters"].keys() == ctrl.parameters().keys()
+    for key, value in ctrl.parameters().items():
+        np.testing.assert_array_equal(batch.info["controller_parameters"][key], value)
+    assert batch.info["seeds"] == [3, 4]
+    assert batch.info["position_bound"] == 100.0 and batch.info["velocity_bound"] == 1000.0
+    assert batch.info["limit_margin"] == [0.1, 0.2]
+    off = simulate_batch(plants(2), ctrl, reference(), limit_margin=None, **run)
+    assert off.info["limit_margin"] is None and off.log_every == 1
+    bare = simulate_batch(plants(2), ctrl, reference(), log="metrics", **run)
+    assert bare.t.shape == (0,) and bare.log_every == 0
+    for name in ("q_ref", "dq_ref", "ddq_ref"):
+        assert getattr(bare, name).shape == (0, 3)
+
+
+def test_a_run_of_one_interval_logs_its_signals() -> None:
+    batch = simulate_batch(plants(2), controller("aidlc"), reference(), duration=1e-3)
+    single = simulate(plants(2)[1], controller("aidlc"), reference(), duration=1e-3)
+    assert batch.signals.keys() == single.signals.keys() and "theta" in batch.signals
+    for key, value in single.signals.items():
+        assert batch.signals[key].shape[:2] == (2, 1)
+        np.testing.assert_array_equal(batch.signals[key][1], value)
+
+
+def test_the_sub_steps_are_chosen_for_the_stiffest_plant_of_the_batch() -> None:
+    """A rigid PUMA 560 first and the same arm with its published viscous friction second:
+    the batch takes the sub-steps the second needs, and its member equals its own run."""
+    model = puma560()
+    viscous = Plant(model, JointFriction(puma560_friction(6).viscous, np.zeros(6), np.zeros(6)))
+    ready = model.poses["ready"]
+    ref = Ramp(ready, ready + 0.2, 0.5)
+    ctrl = make_controller("idc", model)
+    alone = simulate(viscous, ctrl, ref, duration=0.01)
+    assert alone.info["substeps"] >= 2
+    batch = simulate_batch([Plant(model), viscous], ctrl, ref, duration=0.01)
+    assert batch.info["substeps"] == alone.info["substeps"]
+    np.testing.assert_array_equal(batch.q[1], alone.q)
+
+
+def test_a_controller_on_another_kinematic_chain_is_refused() -> None:
+    """The plants of a batch may differ from the controller's model in inertia and friction,
+    not in link lengths (10 cm longer, or 0.1 % longer)."""
+    arm = two_link_arm()
+    ref = Ramp([0.0, 0.0], [0.2, 0.1], 0.1)
+    length = TWO_LINK_LENGTHS[0]
+    for longer in (length + 0.1, length * 1.001):
+        ctrl = make_controller("idc", two_link_arm(lengths=(longer, TWO_LINK_LENGTHS[1])))
+        with pytest.raises(
+            InvalidParameterError,
+            match=r"^the controller's nominal model and the plant must share one kinematic chain$",
+        ):
+            simulate_batch([Plant(arm), Plant(arm)], ctrl, ref, duration=0.01)
 
 
 def test_log_modes_agree() -> None:

@@ -123,6 +123,15 @@ def test_a_missing_model_is_named_in_full(call: Callable[[], Any]) -> None:
             "inertia must be > 0 per joint, got [1.0, 0.0, 1.0]",
         ),
         (
+            # finite as well as positive: an infinite inertia is not a gain rule's input
+            lambda m: suggest_gains("smc", m, inertia=[1.0, np.inf, 1.0]),
+            "inertia must be > 0 per joint, got [1.0, inf, 1.0]",
+        ),
+        (
+            lambda m: suggest_gains("smc", m, inertia=[[1.0, 1.0, 1.0]]),
+            "inertia must be a scalar or have shape (3,), got shape (1, 3)",
+        ),
+        (
             lambda m: suggest_gains("smc", m, inertia=[1.0, 1.0]),
             "inertia must be a scalar or have shape (3,), got shape (2,)",
         ),

@@ -318,8 +318,20 @@ def test_user_mjcf_string_and_file(mujoco: ModuleType, tmp_path: pathlib.Path) -
         np.testing.assert_array_equal(_run(plant, robot).q, ref.q)
     # Friction passed with a user file overrides the file's joint parameters.
     fr = JointFriction(np.array([0.5, 0.25]), np.zeros(2), np.zeros(2))
+    plant = MujocoPlant(robot, fr, mjcf=text)
+    assert plant.friction is fr
+    np.testing.assert_array_equal(plant.mujoco_model.dof_damping, [0.5, 0.25])
+    # ... the Coulomb part too, as frictionloss; an asymmetric one only by its mean magnitude
+    coulomb = JointFriction(np.zeros(2), np.array([1.0, 3.0]), np.array([-1.0, -3.0]))
     np.testing.assert_array_equal(
-        MujocoPlant(robot, fr, mjcf=text).mujoco_model.dof_damping, [0.5, 0.25]
+        MujocoPlant(robot, coulomb, mjcf=text).mujoco_model.dof_frictionloss, [1.0, 3.0]
+    )
+    uneven = JointFriction(np.zeros(2), np.array([1.0, 3.0]), np.array([-2.0, -1.0]))
+    with pytest.raises(InvalidParameterError, match="symmetric_coulomb=True"):
+        MujocoPlant(robot, uneven, mjcf=text)
+    np.testing.assert_array_equal(
+        MujocoPlant(robot, uneven, mjcf=text, symmetric_coulomb=True).mujoco_model.dof_frictionloss,
+        [1.5, 2.0],
     )
 
 
@@ -341,7 +353,7 @@ def test_user_mjcf_is_validated(mujoco: ModuleType) -> None:
 
 def test_plant_arguments(mujoco: ModuleType) -> None:
     robot = two_link_arm()
-    with pytest.raises(InvalidParameterError, match="integrator"):
+    with pytest.raises(InvalidParameterError, match=r"^integrator must be one of \['RK4', "):
         MujocoPlant(robot, integrator="RK45", repair_inertials=True)
     with pytest.raises(ModelError, match="repair_inertials=True"):
         MujocoPlant(robot)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -109,6 +110,15 @@ def test_a_file_that_is_not_a_result_gets_a_named_error(aidlc, tmp_path: Path) -
     np.savez(other, sample_time=1e-3, completed=True, info="[1, 2]", **arrays)
     with pytest.raises(ResultFileError, match="'info' must be a JSON object"):
         SimulationResult.from_npz(other)
+    # info is one JSON text: not a number, nor an array of texts
+    for info, got in (
+        (np.float64(1.0), "float64 of shape ()"),
+        (np.array(["{}", "{}"]), "<U2 of shape (2,)"),
+    ):
+        np.savez(other, sample_time=1e-3, completed=True, info=info, **arrays)
+        want = f"{other}: key 'info' must be a JSON text scalar, got {got}"
+        with pytest.raises(ResultFileError, match="^" + re.escape(want) + "$"):
+            SimulationResult.from_npz(other)
     # a file written before info and the state were saved loads with them empty
     np.savez(other, sample_time=1e-3, completed=True, **arrays)
     old = SimulationResult.from_npz(other)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from armcontrol.controllers import make_controller
 from armcontrol.controllers.base import Controller, Layout, StaticController
 from armcontrol.controllers.idc import InverseDynamicControl
 from armcontrol.disturbances import BandLimitedNoise, SensorNoise
@@ -23,6 +24,7 @@ from armcontrol.models import (
 )
 from armcontrol.references import Quintic, Step
 from armcontrol.simulation import Plant, SimulationResult, rk4_step, simulate
+from conftest import InPython
 
 # --------------------------------------------------------------------------------------------
 # test controllers and a one-link arm
@@ -699,3 +701,62 @@ def test_a_list_or_integer_torque_is_taken_as_float() -> None:
     robot = two_link_arm()
     res = simulate(Plant(robot), Lists(robot), Step([0, 0], [0, 0]), duration=0.01)
     assert res.tau.dtype == float and res.tau.tolist() == [[1.0, -2.0]] * 10
+
+
+# --------------------------------------------------------------------------------------------
+# the compiled loop of simulate() against its Python loop
+# --------------------------------------------------------------------------------------------
+
+
+def test_a_compiled_run_that_fails_is_logged_and_described_as_the_python_loop() -> None:
+    """IDC driven past joint 2's upper stop at T_s = 2 ms, with a position margin and a loose
+    velocity margin: both loops stop at the same sample with the same words, and the partial
+    result of the compiled loop has its sample time, reference rows, final controller state
+    and settings as the Python loop's."""
+    model = puma560_3dof()
+    goal = model.poses["ready"].copy()
+    goal[1] = model.joint_limits[1, 1] + 0.5
+    reference = Quintic(model.poses["ready"], goal, 0.5)
+    noise = BandLimitedNoise(std=[0.5, 0.5, 0.5], correlation_time=2e-3)
+    run = {"duration": 1.0, "sample_time": 2e-3, "limit_margin": (0.05, 5.0), "seed": 7}
+    failures = []
+    for ctrl in (make_controller("idc", model), InPython(make_controller("idc", model))):
+        with pytest.raises(SimulationError) as info:
+            simulate(Plant(model), ctrl, reference, disturbance=noise, **run)  # type: ignore[arg-type]
+        failures.append(info.value)
+    compiled, python = failures
+    assert str(compiled) == str(python)
+    assert "joint 2 q = " in str(compiled) and "widened by limit_margin = 0.05" in str(compiled)
+    assert compiled.joint == python.joint == 1 and compiled.time == python.time
+    a, b = compiled.result, python.result
+    assert a is not None and b is not None
+    assert a.sample_time == b.sample_time == 2e-3
+    for name in ("t", "q", "dq", "q_ref", "dq_ref", "ddq_ref", "tau", "disturbance"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert a.t.shape[0] == a.q.shape[0] == a.tau.shape[0] + 1
+    assert a.controller_state.keys() == b.controller_state.keys() == {"error_integral"}
+    for key, value in b.controller_state.items():
+        np.testing.assert_array_equal(a.controller_state[key], value)
+    shared = ("robot", "plant", "plant_change", "reference", "disturbance", "seed", "substeps")
+    assert {k: a.info[k] for k in shared} == {k: b.info[k] for k in shared}
+    assert a.info["reference"] == "quintic" and a.info["disturbance"] == "BandLimitedNoise"
+    assert a.info["seed"] == 7 and a.info["seeds"] is None
+
+
+def test_the_law_cost_of_a_compiled_run_is_a_mean_over_at_least_20_calls() -> None:
+    """law_seconds_per_call: the mean cost of one call, so 20 calls of it fit in the time the
+    whole calibration took (it makes at least 20 calls after its first 20)."""
+    import time
+
+    from armcontrol.simulation.simulator import law_seconds_per_call
+
+    model = puma560_3dof()
+    ctrl = make_controller("aidlc", model)
+    q = model.poses["ready"]
+    reference = Step(q, q)
+    law_seconds_per_call(ctrl, 1e-3, q, np.zeros(3), reference)  # compiled
+    for budget in (1e-4, 2e-3):
+        t0 = time.perf_counter()
+        per_call = law_seconds_per_call(ctrl, 1e-3, q, np.zeros(3), reference, budget=budget)
+        whole = time.perf_counter() - t0
+        assert 0.0 < 20 * per_call <= whole

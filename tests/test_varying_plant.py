@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import functools
+import re
 from typing import Any
 
 import numpy as np
@@ -24,7 +25,7 @@ import pinocchio as pin
 import pytest
 
 from armcontrol.controllers import CONTROLLERS, make_controller
-from armcontrol.controllers.base import Controller, Layout, StaticController
+from armcontrol.controllers.base import StaticController
 from armcontrol.controllers.compiled import CompiledController
 from armcontrol.disturbances import BandLimitedNoise, SensorNoise
 from armcontrol.errors import (
@@ -46,7 +47,8 @@ from armcontrol.simulation import (
     simulate_batch,
     stable_substeps,
 )
-from armcontrol.simulation.integrators import blend_inertials
+from armcontrol.simulation.integrators import RK4Plant, RK4VaryingPlant, blend_inertials
+from conftest import InPython
 
 TS = 1e-3
 COMPILED = sorted(k for k, v in CONTROLLERS.items() if issubclass(v, CompiledController))
@@ -68,26 +70,6 @@ class ZeroTorque(StaticController):
 
     def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
         return np.zeros(self.n_joints)
-
-
-class InPython(Controller):
-    """A compiled law run by the Python loop of ``simulate`` (it is not a CompiledController)."""
-
-    name = "in-python"
-
-    def __init__(self, inner: CompiledController) -> None:
-        super().__init__(inner.model)
-        self.inner = inner
-
-    @property
-    def state_layout(self) -> Layout:
-        return self.inner.state_layout
-
-    def initial_state(self, sample_time: float) -> np.ndarray:
-        return self.inner.initial_state(sample_time)
-
-    def step(self, state, t, q, dq, q_d, dq_d, ddq_d, *, sample_time, log=False):  # type: ignore[no-untyped-def]
-        return self.inner.step(state, t, q, dq, q_d, dq_d, ddq_d, sample_time=sample_time)
 
 
 def pinocchio_energy(model: Manipulator, q: np.ndarray, dq: np.ndarray) -> float:
@@ -682,6 +664,136 @@ def test_a_change_after_the_end_of_the_run_does_not_happen_in_it() -> None:
             fixed = simulate(plant.before, ctrl, move(), duration=duration)
             np.testing.assert_array_equal(res.q, fixed.q)
             np.testing.assert_array_equal(res.tau, fixed.tau)
+
+
+def test_a_step_at_the_start_of_the_run_is_the_plant_after_from_the_first_sample() -> None:
+    """A step at t = 0 acts from the first interval on: both loops equal the run of ``after``
+    bit for bit."""
+    plant = make_plant(puma(), change=PlantChange(0.0, payload_mass=2.0, friction_scale=0.5))
+    assert isinstance(plant, VaryingPlant)
+    for ctrl in (make_controller("idc", puma()), InPython(make_controller("idc", puma()))):
+        res = simulate(plant, ctrl, move(), duration=0.05)
+        after = simulate(plant.after, ctrl, move(), duration=0.05)
+        np.testing.assert_array_equal(res.q, after.q)
+        np.testing.assert_array_equal(res.tau, after.tau)
+
+
+def test_the_integrator_of_a_varying_plant_follows_any_instant_asked() -> None:
+    """``set_time`` sets the parameters of the instant given, in any order: back before the
+    change a step is the fixed plant's before, after it the fixed plant's after."""
+    plant = make_plant(
+        puma(), friction_scale=0.3, change=PlantChange(0.2, ramp=0.1, payload_mass=2.0,
+                                                       friction_scale=1.0)
+    )  # fmt: skip
+    assert isinstance(plant, VaryingPlant)
+    q0, dq0, u = puma().poses["ready"], np.array([0.3, -0.2, 0.5]), np.array([5.0, -20.0, 3.0])
+
+    def step(integrator: RK4Plant) -> np.ndarray:
+        q, dq = q0.copy(), dq0.copy()
+        integrator.step(q, dq, u, 1e-3)
+        return np.concatenate([q, dq])
+
+    varying = RK4VaryingPlant(plant)
+    before = step(RK4Plant(plant.before.model, plant.before.friction))
+    after = step(RK4Plant(plant.after.model, plant.after.friction))
+    for t, want in ((0.5, after), (0.0, before), (0.25, None), (0.45, after), (0.1, before)):
+        varying.set_time(t)
+        got = step(varying)
+        if want is None:  # mid-ramp: neither end
+            assert not np.array_equal(got, before) and not np.array_equal(got, after)
+        else:
+            np.testing.assert_array_equal(got, want, err_msg=f"t = {t}")
+
+
+@pytest.mark.parametrize("what", ["joint_limits", "velocity_limits"])
+def test_limits_that_differ_name_the_first_joint_that_differs(what: str) -> None:
+    arm = puma()
+    limits = {
+        "joint_limits": arm.joint_limits.copy(),
+        "velocity_limits": arm.velocity_limits.copy(),
+    }
+    limits[what][1] *= 0.5  # joint 2 only
+    other = Manipulator(arm.pinocchio_model.copy(), "narrow", **limits)
+    with pytest.raises(InvalidParameterError, match=rf"after's {what} differ .*\(joint 2\)"):
+        VaryingPlant(Plant(arm), Plant(other), 0.1)
+
+
+def test_times_of_a_change_are_stored_as_floats() -> None:
+    plant = Plant(puma())
+    varying = VaryingPlant(plant, plant, np.array(0.5), ramp=1)
+    change = PlantChange(np.int64(2), ramp=np.array(1), payload_mass=1.0)  # type: ignore[arg-type]
+    for value, want in ((varying.start, 0.5), (varying.ramp, 1.0), (change.start, 2.0),
+                        (change.ramp, 1.0)):  # fmt: skip
+        assert type(value) is float and value == want
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        ({"inertia_scale": "x"}, InvalidTypeError, "inertia_scale must be a number or an array"),
+        ({"friction_scale": -1.0}, InvalidParameterError, "friction_scale must be finite and >= 0"),
+        ({"name": 3}, InvalidTypeError, "name must be a string or None, got int"),
+        (
+            {"change": PlantChange(0.1, payload_mass=1.0), "name": 3},
+            InvalidTypeError,
+            "name must be a string or None, got int",
+        ),
+    ],
+)
+def test_make_plant_names_the_argument_in_its_errors(
+    kwargs: dict[str, Any], error: type[Exception], message: str
+) -> None:
+    with pytest.raises(error, match="^" + re.escape(message)):
+        make_plant(puma(), **kwargs)
+
+
+def test_a_change_names_its_own_scales_in_its_errors() -> None:
+    with pytest.raises(InvalidTypeError, match=r"^change\.inertia_scale must be a number"):
+        PlantChange(0.1, inertia_scale="x")  # type: ignore[arg-type]
+
+
+def test_published_friction_is_refused_for_an_arm_that_is_not_the_puma() -> None:
+    other = puma().perturbed(name="three-joint arm")
+    with pytest.raises(
+        InvalidParameterError, match="'three-joint arm' \\(3 joints\\) is not a PUMA"
+    ):
+        make_plant(other, friction_scale=1.0)
+
+
+def test_make_plant_applies_the_payload_where_it_is_put_and_the_name() -> None:
+    payload = {"payload_mass": 2.0, "payload_com": [0.0, 0.0, 0.3]}
+    plant = make_plant(puma(), name="bench", **payload)  # type: ignore[arg-type]
+    assert plant.model.name == "bench"
+    want = puma().perturbed(**payload)  # type: ignore[arg-type]
+    q = puma().poses["ready"]
+    np.testing.assert_array_equal(plant.model.mass_matrix(q), want.mass_matrix(q))
+    at_flange = make_plant(puma(), payload_mass=2.0)
+    assert not np.allclose(at_flange.model.mass_matrix(q), want.mass_matrix(q))
+
+
+def test_make_plant_builds_the_mujoco_plant_of_the_same_perturbed_arm() -> None:
+    """engine="mujoco": the same perturbed arm and published friction in MuJoCo, the PUMA's
+    asymmetric Coulomb friction by its mean magnitude (MuJoCo's is symmetric)."""
+    pytest.importorskip("mujoco")
+    from armcontrol.simulation.mujoco_plant import MujocoPlant
+
+    plant = make_plant(puma(), mass_scale=1.3, friction_scale=0.5, engine="mujoco")
+    assert isinstance(plant, MujocoPlant)
+    builtin = make_plant(puma(), mass_scale=1.3, friction_scale=0.5)
+    assert isinstance(builtin, Plant) and builtin.friction is not None
+    assert plant.friction is not None
+    for part in ("viscous", "coulomb_positive", "coulomb_negative"):
+        np.testing.assert_array_equal(
+            getattr(plant.friction, part), getattr(builtin.friction, part)
+        )
+    mj = plant.mujoco_model
+    np.testing.assert_allclose(mj.body_mass[1:], builtin.model.link_masses(), rtol=1e-12)
+    np.testing.assert_allclose(mj.dof_damping, builtin.friction.viscous, rtol=1e-12)
+    mean = 0.5 * (builtin.friction.coulomb_positive - builtin.friction.coulomb_negative)
+    np.testing.assert_allclose(mj.dof_frictionloss, mean, rtol=1e-12)
+    assert make_plant(puma(), engine="mujoco").friction is None
+    # an arm whose published links no rigid body can have is repaired exactly, as in to_mjcf
+    assert isinstance(make_plant(two_link_arm(), engine="mujoco"), MujocoPlant)
 
 
 def test_plant_acceleration_is_pinocchios_aba_with_the_friction_subtracted() -> None:
