@@ -18,6 +18,7 @@ from armcontrol.models import (
     DHLink,
     JointFriction,
     LinkInertial,
+    Manipulator,
     from_dh,
     puma560_3dof,
     two_link_arm,
@@ -760,3 +761,25 @@ def test_the_law_cost_of_a_compiled_run_is_a_mean_over_at_least_20_calls() -> No
         per_call = law_seconds_per_call(ctrl, 1e-3, q, np.zeros(3), reference, budget=budget)
         whole = time.perf_counter() - t0
         assert 0.0 < 20 * per_call <= whole
+
+
+@pytest.mark.parametrize("progress", [True, False])
+def test_the_progress_bar_counts_samples_and_is_cleared(
+    two_link: Manipulator, progress: bool, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """progress=True: a bar over the 10 samples on stderr, removed when the run ends (no line
+    is left behind); progress=False: nothing is written."""
+    simulate(
+        Plant(two_link),
+        ZeroTorque(two_link),
+        Step([0, 0], [0, 0]),
+        duration=0.01,
+        progress=progress,
+    )
+    out = capsys.readouterr()
+    assert out.out == ""
+    if progress:
+        assert "10/10" in out.err and "sample/s" in out.err and "\n" not in out.err
+        assert out.err.endswith("\r") and out.err.rsplit("\r", 2)[-2].strip() == ""
+    else:
+        assert out.err == ""
