@@ -304,6 +304,30 @@ def test_a_controller_on_another_kinematic_chain_is_refused() -> None:
             simulate_batch([Plant(arm), Plant(arm)], ctrl, ref, duration=0.01)
 
 
+def test_a_list_of_disturbances_makes_the_batch_and_they_share_one_correlation_time() -> None:
+    one = BandLimitedNoise(std=[1.0, 1.0, 1.0], correlation_time=1e-3)
+    batch = simulate_batch(plants(1)[0], controller("idc"), reference(), duration=0.01,
+                           disturbance=[one, one])  # fmt: skip
+    assert batch.n_members == 2
+    slower = BandLimitedNoise(std=[1.0, 1.0, 1.0], correlation_time=2e-3)
+    with pytest.raises(
+        InvalidParameterError,
+        match=r"^disturbances of one batch must have one correlation time, got several$",
+    ):
+        simulate_batch(plants(1)[0], controller("idc"), reference(), duration=0.01,
+                       disturbance=[one, slower])  # fmt: skip
+
+
+def test_members_of_another_size_or_noise_of_another_size_are_named() -> None:
+    with pytest.raises(InvalidParameterError, match=r"^plants must all have 3 joints, got 2$"):
+        simulate_batch(
+            [plants(1)[0], Plant(two_link_arm())], controller("idc"), reference(), duration=0.01
+        )
+    with pytest.raises(InvalidParameterError, match=r"^q_std must have shape \(3,\), got"):
+        simulate_batch(plants(1), controller("idc"), reference(), duration=0.01,
+                       sensor_noise=SensorNoise(q_std=[1e-3, 1e-3]))  # fmt: skip
+
+
 def test_log_modes_agree() -> None:
     members = plants(2)
     kwargs: dict[str, Any] = {"duration": DURATION, "disturbance": noise(), "seeds": [1, 2]}

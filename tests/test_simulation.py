@@ -20,7 +20,9 @@ from armcontrol.models import (
     LinkInertial,
     Manipulator,
     from_dh,
+    puma560,
     puma560_3dof,
+    puma560_friction,
     two_link_arm,
 )
 from armcontrol.references import Quintic, Step
@@ -778,8 +780,83 @@ def test_the_progress_bar_counts_samples_and_is_cleared(
     )
     out = capsys.readouterr()
     assert out.out == ""
+    simulate(Plant(two_link), ZeroTorque(two_link), Step([0, 0], [0, 0]), duration=0.01)
+    assert capsys.readouterr().err == ""  # the default is no bar
     if progress:
         assert "10/10" in out.err and "sample/s" in out.err and "\n" not in out.err
         assert out.err.endswith("\r") and out.err.rsplit("\r", 2)[-2].strip() == ""
     else:
         assert out.err == ""
+
+
+@pytest.mark.parametrize(
+    ("which", "message"),
+    [
+        ("plant", "plant must be a Plant (or provide n_joints and make_integrator()), got str"),
+        ("controller", "controller must be a Controller, got str"),
+        ("reference", "reference must be a Reference, got str"),
+    ],
+)
+def test_a_wrong_part_of_the_loop_is_named_in_full(which: str, message: str) -> None:
+    arm = two_link_arm()
+    parts = {"plant": Plant(arm), "controller": ZeroTorque(arm), "reference": Step([0, 0], [0, 0])}
+    parts[which] = "x"
+    with pytest.raises(InvalidTypeError) as info:
+        simulate(parts["plant"], parts["controller"], parts["reference"], duration=0.01)  # type: ignore[arg-type]
+    assert str(info.value) == message
+
+
+def test_the_documented_defaults_of_a_run() -> None:
+    """seed 0, position bound 100 rad, velocity bound 1000 rad/s, and no progress bar."""
+    model = puma560_3dof()
+    ready = model.poses["ready"]
+    res = simulate(Plant(model), make_controller("idc", model), Step(ready, ready), duration=0.01)
+    assert res.info["seed"] == 0
+    assert res.info["position_bound"] == 100.0 and res.info["velocity_bound"] == 1000.0
+    noise = BandLimitedNoise(std=[1.0, 1.0, 1.0])
+    ctrl = make_controller("idc", model)
+    seeded = simulate(Plant(model), ctrl, Step(ready, ready), duration=0.01, disturbance=noise)
+    zero = simulate(
+        Plant(model), ctrl, Step(ready, ready), duration=0.01, disturbance=noise, seed=0
+    )
+    np.testing.assert_array_equal(seeded.disturbance, zero.disturbance)
+
+
+def test_the_stiff_wrist_alone_gets_the_sub_steps_that_keep_rk4_dissipative() -> None:
+    """The PUMA 560's wrist with its published viscous friction only (every B_j < 1 N·m·s):
+    one RK4 step of 1 ms makes the free motion gain energy without bound, the sub-steps that
+    stable_substeps chooses make viscous friction dissipate it at every sample."""
+    import pinocchio as pin
+
+    from armcontrol.simulation import stable_substeps
+    from armcontrol.simulation.integrators import RK4Plant
+
+    model = puma560()
+    viscous = np.where(np.arange(6) >= 3, puma560_friction(6).viscous, 0.0)
+    assert viscous.max() < 1.0
+    wrist = JointFriction(viscous, np.zeros(6), np.zeros(6))
+    ready = model.poses["ready"]
+    substeps = stable_substeps(Plant(model, wrist), 1e-3, ready[None])
+    assert substeps >= 2
+    pm = model.pinocchio_model
+    data = pm.createData()
+
+    def energy(q: np.ndarray, dq: np.ndarray) -> float:
+        m = pin.crba(pm, data, q)
+        m = np.triu(m) + np.triu(m, 1).T
+        return float(0.5 * dq @ m @ dq + pin.computePotentialEnergy(pm, data, q))
+
+    for sub in (1, substeps):
+        integrator = RK4Plant(model, wrist)
+        q, dq = ready.copy(), np.full(6, 0.5)
+        energies = [energy(q, dq)]
+        with np.errstate(over="ignore", invalid="ignore"):
+            for _ in range(100):
+                for _ in range(sub):
+                    integrator.step(q, dq, np.zeros(6), 1e-3 / sub)
+                energies.append(energy(q, dq))
+        change = np.diff(energies)
+        if sub == 1:
+            assert not np.all(change <= 0.0)
+        else:
+            assert np.all(change <= 1e-9)
