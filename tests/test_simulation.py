@@ -4,6 +4,7 @@ zero-order hold, the disturbance, failures and argument validation."""
 from __future__ import annotations
 
 import itertools
+from typing import Any
 
 import numpy as np
 import pytest
@@ -767,26 +768,50 @@ def test_the_law_cost_of_a_compiled_run_is_a_mean_over_at_least_20_calls() -> No
 
 @pytest.mark.parametrize("progress", [True, False])
 def test_the_progress_bar_counts_samples_and_is_cleared(
-    two_link: Manipulator, progress: bool, capsys: pytest.CaptureFixture[str]
+    two_link: Manipulator,
+    progress: bool,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """progress=True: a bar over the 10 samples on stderr, removed when the run ends (no line
-    is left behind); progress=False: nothing is written."""
+    """progress=True: a tqdm bar over the 250 samples on stderr, advanced every 100 samples
+    by what is left, and removed when the run ends (no line is left behind);
+    progress=False, and the default: no bar, nothing written. (tqdm redraws at most every
+    0.1 s, so the updates are read from the bar itself, not from what it drew.)"""
+    import tqdm
+
+    bars: list[Any] = []
+
+    class Recorded(tqdm.tqdm):  # type: ignore[type-arg]
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            self.steps: list[int] = []
+            bars.append(self)
+
+        def update(self, n: float | None = 1) -> bool | None:
+            self.steps.append(int(n))  # type: ignore[arg-type]
+            return super().update(n)
+
+    monkeypatch.setattr(tqdm, "tqdm", Recorded)
     simulate(
         Plant(two_link),
         ZeroTorque(two_link),
         Step([0, 0], [0, 0]),
-        duration=0.01,
+        duration=0.25,
         progress=progress,
     )
     out = capsys.readouterr()
     assert out.out == ""
-    simulate(Plant(two_link), ZeroTorque(two_link), Step([0, 0], [0, 0]), duration=0.01)
-    assert capsys.readouterr().err == ""  # the default is no bar
     if progress:
-        assert "10/10" in out.err and "sample/s" in out.err and "\n" not in out.err
-        assert out.err.endswith("\r") and out.err.rsplit("\r", 2)[-2].strip() == ""
+        (bar,) = bars
+        assert bar.total == 250 and bar.unit == "sample" and bar.steps == [100, 100, 50]
+        assert bar.n == 250 and bar.leave is False
+        assert "0/250" in out.err and "\n" not in out.err and out.err.endswith("\r")
+        assert out.err.rsplit("\r", 2)[-2].strip() == ""  # the bar's line is blanked
     else:
-        assert out.err == ""
+        assert bars == [] and out.err == ""
+    bars.clear()
+    simulate(Plant(two_link), ZeroTorque(two_link), Step([0, 0], [0, 0]), duration=0.01)
+    assert bars == [] and capsys.readouterr().err == ""  # the default is no bar
 
 
 @pytest.mark.parametrize(
@@ -860,3 +885,100 @@ def test_the_stiff_wrist_alone_gets_the_sub_steps_that_keep_rk4_dissipative() ->
             assert not np.all(change <= 0.0)
         else:
             assert np.all(change <= 1e-9)
+
+
+def test_the_python_loop_draws_and_applies_noise_as_the_compiled_loop() -> None:
+    """The same law in both loops, with a disturbance held over two samples of two sub-steps
+    and sensor noise on q and q̇: equal bit for bit, for two seeds (the two streams of the
+    seed are drawn the same way, the noise enters the measurement with its sign, the
+    disturbance follows its hold grid)."""
+    model = puma560_3dof()
+    ready = model.poses["ready"]
+    reference = Quintic(ready, ready + np.array([0.3, -0.2, 0.25]), 0.2)
+    noise = BandLimitedNoise(std=[3.0, 3.0, 1.0], correlation_time=2e-3)
+    sensor = SensorNoise(q_std=[1e-3, 2e-3, 3e-3], dq_std=[1e-2, 2e-2, 3e-2])
+    run = {"duration": 0.1, "substeps": 2, "disturbance": noise, "sensor_noise": sensor}
+    for seed in (5, 6):
+        compiled = simulate(
+            Plant(model), make_controller("aidlc", model), reference, seed=seed, **run
+        )  # type: ignore[arg-type]
+        python = simulate(
+            Plant(model),
+            InPython(make_controller("aidlc", model)),
+            reference,
+            seed=seed,
+            **run,  # type: ignore[arg-type]
+        )
+        for name in ("q", "dq", "tau", "disturbance"):
+            np.testing.assert_array_equal(getattr(python, name), getattr(compiled, name), name)
+    assert not np.array_equal(python.disturbance[0], python.disturbance[2])
+
+
+def test_a_controller_that_fails_at_once_leaves_the_start_state() -> None:
+    class Fails(StaticController):
+        def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+            return 1 / 0
+
+    robot = two_link_arm()
+    with pytest.raises(SimulationError) as info:
+        simulate(Plant(robot), Fails(robot), Step([0, 0], [0, 0]), duration=0.02)
+    assert str(info.value) == (
+        "simulation failed at t = 0 s: the controller raised ZeroDivisionError: division by zero"
+    )
+    res = info.value.result
+    assert res is not None and not res.completed
+    assert res.t.tolist() == [0.0] and res.q.shape == (1, 2) and res.tau.shape == (0, 2)
+
+
+def test_the_python_loop_times_each_call_of_the_controller() -> None:
+    import time
+
+    robot = two_link_arm()
+    t0 = time.perf_counter()
+    res = simulate(Plant(robot), ZeroTorque(robot), Step([0, 0], [0, 0]), duration=0.05)
+    wall = time.perf_counter() - t0
+    assert res.controller_time.shape == (50,)
+    assert np.all(res.controller_time > 0.0) and res.controller_time.sum() < wall
+
+
+def test_a_move_that_ends_with_the_run_is_finished_in_both_loops() -> None:
+    model = puma560_3dof()
+    ready = model.poses["ready"]
+    reference = Quintic(ready, ready + 0.1, 0.05)
+    for ctrl in (make_controller("idc", model), InPython(make_controller("idc", model))):
+        for duration, finished in ((0.05, True), (0.049, False)):
+            res = simulate(Plant(model), ctrl, reference, duration=duration)
+            assert res.info["move_end_time"] == 0.05
+            assert res.info["move_finished"] is finished, (ctrl.name, duration)
+
+
+def test_progress_must_be_a_flag() -> None:
+    robot = two_link_arm()
+    with pytest.raises(InvalidTypeError, match=r"^progress must be True or False, got 'yes'"):
+        simulate(
+            Plant(robot),
+            ZeroTorque(robot),
+            Step([0, 0], [0, 0]),
+            duration=0.01,
+            progress="yes",  # type: ignore[arg-type]
+        )
+
+
+def test_the_python_loop_refuses_a_log_too_large_with_its_estimate() -> None:
+    """The Python loop holds its logs twice (its arrays, then the result's copies) and logs
+    up to n floats of signals a sample: the estimate it refuses with is the one
+    tests/test_bounds.py checks against what such a run allocates."""
+    from armcontrol.simulation.batch import MAX_RUN_BYTES, MAX_RUN_STEPS, RunSize, run_bytes
+
+    robot = two_link_arm()
+    steps = 20_000_000
+    assert steps < MAX_RUN_STEPS
+    for log_signals in (True, False):
+        want = run_bytes(steps, 2, RunSize(n_signals=2 if log_signals else 0, copies=2))
+        assert want > MAX_RUN_BYTES
+        with pytest.raises(InvalidParameterError) as info:
+            simulate(
+                Plant(robot), ZeroTorque(robot), Step([0, 0], [0, 0]), duration=steps * 1e-3,
+                log_signals=log_signals,
+            )  # fmt: skip
+        assert f"would take {want / 2**30:.3g} GiB of arrays" in str(info.value)
