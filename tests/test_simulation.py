@@ -4,6 +4,7 @@ zero-order hold, the disturbance, failures and argument validation."""
 from __future__ import annotations
 
 import itertools
+import math
 from typing import Any
 
 import numpy as np
@@ -982,3 +983,104 @@ def test_the_python_loop_refuses_a_log_too_large_with_its_estimate() -> None:
                 log_signals=log_signals,
             )  # fmt: skip
         assert f"would take {want / 2**30:.3g} GiB of arrays" in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        ({"sample_time": 0.0}, InvalidParameterError, "sample_time must be finite and > 0, got 0.0"),
+        ({"position_bound": 0.0}, InvalidParameterError, "position_bound must be finite and > 0, got 0.0"),
+        ({"velocity_bound": -1.0}, InvalidParameterError, "velocity_bound must be finite and > 0, got -1.0"),
+        ({"dq0": [0.0]}, InvalidParameterError, "dq0 must have shape (2,), got shape (1,)"),
+        (
+            {"disturbance": "x"},
+            InvalidTypeError,
+            "disturbance must be a BandLimitedNoise or ConstantDisturbance, got str",
+        ),
+        ({"sensor_noise": "x"}, InvalidTypeError, "sensor_noise must be a SensorNoise, got str"),
+        (
+            {"limit_margin": (0.1, -1.0)},
+            InvalidParameterError,
+            "limit_margin (velocity) must be finite and >= 0, got -1.0",
+        ),
+    ],
+)  # fmt: skip
+def test_a_bad_setting_of_a_run_is_named_in_full(
+    kwargs: dict[str, Any], error: type[Exception], message: str
+) -> None:
+    arm = two_link_arm()
+    with pytest.raises(error) as info:
+        simulate(Plant(arm), ZeroTorque(arm), Step([0, 0], [0, 0]), duration=0.01, **kwargs)
+    assert str(info.value) == message
+
+
+def test_a_joint_faster_than_its_stated_speed_fails_and_speed_zero_states_none() -> None:
+    """A velocity limit below 1 rad/s is checked like any other; 0 means the model states no
+    speed for the joint (a URDF's velocity="0"), so nothing is checked there."""
+    base = two_link_arm()
+    ref = Step([0.0, 0.0], [0.0, 0.0])
+    for limits, fails in (([0.4, 10.0], True), ([0.0, 10.0], False)):
+        arm = Manipulator(base.pinocchio_model.copy(), "slow", velocity_limits=limits)
+        run = {"duration": 0.3, "q0": [0.0, 0.0], "dq0": [0.45, 0.0], "limit_margin": (0.0, 0.0)}
+        if fails:
+            with pytest.raises(
+                SimulationError, match=r"joint 1 dq = .* exceeds its velocity limit 0\.4"
+            ):
+                simulate(Plant(arm), ZeroTorque(arm), ref, **run)  # type: ignore[arg-type]
+        else:
+            assert simulate(Plant(arm), ZeroTorque(arm), ref, **run).completed  # type: ignore[arg-type]
+
+
+def test_the_memory_limit_is_the_estimate_to_the_byte() -> None:
+    """max_log_bytes at the estimate of run_bytes runs, one byte less is refused: with a
+    band-limited disturbance (one row per correlation time and one more), a constant one
+    (one row) and sensor noise, in a batch of two."""
+    from armcontrol.disturbances import ConstantDisturbance
+    from armcontrol.simulation import simulate_batch
+    from armcontrol.simulation.batch import RunSize, run_bytes
+
+    model = puma560_3dof()
+    ready = model.poses["ready"]
+    ref = Step(ready, ready)
+    ctrl = make_controller("idc", model)
+    steps = 100
+    band = BandLimitedNoise(std=[1.0, 1.0, 1.0], correlation_time=3e-3)
+    cases = [
+        (band, None, math.ceil(steps * 1e-3 / 3e-3) + 1),
+        (ConstantDisturbance([1.0, 0.0, 0.0]), SensorNoise(q_std=1e-4), 1),
+        (None, SensorNoise(q_std=1e-4), 0),
+    ]
+    for disturbance, sensor, rows in cases:
+        size = RunSize(members=2, chunk=2, n_signals=ctrl.signal_layout.size)
+        need = run_bytes(steps, 3, size, noise_rows=rows, sensor_noise=sensor is not None)
+        run: dict[str, Any] = {"duration": steps * 1e-3, "disturbance": disturbance,
+                               "sensor_noise": sensor, "seeds": [1, 2]}  # fmt: skip
+        assert simulate_batch(Plant(model), ctrl, ref, max_log_bytes=need, **run).completed.all()
+        with pytest.raises(InvalidParameterError, match="MAX_RUN_BYTES, or max_log_bytes"):
+            simulate_batch(Plant(model), ctrl, ref, max_log_bytes=need - 1, **run)
+
+
+def test_the_step_limit_counts_sub_steps_and_members_and_states_the_cost() -> None:
+    """MAX_RUN_STEPS RK4 steps exactly are allowed (a run that size is then refused for its
+    memory), one sample more is refused with the count and the time it would take."""
+    from armcontrol._validation import format_seconds
+    from armcontrol.simulation import simulate_batch
+    from armcontrol.simulation.batch import MAX_RUN_STEPS
+
+    model = puma560_3dof()
+    ready = model.poses["ready"]
+    ctrl = make_controller("idc", model)
+    samples = MAX_RUN_STEPS // 4  # × 2 sub-steps × 2 members = MAX_RUN_STEPS
+    run: dict[str, Any] = {"substeps": 2, "seeds": [1, 2], "log": "metrics"}
+    with pytest.raises(InvalidParameterError, match="max_log_bytes"):
+        simulate_batch(Plant(model), ctrl, Step(ready, ready), duration=samples * 1e-3,
+                       max_log_bytes=1, **run)  # fmt: skip
+    with pytest.raises(InvalidParameterError) as info:
+        simulate_batch(Plant(model), ctrl, Step(ready, ready), duration=(samples + 1) * 1e-3, **run)
+    steps = (samples + 1) * 4
+    per_step = type(ctrl).estimated_step_seconds(ctrl.parameters())
+    assert str(info.value).startswith(
+        f"duration: {samples + 1:,} samples of 0.001 s × 2 RK4 sub-steps × 2 member(s) = "
+        f"{steps:.3g} RK4 steps exceeds MAX_RUN_STEPS = {MAX_RUN_STEPS:.3g}: about "
+        f"{format_seconds(steps * per_step)} of compute at {per_step * 1e6:.3g} µs per step"
+    )
