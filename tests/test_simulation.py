@@ -1084,3 +1084,56 @@ def test_the_step_limit_counts_sub_steps_and_members_and_states_the_cost() -> No
         f"{steps:.3g} RK4 steps exceeds MAX_RUN_STEPS = {MAX_RUN_STEPS:.3g}: about "
         f"{format_seconds(steps * per_step)} of compute at {per_step * 1e6:.3g} µs per step"
     )
+
+
+def test_a_plant_names_a_wrong_model_or_friction() -> None:
+    with pytest.raises(InvalidTypeError) as info:
+        Plant("arm")  # type: ignore[arg-type]
+    assert str(info.value) == "model must be a Manipulator, got str"
+    with pytest.raises(InvalidTypeError) as info:
+        Plant(two_link_arm(), "dry")  # type: ignore[arg-type]
+    assert str(info.value) == "friction must be a JointFriction or None, got str"
+
+
+def test_the_run_info_names_every_part_of_the_loop() -> None:
+    """The Python loop's ``info``: the controller and its parameters, the plant (before a
+    change, and the change), the reference by its kind or its class, the signals' units, and
+    a plant of the user's without a Manipulator named None."""
+    from armcontrol.references import Reference
+    from armcontrol.simulation import PlantChange, make_plant
+
+    model = puma560_3dof()
+    ready = model.poses["ready"]
+    ctrl = make_controller("aidlc", model)
+    varying = make_plant(model, change=PlantChange(0.005, payload_mass=1.0), name="carrier")
+    res = simulate(varying, InPython(ctrl), Step(ready, ready), duration=0.01, log_signals=True)
+    assert res.info["plant"] == "carrier"
+    assert res.info["plant_change"] == varying.describe()  # type: ignore[union-attr]
+    assert res.info["reference"] == "step"
+    assert res.info["controller_parameters"] == {}  # InPython holds no parameters of its own
+    compiled = simulate(Plant(model), ctrl, Step(ready, ready), duration=0.01)
+    assert compiled.info["plant_change"] is None
+    assert compiled.info["controller_parameters"].keys() == ctrl.parameters().keys()
+    assert compiled.info["signal_units"] == {
+        str(k): str(v) for k, v in ctrl.facts().signal_units.items()
+    } and compiled.info["signal_units"]["theta"] == "N·m"  # fmt: skip
+
+    class Held(Reference):
+        """A user's own reference: the ready pose, held (s = 0)."""
+
+        def __init__(self) -> None:
+            self.start = self.goal = ready
+
+        def _profile(self, t):  # type: ignore[no-untyped-def]
+            q = np.broadcast_to(ready, (t.shape[0], 3)).copy()
+            return q, np.zeros_like(q), np.zeros_like(q)
+
+    class Bare:
+        n_joints = 3
+
+        def make_integrator(self):  # type: ignore[no-untyped-def]
+            return Plant(model).make_integrator()
+
+    own = simulate(Bare(), ZeroTorque(model), Held(), duration=0.01)  # type: ignore[arg-type]
+    assert own.info["reference"] == "Held" and own.info["plant"] is None
+    assert own.info["controller"] == "zero"
