@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import threading
 from typing import Any
 
 import numpy as np
@@ -793,6 +794,11 @@ def test_the_progress_bar_counts_samples_and_is_cleared(
             return super().update(n)
 
     monkeypatch.setattr(tqdm, "tqdm", Recorded)
+    # tqdm's default write lock is a multiprocessing lock, shared with every process forked
+    # from this one, and its monitor thread takes it from time to time: forked copies of this
+    # test (the mutation tests run them) blocked on it for ever; a lock of this process only
+    monkeypatch.setattr(tqdm.tqdm, "_lock", threading.RLock(), raising=False)
+    monkeypatch.setattr(tqdm.tqdm, "monitor_interval", 0)
     simulate(
         Plant(two_link),
         ZeroTorque(two_link),
