@@ -4,7 +4,6 @@ zero-order hold, the disturbance, failures and argument validation."""
 from __future__ import annotations
 
 import itertools
-import math
 import threading
 from typing import Any
 
@@ -743,7 +742,10 @@ def test_a_compiled_run_that_fails_is_logged_and_described_as_the_python_loop() 
     assert a.controller_state.keys() == b.controller_state.keys() == {"error_integral"}
     for key, value in b.controller_state.items():
         np.testing.assert_array_equal(a.controller_state[key], value)
-    shared = ("robot", "plant", "plant_change", "reference", "disturbance", "seed", "substeps")
+    shared = (
+        "robot", "plant", "plant_change", "reference", "disturbance", "seed", "substeps",
+        "limit_margin", "move_end_time", "move_finished",
+    )  # fmt: skip
     assert {k: a.info[k] for k in shared} == {k: b.info[k] for k in shared}
     assert a.info["reference"] == "quintic" and a.info["disturbance"] == "BandLimitedNoise"
     assert a.info["seed"] == 7 and a.info["seeds"] is None
@@ -1037,6 +1039,23 @@ def test_a_joint_faster_than_its_stated_speed_fails_and_speed_zero_states_none()
             assert simulate(Plant(arm), ZeroTorque(arm), ref, **run).completed  # type: ignore[arg-type]
 
 
+def test_too_few_sub_steps_are_refused_with_the_step_they_would_take() -> None:
+    model = puma560()
+    viscous = np.where(np.arange(6) >= 3, puma560_friction(6).viscous, 0.0)
+    plant = Plant(model, JointFriction(viscous, np.zeros(6), np.zeros(6)))
+    ready = model.poses["ready"]
+    ctrl = make_controller("idc", model)
+    with pytest.raises(InvalidParameterError) as info:
+        simulate(plant, ctrl, Step(ready, ready), duration=0.01, substeps=2)
+    assert str(info.value).startswith(
+        "substeps = 2 is too few for the plant's viscous friction: RK4 at h = 0.0005 s would "
+        "be unstable"
+    )
+    with pytest.raises(InvalidTypeError) as wrong:
+        simulate(plant, ctrl, Step(ready, ready), duration=0.01, substeps=1.5)
+    assert str(wrong.value) == "substeps must be an integer >= 1, got 1.5 of type float"
+
+
 def test_the_memory_limit_is_the_estimate_to_the_byte() -> None:
     """max_log_bytes at the estimate of run_bytes runs, one byte less is refused: with a
     band-limited disturbance (one row per correlation time and one more), a constant one
@@ -1050,13 +1069,17 @@ def test_the_memory_limit_is_the_estimate_to_the_byte() -> None:
     ref = Step(ready, ready)
     ctrl = make_controller("idc", model)
     steps = 100
-    band = BandLimitedNoise(std=[1.0, 1.0, 1.0], correlation_time=3e-3)
-    cases = [
-        (band, None, math.ceil(steps * 1e-3 / 3e-3) + 1),
-        (ConstantDisturbance([1.0, 0.0, 0.0]), SensorNoise(q_std=1e-4), 1),
-        (None, SensorNoise(q_std=1e-4), 0),
+    rng = np.random.default_rng(0)
+    cases: list[tuple[Any, Any]] = [
+        # 100 ms in 4 ms holds: 25 holds (25.000000000000004 in floating point) and the last
+        (BandLimitedNoise(std=[1.0, 1.0, 1.0], correlation_time=4e-3), None),
+        (BandLimitedNoise(std=[1.0, 1.0, 1.0], correlation_time=3e-3), None),
+        (ConstantDisturbance([1.0, 0.0, 0.0]), SensorNoise(q_std=1e-4)),
+        (None, SensorNoise(q_std=1e-4)),
     ]
-    for disturbance, sensor, rows in cases:
+    for disturbance, sensor in cases:
+        # the rows of held values the disturbance itself draws for the run
+        rows = 0 if disturbance is None else disturbance.samples(steps * 1e-3, rng).shape[0]
         size = RunSize(members=2, chunk=2, n_signals=ctrl.signal_layout.size)
         need = run_bytes(steps, 3, size, noise_rows=rows, sensor_noise=sensor is not None)
         run: dict[str, Any] = {"duration": steps * 1e-3, "disturbance": disturbance,
