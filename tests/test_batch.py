@@ -270,7 +270,7 @@ def test_a_run_of_one_interval_logs_its_signals() -> None:
     single = simulate(plants(2)[1], controller("aidlc"), reference(), duration=1e-3)
     assert batch.signals.keys() == single.signals.keys() and "theta" in batch.signals
     for key, value in single.signals.items():
-        assert batch.signals[key].shape[:2] == (2, 1)
+        assert batch.signals[key].shape[:2] == (2, 1) and np.all(np.isfinite(value))
         np.testing.assert_array_equal(batch.signals[key][1], value)
 
 
