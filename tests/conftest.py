@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from armcontrol.controllers.base import Controller, Layout
@@ -65,3 +66,33 @@ class InPython(Controller):
 
     def step(self, state, t, q, dq, q_d, dq_d, ddq_d, *, sample_time, log=False):  # type: ignore[no-untyped-def]
         return self.inner.step(state, t, q, dq, q_d, dq_d, ddq_d, sample_time=sample_time)
+
+
+def pinocchio_locked(
+    text: str, locks: dict[str, float], model: pin.Model | None = None
+) -> pin.Model:
+    """Pinocchio's own reduced model of a URDF (or of ``model``) with ``locks`` (joint name
+    -> value), the reference for a loader's locked joints."""
+    full = pin.buildModelFromXML(text) if model is None else model
+    q = pin.neutral(full)
+    ids = [full.getJointId(j) for j in locks]
+    for jid, value in zip(ids, locks.values(), strict=True):
+        q[full.idx_qs[jid]] = value
+    return pin.buildReducedModel(full, sorted(ids), q)
+
+
+def assert_same_dynamics(
+    robot: Manipulator, ref: pin.Model, *, seed: int, samples: int, atol: float
+) -> None:
+    """``robot``'s joints, M and h equal Pinocchio's on ``ref`` at ``samples`` random states
+    (M to ``atol``, h to 10 ``atol``)."""
+    data = ref.createData()
+    assert robot.joint_names == [str(s) for s in list(ref.names)[1:]]
+    rng = np.random.default_rng(seed)
+    for _ in range(samples):
+        q, dq = rng.uniform(-1, 1, robot.n_joints), rng.uniform(-2, 2, robot.n_joints)
+        m = pin.crba(ref, data, q)
+        np.testing.assert_allclose(robot.mass_matrix(q), np.triu(m) + np.triu(m, 1).T, atol=atol)
+        np.testing.assert_allclose(
+            robot.nonlinear_effects(q, dq), pin.nonLinearEffects(ref, data, q, dq), atol=10 * atol
+        )

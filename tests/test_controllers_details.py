@@ -355,17 +355,23 @@ def test_refinement_size_counts_its_samples_one_block_and_two_tables(arm: Manipu
     assert size.evaluations == 81 + n_samples
 
 
-def test_the_fit_evaluates_n_at_as_many_states_as_its_size_says(arm: Manipulator) -> None:
-    # grid: one evaluation per rule centre, then one per refinement sample
-    est = FuzzyNonlinearEstimator(arm, 2, q_range=RANGE, dq_range=RANGE, refine=True, n_samples=40)
-    rows = []
+def _count_states(est: Any) -> list[int]:
+    """Wrap the estimator's nominal-model call; the list gets the rows of every call."""
+    rows: list[int] = []
     nominal = est._nominal
 
     def counted(x: np.ndarray) -> np.ndarray:
         rows.append(x.shape[0])
         return nominal(x)
 
-    est._nominal = counted  # type: ignore[method-assign]
+    est._nominal = counted
+    return rows
+
+
+def test_the_fit_evaluates_n_at_as_many_states_as_its_size_says(arm: Manipulator) -> None:
+    # grid: one evaluation per rule centre, then one per refinement sample
+    est = FuzzyNonlinearEstimator(arm, 2, q_range=RANGE, dq_range=RANGE, refine=True, n_samples=40)
+    rows = _count_states(est)
     est.fit()
     assert sum(rows) == est.size().evaluations == 2**4 + 40
 
@@ -455,14 +461,7 @@ def test_decomposed_fit_uses_its_completions_and_seed(arm: Manipulator) -> None:
     est = DecomposedNonlinearEstimator(arm, 2, **kw)
     assert est.pairs_ is None and est.pair_importance_ is None
     assert est.size().evaluations == 8 * 33
-    rows = []
-    nominal = est._nominal
-
-    def counted(x: np.ndarray) -> np.ndarray:
-        rows.append(x.shape[0])
-        return nominal(x)
-
-    est._nominal = counted  # type: ignore[method-assign]
+    rows = _count_states(est)
     est.fit()
     assert sum(rows) == 8 * 33
     assert est.pair_importance_ is not None

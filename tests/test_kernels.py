@@ -477,6 +477,18 @@ def three_plants() -> K.ChainDynamics:
     return K.ChainDynamics.from_models([robot, robot.perturbed(payload_mass=1.0), robot])
 
 
+#: The arguments of each batched ChainDynamics method, in order.
+ARGUMENTS = {
+    "mass_matrix": ["q"],
+    "gravity_torque": ["q"],
+    "inverse_dynamics": ["q", "dq", "ddq"],
+    "nonlinear_effects": ["q", "dq"],
+    "forward_dynamics": ["q", "dq", "tau"],
+    "coriolis_matrix": ["q", "dq"],
+    "slotine_li": ["q", "dq", "dq_r", "ddq_r"],
+}
+
+
 @pytest.mark.parametrize(
     ("method", "args", "bad"),
     [
@@ -491,15 +503,7 @@ def three_plants() -> K.ChainDynamics:
     ],
 )
 def test_bad_shapes_and_values_raise_naming_the_argument(three_plants, method, args, bad):
-    names = {
-        "mass_matrix": ["q"],
-        "gravity_torque": ["q"],
-        "inverse_dynamics": ["q", "dq", "ddq"],
-        "nonlinear_effects": ["q", "dq"],
-        "forward_dynamics": ["q", "dq", "tau"],
-        "coriolis_matrix": ["q", "dq"],
-        "slotine_li": ["q", "dq", "dq_r", "ddq_r"],
-    }[method]
+    names = ARGUMENTS[method]
     fn = getattr(three_plants, method)
     good = [np.zeros(3)] * args
     assert fn(*good).shape[0] == 3

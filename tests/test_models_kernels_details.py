@@ -17,6 +17,7 @@ import pytest
 
 from armcontrol.errors import InvalidParameterError, InvalidTypeError, ModelError
 from armcontrol.models import kernels as K
+from test_kernels import ARGUMENTS
 
 RY = pin.utils.rotate("y", np.pi / 2)
 
@@ -314,26 +315,15 @@ def two_plants() -> K.ChainDynamics:
     return K.ChainDynamics.from_models([plant(chain()), plant(chain())])
 
 
-_ARGS = {
-    "mass_matrix": ["q"],
-    "gravity_torque": ["q"],
-    "inverse_dynamics": ["q", "dq", "ddq"],
-    "nonlinear_effects": ["q", "dq"],
-    "forward_dynamics": ["q", "dq", "tau"],
-    "coriolis_matrix": ["q", "dq"],
-    "slotine_li": ["q", "dq", "dq_r", "ddq_r"],
-}
-
-
 @pytest.mark.parametrize(
-    ("method", "bad"), [(m, i) for m, names in _ARGS.items() for i in range(len(names))]
+    ("method", "bad"), [(m, i) for m, names in ARGUMENTS.items() for i in range(len(names))]
 )
 def test_wrong_shape_message_names_the_argument(
     one_plant: K.ChainDynamics, two_plants: K.ChainDynamics, method: str, bad: int
 ) -> None:
-    name = _ARGS[method][bad]
+    name = ARGUMENTS[method][bad]
     for dyn, more in ((one_plant, " or (S, 2) for one plant"), (two_plants, "")):
-        args = [np.zeros(2)] * len(_ARGS[method])
+        args = [np.zeros(2)] * len(ARGUMENTS[method])
         args[bad] = np.zeros(3)
         b = dyn.n_plants
         with pytest.raises(

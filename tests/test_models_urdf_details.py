@@ -35,6 +35,7 @@ from armcontrol.models import (
 )
 from armcontrol.models.inertia import rigid_body_problems
 from armcontrol.models.urdf import from_urdf, shipped_urdf, to_urdf
+from conftest import assert_same_dynamics, pinocchio_locked
 
 LIMIT = '<limit lower="-1" upper="1" effort="1" velocity="2"/>'
 
@@ -100,28 +101,8 @@ def _raises(exc: type[Exception], expected: str) -> pytest.RaisesContext[Excepti
     return pytest.raises(exc, match=f"^{re.escape(expected)}$")
 
 
-def _pinocchio_locked(
-    text: str, locks: dict[str, float], model: pin.Model | None = None
-) -> pin.Model:
-    full = pin.buildModelFromXML(text) if model is None else model
-    q = pin.neutral(full)
-    ids = [full.getJointId(j) for j in locks]
-    for jid, value in zip(ids, locks.values(), strict=True):
-        q[full.idx_qs[jid]] = value
-    return pin.buildReducedModel(full, sorted(ids), q)
-
-
 def _same_as_pinocchio(robot: Manipulator, ref: pin.Model) -> None:
-    data = ref.createData()
-    assert robot.joint_names == [str(s) for s in list(ref.names)[1:]]
-    rng = np.random.default_rng(11)
-    for _ in range(10):
-        q, dq = rng.uniform(-1, 1, robot.n_joints), rng.uniform(-2, 2, robot.n_joints)
-        m = pin.crba(ref, data, q)
-        np.testing.assert_allclose(robot.mass_matrix(q), np.triu(m) + np.triu(m, 1).T, atol=1e-13)
-        np.testing.assert_allclose(
-            robot.nonlinear_effects(q, dq), pin.nonLinearEffects(ref, data, q, dq), atol=1e-12
-        )
+    assert_same_dynamics(robot, ref, seed=11, samples=10, atol=1e-13)
 
 
 # -- the source: string, bytes, path, anything else -----------------------------------------
@@ -411,9 +392,7 @@ def test_tip_link_locks_the_other_fingers_at_the_range_end_nearest_0() -> None:
     text = _three_fingers()
     robot = from_urdf(text, tip_link="left")
     assert robot.joint_names == ["j1", "jl"]
-    _same_as_pinocchio(
-        robot, _pinocchio_locked(_three_fingers("revolute"), {"jr": -0.2, "jc": 0.0})
-    )
+    _same_as_pinocchio(robot, pinocchio_locked(_three_fingers("revolute"), {"jr": -0.2, "jc": 0.0}))
 
 
 def test_lock_errors_say_which_argument_and_joint() -> None:
@@ -587,13 +566,13 @@ def test_repair_on_a_serial_chain_with_a_lock_is_made_on_the_full_model() -> Non
     )
     robot = from_urdf(text, lock_joints={"j3": 0.3}, repair_inertials=True)
     assert check_physical_inertials(robot) == []
-    _same_as_pinocchio(robot, _pinocchio_locked(text, {"j3": 0.3}))
+    _same_as_pinocchio(robot, pinocchio_locked(text, {"j3": 0.3}))
     full = make_inertials_physical(pin.buildModelFromXML(text))
     for joint in ("j2", "j3"):  # l3 rides on j2
         _scaled(full, joint, mass=2.0, inertia=3.0)
     _same_as_pinocchio(
         robot.perturbed(mass_scale=[1.0, 2.0], inertia_scale=[1.0, 3.0]),
-        _pinocchio_locked(text, {"j3": 0.3}, full),
+        pinocchio_locked(text, {"j3": 0.3}, full),
     )
 
 
@@ -610,7 +589,7 @@ def test_repair_of_a_tree_is_made_on_the_reduced_chain() -> None:
     )
     robot = from_urdf(text, tip_link="left", repair_inertials=True)
     assert check_physical_inertials(robot) == []
-    reduced = _pinocchio_locked(text, {"jr": 0.0})
+    reduced = pinocchio_locked(text, {"jr": 0.0})
     _same_as_pinocchio(robot, reduced)
     merged = make_inertials_physical(reduced)
     _scaled(merged, "j1", mass=2.0, inertia=3.0)

@@ -25,6 +25,7 @@ from armcontrol.models import (
     two_link_arm,
 )
 from armcontrol.models.urdf import SHIPPED_URDF, from_urdf, shipped_urdf, to_urdf
+from conftest import assert_same_dynamics, pinocchio_locked
 
 TOL = 1e-9
 GRAVITY = {
@@ -444,26 +445,8 @@ def _hand(right_limit: str = '<limit lower="-1" upper="1" effort="1" velocity="2
     )
 
 
-def _pinocchio_locked(text: str, locks: dict[str, float]) -> pin.Model:
-    full = pin.buildModelFromXML(text)
-    q = pin.neutral(full)
-    ids = [full.getJointId(j) for j in locks]
-    for jid, value in zip(ids, locks.values(), strict=True):
-        q[full.idx_qs[jid]] = value
-    return pin.buildReducedModel(full, ids, q)
-
-
 def _same_as_pinocchio(robot: Manipulator, ref: pin.Model) -> None:
-    data = ref.createData()
-    assert robot.joint_names == [str(s) for s in list(ref.names)[1:]]
-    rng = np.random.default_rng(3)
-    for _ in range(20):
-        q, dq = rng.uniform(-1, 1, robot.n_joints), rng.uniform(-2, 2, robot.n_joints)
-        m = pin.crba(ref, data, q)
-        np.testing.assert_allclose(robot.mass_matrix(q), np.triu(m) + np.triu(m, 1).T, atol=1e-14)
-        np.testing.assert_allclose(
-            robot.nonlinear_effects(q, dq), pin.nonLinearEffects(ref, data, q, dq), atol=1e-13
-        )
+    assert_same_dynamics(robot, ref, seed=3, samples=20, atol=1e-14)
 
 
 def test_tip_link_keeps_one_branch_and_carries_the_other_as_a_rigid_load() -> None:
@@ -471,16 +454,16 @@ def test_tip_link_keeps_one_branch_and_carries_the_other_as_a_rigid_load() -> No
     left = from_urdf(text, tip_link="left")
     assert left.joint_names == ["j1", "jl"]
     np.testing.assert_allclose(left.link_masses(), [2.0, 1.0])  # 'right' rides on l1
-    _same_as_pinocchio(left, _pinocchio_locked(text, {"jr": 0.0}))
+    _same_as_pinocchio(left, pinocchio_locked(text, {"jr": 0.0}))
     hand = from_urdf(text, tip_link="l1")
     np.testing.assert_allclose(hand.link_masses(), [3.0])
-    _same_as_pinocchio(hand, _pinocchio_locked(text, {"jl": 0.0, "jr": 0.0}))
+    _same_as_pinocchio(hand, pinocchio_locked(text, {"jl": 0.0, "jr": 0.0}))
     # a value in lock_joints wins over the default 0
     bent = from_urdf(text, tip_link="left", lock_joints={"jr": 0.5})
-    _same_as_pinocchio(bent, _pinocchio_locked(text, {"jr": 0.5}))
+    _same_as_pinocchio(bent, pinocchio_locked(text, {"jr": 0.5}))
     # the default is the end of the range nearest to 0
     shifted = _hand('<limit lower="0.2" upper="0.8" effort="1" velocity="2"/>')
-    _same_as_pinocchio(from_urdf(shifted, tip_link="left"), _pinocchio_locked(shifted, {"jr": 0.2}))
+    _same_as_pinocchio(from_urdf(shifted, tip_link="left"), pinocchio_locked(shifted, {"jr": 0.2}))
     # perturbed() scales the locked finger as its own link, at its own centre of mass
     heavy = bent.perturbed(mass_scale=[1.0, 2.0], inertia_scale=[3.0, 1.0])
     ref = pin.buildModelFromXML(text)
@@ -500,7 +483,7 @@ def test_lock_joints_alone_can_make_a_tree_serial() -> None:
     text = _hand()
     arm = from_urdf(text, lock_joints={"jl": -0.3})
     assert arm.joint_names == ["j1", "jr"]
-    _same_as_pinocchio(arm, _pinocchio_locked(text, {"jl": -0.3}))
+    _same_as_pinocchio(arm, pinocchio_locked(text, {"jl": -0.3}))
 
 
 @pytest.mark.parametrize(
@@ -582,7 +565,7 @@ def test_tip_link_derives_a_mimic_joint_from_its_locked_leader() -> None:
         '<joint name="jr" type="revolute"><mimic joint="jl" multiplier="-1"/>',
     )
     hand = from_urdf(text, tip_link="l1", lock_joints={"jl": 0.4})
-    _same_as_pinocchio(hand, _pinocchio_locked(text, {"jl": 0.4, "jr": -0.4}))
+    _same_as_pinocchio(hand, pinocchio_locked(text, {"jl": 0.4, "jr": -0.4}))
 
 
 # -- what is ignored, said once --------------------------------------------------------------
