@@ -28,7 +28,15 @@ from typing import Any
 import numpy as np
 
 from ._docstrings import constructor_parameters
-from ._io import MARKER, atomic_open, atomic_write, check_folder, finish_folder, prepare_folder
+from ._io import (
+    MARKER,
+    atomic_open,
+    atomic_write,
+    check_folder,
+    finish_folder,
+    prepare_folder,
+    remove_unfinished,
+)
 from ._names import did_you_mean, unknown_name
 from .controllers import CONTROLLERS
 from .errors import ArmControlError, OutputError, SimulationError
@@ -997,6 +1005,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         except _Stopped as stop:
             out = getattr(args, "out", None)
             marked = out is not None and (Path(out) / MARKER).exists()
+            if out is not None and marked:
+                # a signal between a temporary file's creation and the write's own cleanup
+                # (atomic_open) would leave it; the folder is this run's, so clear them here
+                remove_unfinished(out)
             left = f"; {out} is incomplete (marked {MARKER})" if marked else ""
             reason = "interrupted" if stop.signum == signal.SIGINT else "stopped"
             print(f"{name}: {reason} by {signal.Signals(stop.signum).name}{left}", file=sys.stderr)
