@@ -1,98 +1,45 @@
-"""Shared fixtures: the shipped robots and a sampler of random states within their ranges."""
+"""Shared fixtures: the shipped robots and a sampler of random states within their ranges.
+
+armcontrol is imported inside the fixtures and hooks, not here (see tests/helpers.py)."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-import pinocchio as pin
 import pytest
 
-from armcontrol.controllers.base import Controller, Layout
-from armcontrol.controllers.compiled import CompiledController
-from armcontrol.models import ROBOTS, Manipulator, puma560, two_link_arm
-
-#: Every registered robot (so that a newly registered one is tested too), by its registry
-#: name, and the PUMA 560 with its rotor inertias.
-ROBOT_FACTORIES: dict[str, Callable[[], Manipulator]] = {
-    **ROBOTS,
-    "puma560+rotor": lambda: puma560(rotor_inertia=True),
-}
+if TYPE_CHECKING:
+    from armcontrol.models import Manipulator
 
 
-@pytest.fixture(scope="session", params=sorted(ROBOT_FACTORIES))
+def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
+    """``any_robot``: each shipped robot in turn, by its name."""
+    if "any_robot" in metafunc.fixturenames:
+        from helpers import ROBOT_FACTORIES
+
+        metafunc.parametrize("any_robot", sorted(ROBOT_FACTORIES), indirect=True, scope="session")
+
+
+@pytest.fixture(scope="session")
 def any_robot(request: pytest.FixtureRequest) -> Manipulator:
     """Each shipped robot in turn (built once per session; Manipulator is immutable)."""
+    from helpers import ROBOT_FACTORIES
+
     return ROBOT_FACTORIES[request.param]()
 
 
 @pytest.fixture(scope="session")
 def two_link() -> Manipulator:
+    from armcontrol.models import two_link_arm
+
     return two_link_arm()
 
 
-def _sample_states(
-    robot: Manipulator, rng: np.random.Generator, count: int
-) -> tuple[np.ndarray, np.ndarray]:
-    lo, hi = robot.joint_limits[:, 0], robot.joint_limits[:, 1]
-    q = rng.uniform(lo, hi, size=(count, robot.n_joints))
-    v = robot.velocity_limits
-    dq = rng.uniform(-v, v, size=(count, robot.n_joints))
-    return q, dq
-
-
 @pytest.fixture(scope="session")
-def sample_states() -> Callable[..., tuple[np.ndarray, np.ndarray]]:
+def sample_states() -> Callable[..., Any]:
     """``sample_states(robot, rng, count)`` -> (q, dq), each (count, n), uniform in
     ``joint_limits`` and ``±velocity_limits``."""
-    return _sample_states
+    from helpers import sample_states
 
-
-class InPython(Controller):
-    """A compiled law run by the Python loop of ``simulate`` (it is not a CompiledController)."""
-
-    name = "in-python"
-
-    def __init__(self, inner: CompiledController) -> None:
-        super().__init__(inner.model)
-        self.inner = inner
-
-    @property
-    def state_layout(self) -> Layout:
-        return self.inner.state_layout
-
-    def initial_state(self, sample_time: float) -> np.ndarray:
-        return self.inner.initial_state(sample_time)
-
-    def step(self, state, t, q, dq, q_d, dq_d, ddq_d, *, sample_time, log=False):  # type: ignore[no-untyped-def]
-        return self.inner.step(state, t, q, dq, q_d, dq_d, ddq_d, sample_time=sample_time)
-
-
-def pinocchio_locked(
-    text: str, locks: dict[str, float], model: pin.Model | None = None
-) -> pin.Model:
-    """Pinocchio's own reduced model of a URDF (or of ``model``) with ``locks`` (joint name
-    -> value), the reference for a loader's locked joints."""
-    full = pin.buildModelFromXML(text) if model is None else model
-    q = pin.neutral(full)
-    ids = [full.getJointId(j) for j in locks]
-    for jid, value in zip(ids, locks.values(), strict=True):
-        q[full.idx_qs[jid]] = value
-    return pin.buildReducedModel(full, sorted(ids), q)
-
-
-def assert_same_dynamics(
-    robot: Manipulator, ref: pin.Model, *, seed: int, samples: int, atol: float
-) -> None:
-    """``robot``'s joints, M and h equal Pinocchio's on ``ref`` at ``samples`` random states
-    (M to ``atol``, h to 10 ``atol``)."""
-    data = ref.createData()
-    assert robot.joint_names == [str(s) for s in list(ref.names)[1:]]
-    rng = np.random.default_rng(seed)
-    for _ in range(samples):
-        q, dq = rng.uniform(-1, 1, robot.n_joints), rng.uniform(-2, 2, robot.n_joints)
-        m = pin.crba(ref, data, q)
-        np.testing.assert_allclose(robot.mass_matrix(q), np.triu(m) + np.triu(m, 1).T, atol=atol)
-        np.testing.assert_allclose(
-            robot.nonlinear_effects(q, dq), pin.nonLinearEffects(ref, data, q, dq), atol=10 * atol
-        )
+    return sample_states

@@ -35,7 +35,7 @@ from armcontrol.models import (
 )
 from armcontrol.models.inertia import rigid_body_problems
 from armcontrol.models.urdf import from_urdf, shipped_urdf, to_urdf
-from conftest import assert_same_dynamics, pinocchio_locked
+from helpers import assert_same_dynamics, pinocchio_locked
 
 LIMIT = '<limit lower="-1" upper="1" effort="1" velocity="2"/>'
 

@@ -46,7 +46,7 @@ from armcontrol.models.robots import PUMA560_DH, PUMA560_INERTIALS
 from armcontrol.references import Quintic
 from armcontrol.simulation import Plant, PlantLike, SimulationResult, simulate
 from armcontrol.simulation.mujoco_plant import MujocoPlant
-from conftest import ROBOT_FACTORIES
+from helpers import ROBOT_FACTORIES
 
 States = Callable[..., tuple[np.ndarray, np.ndarray]]
 

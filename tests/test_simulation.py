@@ -29,7 +29,7 @@ from armcontrol.models import (
 )
 from armcontrol.references import Quintic, Step
 from armcontrol.simulation import Plant, SimulationResult, rk4_step, simulate
-from conftest import InPython
+from helpers import InPython
 
 # --------------------------------------------------------------------------------------------
 # test controllers and a one-link arm

@@ -25,7 +25,7 @@ from armcontrol.models import (
     two_link_arm,
 )
 from armcontrol.models.urdf import SHIPPED_URDF, from_urdf, shipped_urdf, to_urdf
-from conftest import assert_same_dynamics, pinocchio_locked
+from helpers import assert_same_dynamics, pinocchio_locked
 
 TOL = 1e-9
 GRAVITY = {

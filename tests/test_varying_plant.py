@@ -48,7 +48,7 @@ from armcontrol.simulation import (
     stable_substeps,
 )
 from armcontrol.simulation.integrators import RK4Plant, RK4VaryingPlant, blend_inertials
-from conftest import InPython
+from helpers import InPython
 
 TS = 1e-3
 COMPILED = sorted(k for k, v in CONTROLLERS.items() if issubclass(v, CompiledController))
