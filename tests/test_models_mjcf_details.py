@@ -16,8 +16,10 @@ from armcontrol.models import (
     Manipulator,
     check_physical_inertials,
     friction_to_mujoco,
+    from_urdf,
     puma560_3dof,
     to_mjcf,
+    to_urdf,
     two_link_arm,
 )
 
@@ -124,3 +126,34 @@ def test_options_are_read_back_by_mujoco(mujoco: ModuleType) -> None:
     default = mujoco.MjModel.from_xml_string(to_mjcf(robot, repair_inertials=True))
     assert default.opt.timestep == 1e-3
     assert default.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+
+
+#: a one-joint arm whose robot, joint and link names hold every character XML escapes
+ESCAPED_NAMES_URDF = """<robot name="arm &quot;A&quot; &amp; &lt;B&gt;">
+  <link name="base"/>
+  <joint name="j&amp;1" type="revolute">
+    <parent link="base"/><child link="l&lt;1&gt;"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="0" velocity="1"/>
+  </joint>
+  <link name="l&lt;1&gt;">
+    <inertial>
+      <origin xyz="0.1 0 0"/><mass value="1"/>
+      <inertia ixx="0.01" iyy="0.02" izz="0.02" ixy="0" ixz="0" iyz="0"/>
+    </inertial>
+  </link>
+</robot>"""
+
+
+def test_names_that_xml_must_escape_are_written_escaped(mujoco: ModuleType) -> None:
+    """A name with " & < > (legal in a URDF, written there escaped) gives well-formed MJCF
+    and URDF: MuJoCo and the URDF loader read back the very names."""
+    arm = from_urdf(ESCAPED_NAMES_URDF)
+    assert arm.name == 'arm "A" & <B>' and arm.joint_names == ["j&1"]
+    mj = mujoco.MjModel.from_xml_string(to_mjcf(arm))
+    assert mj.names.split(b"\0")[0].decode() == 'arm "A" & <B>'
+    assert mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_JOINT, 0) == "j&1"
+    assert mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, 1) == "j&1_body"
+    again = from_urdf(to_urdf(arm))
+    assert again.name == arm.name and again.joint_names == arm.joint_names
+    q = np.array([0.3])
+    np.testing.assert_allclose(again.mass_matrix(q), arm.mass_matrix(q), rtol=1e-12)

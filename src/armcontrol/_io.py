@@ -32,6 +32,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import IO, Any
+from xml.sax.saxutils import escape
 
 from .errors import InvalidParameterError, OutputError
 
@@ -162,6 +163,12 @@ def remove_unfinished(folder: str | os.PathLike[str]) -> list[str]:
             os.unlink(e.path)
             removed.append(e.name)
     return removed
+
+
+def xml_attribute(text: str) -> str:
+    """``text`` as the value of a double-quoted XML attribute (``&``, ``<``, ``>`` and ``"``
+    escaped), so that any model or joint name gives well-formed URDF and MJCF."""
+    return escape(str(text), {'"': "&quot;"})
 
 
 def format_size(n_bytes: float) -> str:

@@ -35,6 +35,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from .._io import xml_attribute
 from .._types import Array
 from .._validation import as_vector
 from ..errors import (
@@ -798,8 +799,8 @@ def to_urdf(manipulator: Manipulator, *, name: str | None = None) -> str:
         "     inertials are about the centre of mass, in that frame. URDF has no gravity:",
         f"     this model's gravity is ({_vec(g)}) m/s^2 in the base frame; pass it as",
         "     from_urdf(..., gravity=...). effort=0 in <limit>: not modelled. -->",
-        f'<robot name="{robot}">',
-        f'  <link name="{base}"/>',
+        f'<robot name="{xml_attribute(robot)}">',
+        f'  <link name="{xml_attribute(base)}"/>',
     ]
     for i in range(1, model.njoints):
         kind, axis = joint_axis(model, i)
@@ -808,15 +809,15 @@ def to_urdf(manipulator: Manipulator, *, name: str | None = None) -> str:
         lo, hi = manipulator.joint_limits[i - 1]
         speed = manipulator.velocity_limits[i - 1]
         lines += [
-            f'  <joint name="{model.names[i]}" type="{kind}">',
-            f'    <parent link="{link_names[i - 1]}"/>',
-            f'    <child link="{link_names[i]}"/>',
+            f'  <joint name="{xml_attribute(model.names[i])}" type="{kind}">',
+            f'    <parent link="{xml_attribute(link_names[i - 1])}"/>',
+            f'    <child link="{xml_attribute(link_names[i])}"/>',
             f"    {_origin(model.jointPlacements[i])}",
             f'    <axis xyz="{_vec(axis)}"/>',
             f'    <limit lower="{_fmt(lo)}" upper="{_fmt(hi)}" effort="0" '
             f'velocity="{_fmt(speed)}"/>',
             "  </joint>",
-            f'  <link name="{link_names[i]}">',
+            f'  <link name="{xml_attribute(link_names[i])}">',
             "    <inertial>",
             f'      <origin xyz="{_vec(inertia.lever)}" rpy="0 0 0"/>',
             f'      <mass value="{_fmt(inertia.mass)}"/>',
@@ -828,7 +829,7 @@ def to_urdf(manipulator: Manipulator, *, name: str | None = None) -> str:
         ]
     lines += [
         '  <joint name="tool_joint" type="fixed">',
-        f'    <parent link="{link_names[-1]}"/>',
+        f'    <parent link="{xml_attribute(link_names[-1])}"/>',
         '    <child link="tool"/>',
         f"    {_origin(manipulator.tool_placement)}",
         "  </joint>",
