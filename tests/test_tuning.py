@@ -43,6 +43,7 @@ from armcontrol.experiments.tuning import (
     representative_inertia,
     select_best,
     space_design,
+    stage_designs,
     tune,
 )
 from armcontrol.metrics import compute_metrics
@@ -1030,6 +1031,89 @@ def test_tuning_errors_say_exactly_what_was_expected(
 ) -> None:
     with pytest.raises(error) as info:
         call()
+    assert str(info.value) == message
+
+
+def test_tune_runs_the_designs_it_is_given() -> None:
+    """A study draws each tuning's designs in its main process and sends them with the task:
+    tune evaluates exactly the given first design, and scales the given second one into the
+    box around the first stage's winner; a point on the cube's lower face (0) is in it."""
+    unit1 = np.array([[0.0, 0.5], [0.25, 0.0], [0.6, 0.3], [0.9, 0.9], [0.4, 0.7], [0.1, 0.2]])
+    unit2 = np.array([[0.0, 0.0], [0.5, 0.5], [0.99, 0.2]])
+    r = tune(
+        "idc",
+        NOMINAL,
+        TUNE_SPACE,
+        None,
+        PLANT,
+        REF,
+        refine_evaluations=3,
+        refine_width=0.3,
+        designs=(unit1, unit2),
+        **TUNE_OPTIONS,  # type: ignore[arg-type]
+    )
+    first, second = r.evaluations[:6], r.evaluations[6:]
+    assert [e.units for e in first] == [tuple(u) for u in unit1]
+    winner = min(range(6), key=lambda i: first[i].objective)
+    low, high = _clip_box(unit1[winner], 0.3)
+    np.testing.assert_allclose([e.units for e in second], low + (high - low) * unit2, rtol=1e-15)
+    assert [e.stage for e in r.evaluations] == [1] * 6 + [2] * 3
+
+
+@pytest.mark.parametrize("refine", [0, 3])
+def test_tune_with_the_designs_of_its_settings_is_tune_itself(refine: int) -> None:
+    """stage_designs draws what tune would: the same evaluations with or without them, and
+    no second design without a second stage."""
+    opts = dict(TUNE_OPTIONS, refine_evaluations=refine)
+    own = tune("idc", NOMINAL, TUNE_SPACE, None, PLANT, REF, **opts)  # type: ignore[arg-type]
+    designs = stage_designs(2, 6, refine, seed=2)
+    given = tune("idc", NOMINAL, TUNE_SPACE, None, PLANT, REF, designs=designs, **opts)  # type: ignore[arg-type]
+    assert given.evaluations == own.evaluations and given.best == own.best
+    assert given.stage_sizes == own.stage_sizes == ((6, 3) if refine else (6,))
+    # the default sampler is the Latin hypercube; the second stage's seed is the next one
+    want = (space_design(2, 6, 2, "latin-hypercube"), space_design(2, 3, 3, "latin-hypercube"))
+    assert np.array_equal(designs[0], want[0])
+    if refine:
+        assert designs[1] is not None and np.array_equal(designs[1], want[1])
+    else:
+        assert designs[1] is None
+
+
+@pytest.mark.parametrize(
+    "changes, message",
+    [
+        (
+            dict(designs=(np.zeros((3, 2)), None)),
+            "designs: the first stage needs 4 points of [0, 1)^2, got an array of shape (3, 2)",
+        ),
+        (
+            dict(designs=(np.zeros((4, 3)), None)),
+            "designs: the first stage needs 4 points of [0, 1)^2, got an array of shape (4, 3)",
+        ),
+        (
+            dict(designs=(np.full((4, 2), 1.0), None)),
+            "designs: the first stage needs 4 points of [0, 1)^2, got an array of shape (4, 2)",
+        ),
+        (
+            dict(designs=(np.full((4, 2), -0.1), None)),
+            "designs: the first stage needs 4 points of [0, 1)^2, got an array of shape (4, 2)",
+        ),
+        (
+            dict(refine_evaluations=2, designs=(np.zeros((4, 2)), np.zeros((3, 2)))),
+            "designs: the second stage needs 2 points of [0, 1)^2, got an array of shape (3, 2)",
+        ),
+        (
+            dict(refine_evaluations=2, designs=(np.zeros((4, 2)), np.full((2, 2), 1.0))),
+            "designs: the second stage needs 2 points of [0, 1)^2, got an array of shape (2, 2)",
+        ),
+    ],
+)
+def test_tune_refuses_designs_that_do_not_fit_before_any_run(
+    changes: dict[str, Any], message: str
+) -> None:
+    # the plant is not one: the designs are checked before any run
+    with pytest.raises(InvalidParameterError) as info:
+        _tune_call(**changes)()
     assert str(info.value) == message
 
 
