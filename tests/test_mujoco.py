@@ -17,11 +17,13 @@ import subprocess
 import sys
 from collections.abc import Callable
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from armcontrol.controllers import make_controller
 from armcontrol.controllers.idc import InverseDynamicControl
 from armcontrol.errors import (
     DependencyNotInstalled,
@@ -266,6 +268,36 @@ def test_rk4_agrees_with_the_rk4_plant(
     assert got.completed
     assert np.abs(got.q - ref.q).max() < 1e-6
     assert np.abs(got.dq - ref.dq).max() < 1e-6
+
+
+def test_a_compiled_adaptive_law_runs_on_mujoco_as_on_the_rk4_plant(mujoco: ModuleType) -> None:
+    """A compiled controller on a plant that is not the built-in one runs in simulate's Python
+    loop: AIDLC (whose step cost depends on its options) tracks on MuJoCo's RK4 as on the
+    built-in plant."""
+    robot = two_link_arm()
+    opts: dict[str, Any] = dict(duration=1.0, sample_time=1e-3, log_signals=False)
+    ctrl = make_controller("aidlc", robot)
+    ref = simulate(Plant(robot), ctrl, _scenario(robot), **opts)
+    got = simulate(MujocoPlant(robot, integrator="RK4", repair_inertials=True), ctrl,
+                   _scenario(robot), **opts)  # fmt: skip
+    assert got.completed and ref.completed
+    assert np.abs(got.q - ref.q).max() < 1e-6
+
+
+def test_the_step_limit_on_mujoco_states_the_controllers_own_cost(mujoco: ModuleType) -> None:
+    """A run on MuJoCo too long for MAX_RUN_STEPS is refused before it starts, at the
+    controller's stated cost per step (IDC's, not the 10 µs of a controller that states none)."""
+    from armcontrol.controllers.base import Controller
+    from armcontrol.simulation.batch import MAX_RUN_STEPS
+
+    robot = two_link_arm()
+    ctrl = InverseDynamicControl(robot)
+    per_step = type(ctrl).estimated_step_seconds(ctrl.parameters())
+    assert per_step != Controller.step_seconds
+    with pytest.raises(InvalidParameterError) as info:
+        simulate(MujocoPlant(robot, repair_inertials=True), ctrl, _scenario(robot),
+                 duration=(MAX_RUN_STEPS + 1) * 1e-3, sample_time=1e-3)  # fmt: skip
+    assert f"at {per_step * 1e6:.3g} µs per step" in str(info.value)
 
 
 @pytest.mark.parametrize("factory", [two_link_arm, puma560_3dof], ids=["two_link", "puma3"])

@@ -27,7 +27,7 @@ from armcontrol.models import (
     puma560_friction,
     two_link_arm,
 )
-from armcontrol.references import Quintic, Step
+from armcontrol.references import Quintic, Reference, Step
 from armcontrol.simulation import Plant, SimulationResult, rk4_step, simulate
 from helpers import InPython
 
@@ -894,6 +894,85 @@ def test_the_stiff_wrist_alone_gets_the_sub_steps_that_keep_rk4_dissipative() ->
             assert not np.all(change <= 0.0)
         else:
             assert np.all(change <= 1e-9)
+
+
+def test_exact_numbers_as_torques_reach_every_integrator_as_floats() -> None:
+    """A controller may return its torque as exact numbers (Fractions: numbers, so accepted);
+    the plant's integrator is given float64, and the built-in RK4 step takes them as floats."""
+    from fractions import Fraction
+
+    model = two_link_arm()
+    seen: list[np.dtype] = []
+
+    class Exact(StaticController):
+        name = "exact"
+
+        def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+            return [Fraction(1, 2), Fraction(-1, 4)]
+
+    class Watching:
+        n_joints = 2
+
+        def make_integrator(self):  # type: ignore[no-untyped-def]
+            inner = Plant(model).make_integrator()
+
+            class Step:
+                def step(self, q, dq, u, h):  # type: ignore[no-untyped-def]
+                    seen.append(np.asarray(u).dtype)
+                    inner.step(q, dq, u, h)
+
+            return Step()
+
+    ready = model.poses["down"]
+    own = simulate(Watching(), Exact(model), Step(ready, ready), duration=0.005)  # type: ignore[arg-type]
+    assert seen and all(d == np.float64 for d in seen)
+    built_in = simulate(Plant(model), Exact(model), Step(ready, ready), duration=0.005)
+    floats = simulate(Plant(model), ConstantTorque(model, [0.5, -0.25]), Step(ready, ready),
+                      duration=0.005)  # fmt: skip
+    np.testing.assert_array_equal(built_in.q, floats.q)
+    np.testing.assert_array_equal(own.q, floats.q)
+    integrator = Plant(model).make_integrator()
+    q, dq = ready.copy(), np.zeros(2)
+    integrator.step(q, dq, [Fraction(1, 2), Fraction(-1, 4)], 1e-3)
+    q2, dq2 = ready.copy(), np.zeros(2)
+    Plant(model).make_integrator().step(q2, dq2, np.array([0.5, -0.25]), 1e-3)
+    np.testing.assert_array_equal(q, q2)
+
+
+class _StiffAt(Reference):
+    """The 6-joint PUMA's ready pose with the wrist pitched (q5 = 1.5 rad), except at the
+    instant ``when``, where q5 = 0: there M⁻¹B's fastest rate is about 2.6 % higher."""
+
+    def __init__(self, when: float) -> None:
+        self.soft = puma560().poses["ready"] + np.array([0, 0, 0, 0, 1.5, 0])
+        self.stiff = puma560().poses["ready"]
+        self.start = self.goal = self.soft
+        self.when = when
+
+    def _profile(self, t):  # type: ignore[no-untyped-def]
+        q = np.where(np.isclose(t, self.when, rtol=0, atol=1e-12)[:, None], self.stiff, self.soft)
+        return q, np.zeros_like(q), np.zeros_like(q)
+
+
+@pytest.mark.parametrize(
+    "samples, stiff_sample, need",
+    [(30, 0, 3), (30, 1, 3), (30, 17, 3), (30, 30, 3), (30, 31, 2), (1, 1, 3), (1, 0, 3)],
+)
+def test_a_short_run_probes_its_sub_steps_at_every_sample_and_none_past_the_end(
+    samples: int, stiff_sample: int, need: int
+) -> None:
+    """A run of fewer than 40 samples looks for its stiffest configuration at every sample
+    t = k·T_s, k = 0 … N, and at none past the horizon: the 6-joint PUMA with its published
+    friction at T_s = 0.915 ms needs 3 RK4 sub-steps with the wrist straight (h·λ_max = 2.03
+    at h = T_s/2) and 2 with it pitched (1.97), whatever sample holds the straight wrist."""
+    model = puma560()
+    plant = Plant(model, puma560_friction(6))
+    ts = 9.15e-4
+    reference = _StiffAt(stiff_sample * ts)
+    with pytest.raises(InvalidParameterError) as info:
+        simulate(plant, make_controller("idc", model), reference, duration=samples * ts,
+                 sample_time=ts, substeps=1)  # fmt: skip
+    assert str(info.value).endswith(f"use substeps >= {need} (or None to choose it)")
 
 
 def test_the_python_loop_draws_and_applies_noise_as_the_compiled_loop() -> None:

@@ -911,3 +911,16 @@ def test_make_plant_passes_every_number_to_both_sides_of_a_change() -> None:
     with pytest.raises(InvalidParameterError) as info:
         make_plant(puma(), engine="bullet")
     assert str(info.value).startswith("engine must be one of ")
+
+
+def test_a_change_takes_its_scales_as_any_real_numbers() -> None:
+    """Scales given as exact fractions or as integers beyond 64 bits are numbers: taken as
+    their float values, like the same scales given as floats."""
+    from fractions import Fraction
+
+    exact = PlantChange(0.1, mass_scale=Fraction(3, 2), inertia_scale=[Fraction(1, 2)] * 3)
+    floats = PlantChange(0.1, mass_scale=1.5, inertia_scale=[0.5] * 3)
+    assert (
+        make_plant(puma(), change=exact).describe() == make_plant(puma(), change=floats).describe()
+    )
+    PlantChange(0.1, mass_scale=10**20)  # finite and > 0, though beyond int64
