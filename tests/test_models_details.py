@@ -25,12 +25,17 @@ from armcontrol.models import (
     dh_transform,
     from_dh,
     load_robot,
+    make_inertials_physical,
     puma560,
     puma560_3dof,
     puma560_friction,
     rigid_body_problems,
+    to_mjcf,
+    to_urdf,
     two_link_arm,
 )
+from armcontrol.models.joints import joint_axis
+from armcontrol.models.kernels import ChainDynamics
 from armcontrol.models.manipulator import _crba_fills_lower
 from armcontrol.models.robots import (
     PUMA560_COULOMB_MOTOR,
@@ -460,6 +465,109 @@ def _turn_and_slide() -> Manipulator:
 def test_lock_messages_give_the_joint_unit(joint: str, value: float, message: str) -> None:
     with pytest.raises(JointLockError, match=exact(message)):
         _turn_and_slide().with_locked_joints({joint: value})
+
+
+# --------------------------------------------------------------------------------------------
+# joints: what the writers, the compiled kernels and the inertia repair accept
+# --------------------------------------------------------------------------------------------
+
+
+def _one_joint(jmodel: object, name: str) -> pin.Model:
+    """One joint ``jmodel`` carrying a 1 kg body with moments 1 about its joint origin."""
+    m = pin.Model()
+    j = m.addJoint(0, jmodel, pin.SE3.Identity(), name)
+    m.appendBodyToJoint(j, body(1.0, np.eye(3)), pin.SE3.Identity())
+    m.name = name
+    return m
+
+
+_NOT_ONE = "is not a one-coordinate revolute or prismatic joint"
+_NEITHER = "is neither revolute nor prismatic"
+
+
+@pytest.mark.parametrize(
+    ("jmodel", "message"),
+    [
+        (pin.JointModelHZ(0.01), f"joint 'j' (JointModelHZ) {_NEITHER}"),
+        (pin.JointModelSphericalZYX(), f"joint 'j' (JointModelSphericalZYX) {_NOT_ONE}"),
+        (pin.JointModelRUBZ(), f"joint 'j' (JointModelRUBZ) {_NOT_ONE}"),
+        (
+            pin.JointModelRevoluteUnaligned(np.zeros(3)),
+            f"joint 'j' (JointModelRevoluteUnaligned) {_NEITHER}",
+        ),
+    ],
+    ids=["helical", "spherical", "continuous", "zero-axis"],
+)
+def test_inertia_repair_refuses_a_joint_that_is_not_revolute_or_prismatic(
+    jmodel: object, message: str
+) -> None:
+    """A screw (it turns and slides), a three-coordinate ball, Pinocchio's two-coordinate
+    continuous joint and a joint about a zero axis are refused by name, as joint_axis and
+    make_inertials_physical document (a Pinocchio model, which no Manipulator check ran on)."""
+    with pytest.raises(ModelError, match=exact(message)):
+        make_inertials_physical(_one_joint(jmodel, "j"))
+
+
+_WRITERS = {
+    "to_urdf": to_urdf,
+    "to_mjcf": to_mjcf,
+    "from_model": ChainDynamics.from_model,
+}
+
+
+@pytest.mark.parametrize("use", list(_WRITERS))
+def test_a_screw_joint_is_refused_by_the_writers_and_the_kernels(use: str) -> None:
+    """A Manipulator holds a helical joint (nq = nv = 1), whose motion is a turn and a
+    slide: neither a URDF/MJCF joint nor a kernel joint, so it is refused, not written as
+    one of them."""
+    robot = Manipulator(_one_joint(pin.JointModelHZ(0.01), "screw"), "screw")
+    with pytest.raises(ModelError, match=exact(f"joint 'screw' (JointModelHZ) {_NEITHER}")):
+        _WRITERS[use](robot)
+
+
+@pytest.mark.parametrize("use", ["to_urdf", "to_mjcf"])
+def test_a_ball_joint_is_refused_by_the_writers(use: str) -> None:
+    """A Manipulator holds a spherical joint (nq = nv = 3); URDF and MJCF writers refuse it."""
+    robot = Manipulator(_one_joint(pin.JointModelSphericalZYX(), "ball"), "ball")
+    msg = f"joint 'ball' (JointModelSphericalZYX) {_NOT_ONE}"
+    with pytest.raises(ModelError, match=exact(msg)):
+        _WRITERS[use](robot)
+
+
+@pytest.mark.parametrize(
+    "jmodel", [pin.JointModelRevoluteUnaligned, pin.JointModelPrismaticUnaligned]
+)
+@pytest.mark.parametrize("use", list(_WRITERS))
+def test_a_joint_with_an_axis_of_length_two_is_refused_not_normalised(
+    jmodel: type, use: str
+) -> None:
+    """Pinocchio keeps an unaligned axis as given: with (0, 0, 2) the joint turns (slides) 2
+    rad (m) per unit of q, M(0) = 4 by hand. The unit axis a URDF, an MJCF or the kernels
+    would use gives M(0) = 1, other dynamics, so the joint is refused."""
+    robot = Manipulator(_one_joint(jmodel(np.array([0.0, 0.0, 2.0])), "long"), "long")
+    np.testing.assert_allclose(robot.mass_matrix([0.0]), [[4.0]], rtol=1e-15)
+    msg = (
+        f"joint 'long' ({jmodel.__name__}) has an axis of length 2, not 1: its coordinate "
+        "would not be the joint's displacement (rad or m)"
+    )
+    with pytest.raises(ModelError, match=exact(msg)):
+        _WRITERS[use](robot)
+
+
+@pytest.mark.parametrize(
+    ("jmodel", "kind"),
+    [
+        (pin.JointModelRevoluteUnaligned, "revolute"),
+        (pin.JointModelPrismaticUnaligned, "prismatic"),
+    ],
+)
+def test_joint_axis_is_returned_of_unit_length(jmodel: type, kind: str) -> None:
+    """An axis within rounding of unit length (0.6, 0, 0.8 written to 13 digits) is
+    accepted, and joint_axis returns it divided by its length, as documented."""
+    given = np.array([0.6, 0.0, 0.8]) * (1.0 + 4e-13)
+    got_kind, axis = joint_axis(_one_joint(jmodel(given), "j"), 1)
+    assert got_kind == kind
+    np.testing.assert_allclose(axis, [0.6, 0.0, 0.8], rtol=0, atol=2e-16)
 
 
 # --------------------------------------------------------------------------------------------

@@ -27,7 +27,10 @@ def joint_axis(model: pin.Model, joint_id: int) -> tuple[str, Array]:
     Raises
     ------
     ModelError
-        If the joint is not a one-coordinate revolute or prismatic joint.
+        If the joint is not a one-coordinate revolute or prismatic joint, or its axis is not
+        of unit length (to 1e-12): Pinocchio keeps an unaligned joint's axis as given, and
+        with an axis of length 2 the joint turns 2 rad per unit of q, which a URDF or MJCF
+        joint (or the compiled kernels) cannot express.
     """
     jmodel = model.joints[joint_id]
     name = model.names[joint_id]
@@ -41,10 +44,20 @@ def joint_axis(model: pin.Model, joint_id: int) -> tuple[str, Array]:
     s = np.array(jdata.S, dtype=float).reshape(6)
     lin, ang = s[:3], s[3:]
     if np.linalg.norm(lin) < 1e-15 and np.linalg.norm(ang) > 0:
-        return "revolute", ang / np.linalg.norm(ang)
+        return "revolute", _unit(ang, f"joint {name!r} ({jmodel.shortname()})")
     if np.linalg.norm(ang) < 1e-15 and np.linalg.norm(lin) > 0:
-        return "prismatic", lin / np.linalg.norm(lin)
+        return "prismatic", _unit(lin, f"joint {name!r} ({jmodel.shortname()})")
     raise ModelError(f"joint {name!r} ({jmodel.shortname()}) is neither revolute nor prismatic")
+
+
+def _unit(axis: Array, what: str) -> Array:
+    length = float(np.linalg.norm(axis))
+    if abs(length - 1.0) > 1e-12:
+        raise ModelError(
+            f"{what} has an axis of length {length:g}, not 1: its coordinate would not be the "
+            f"joint's displacement (rad or m)"
+        )
+    return axis / length
 
 
 def check_serial(model: pin.Model, what: str) -> None:
