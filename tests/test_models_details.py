@@ -151,6 +151,17 @@ def test_integer_joint_limits_are_stored_as_radians(two_link: Manipulator) -> No
     np.testing.assert_array_equal(robot.joint_limits, [[-2.0, 2.0], [-1.0, 3.0]])
 
 
+def test_joint_limits_are_copied_not_shared(two_link: Manipulator) -> None:
+    """The description is never modified after construction (the class docstring): a later
+    change to the caller's float64 limits array, or to a copy's, reaches no robot."""
+    limits = np.array([[-2.0, 2.0], [-1.0, 3.0]])
+    robot = Manipulator(two_link.pinocchio_model.copy(), joint_limits=limits)
+    twin = robot.copy()
+    limits[0, 0] = -0.5
+    twin.joint_limits[1, 1] = 0.5
+    np.testing.assert_array_equal(robot.joint_limits, [[-2.0, 2.0], [-1.0, 3.0]])
+
+
 def test_model_with_two_coordinates_per_joint_is_refused() -> None:
     m = pin.Model()
     j = m.addJoint(0, pin.JointModelRUBZ(), pin.SE3.Identity(), "wheel")
@@ -258,6 +269,12 @@ _Z2, _Z3 = [0.0, 0.0], [0.0, 0.0, 0.0]
         ("forward_dynamics", (_Z2, _Z3, _Z2), "dq must have shape (2,), got shape (3,)"),
         ("forward_dynamics", (_Z2, _Z2, _Z3), "tau must have shape (2,), got shape (3,)"),
         ("kinetic_energy", (_Z2, _Z3), "dq must have shape (2,), got shape (3,)"),
+        ("mass_matrix", (_Z3,), "q must have shape (2,), got shape (3,)"),
+        ("gravity_torque", (_Z3,), "q must have shape (2,), got shape (3,)"),
+        ("nonlinear_effects", (_Z3, _Z2), "q must have shape (2,), got shape (3,)"),
+        ("inverse_dynamics", (_Z3, _Z2, _Z2), "q must have shape (2,), got shape (3,)"),
+        ("forward_dynamics", (_Z3, _Z2, _Z2), "q must have shape (2,), got shape (3,)"),
+        ("christoffel", (_Z3,), "q must have shape (2,), got shape (3,)"),
     ],
 )
 def test_dynamics_name_the_misshaped_argument(
@@ -265,6 +282,29 @@ def test_dynamics_name_the_misshaped_argument(
 ) -> None:
     with pytest.raises(InvalidParameterError, match=exact(message)):
         getattr(two_link, method)(*args)
+
+
+def test_christoffel_makes_the_documented_number_of_newton_euler_evaluations() -> None:
+    """n(n + 1)/2 evaluations of N(q, q̇) (the docstring): one per joint and one per pair
+    j < k, 6 for the 3-joint PUMA; the symbols still give C(q, q̇) q̇."""
+    robot = puma560_3dof()
+    calls = []
+    inner = robot.nonlinear_effects
+
+    def counted(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        calls.append(np.array(dq))
+        return inner(q, dq)
+
+    robot.nonlinear_effects = counted  # type: ignore[method-assign]
+    q, dq = np.array([0.3, -0.5, 0.8]), np.array([0.7, -1.1, 0.4])
+    gamma = robot.christoffel(q)
+    assert len(calls) == 6
+    np.testing.assert_allclose(
+        np.einsum("ijk,j,k->i", gamma, dq, dq),
+        inner(q, dq) - robot.gravity_torque(q),
+        rtol=1e-12,
+        atol=1e-12,
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -358,6 +398,31 @@ def test_perturbed_errors_name_the_argument(
 ) -> None:
     with pytest.raises(InvalidParameterError, match=exact(message)):
         two_link.perturbed(**kwargs)  # type: ignore[arg-type]
+
+
+def _offset_arm() -> Manipulator:
+    """Two joints whose links have their centres of mass off every axis, 1.3 kg each."""
+    m = pin.Model()
+    parent = 0
+    for k, joint in enumerate((pin.JointModelRZ(), pin.JointModelRY())):
+        placement = pin.SE3(np.eye(3), np.array([0.4 * k, 0.0, 0.0]))
+        parent = m.addJoint(parent, joint, placement, f"j{k + 1}")
+        inertia = pin.Inertia(1.3, np.array([0.1, 0.2, 0.3]), np.diag([0.3, 0.7, 0.9]))
+        m.appendBodyToJoint(parent, inertia, pin.SE3.Identity())
+        m.inertias[parent] = inertia
+    return Manipulator(m, "offset")
+
+
+@pytest.mark.parametrize("factory", [two_link_arm, _offset_arm], ids=["two-link", "offset"])
+def test_perturbed_with_every_default_is_the_same_model_bit_for_bit(factory: object) -> None:
+    """Scales of 1 and no payload change nothing: every mass, lever and tensor is the same
+    float (a factor 1.0 is exact, and a payload of 0 kg is no payload)."""
+    robot = factory()  # type: ignore[operator]
+    same = robot.perturbed()
+    for a, b in zip(robot.pinocchio_model.inertias, same.pinocchio_model.inertias, strict=True):
+        assert a.mass == b.mass
+        np.testing.assert_array_equal(a.lever, b.lever)
+        np.testing.assert_array_equal(a.inertia, b.inertia)
 
 
 def test_perturbing_twice_still_scales_every_original_link() -> None:
@@ -637,6 +702,14 @@ def test_dh_inertia_of_wrong_shape_is_refused() -> None:
     msg = "link 1: inertia must be (3,) or (3, 3) and finite, got (1.0, 2.0)"
     with pytest.raises(ModelError, match=exact(msg)):
         from_dh([_ROW], [LinkInertial(1.0, (0.0, 0.0, 0.0), (1.0, 2.0))])
+
+
+@pytest.mark.parametrize("com", [(0.1, 0.0, None), (0.1, 0.0), (0.1, 0.0, np.inf)])
+def test_dh_com_that_is_not_three_finite_numbers_is_refused(com: tuple[object, ...]) -> None:
+    """A ModelError naming the link (docs/errors.md), also for a com holding None."""
+    msg = f"link 1: com must be a finite (3,) vector, got {com!r}"
+    with pytest.raises(ModelError, match=exact(msg)):
+        from_dh([_ROW], [LinkInertial(1.0, com, (0.01, 0.02, 0.02))])  # type: ignore[arg-type]
 
 
 def test_dh_slightly_asymmetric_inertia_is_refused() -> None:
