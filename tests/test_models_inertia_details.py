@@ -167,6 +167,12 @@ def test_strict_check_of_a_physical_chain_is_empty_and_skips_the_universe() -> N
     assert check_physical_inertials(chain(("RZ", np.eye(3), fat), ("RZ", RY, fat))) == []
 
 
+@pytest.mark.parametrize("strict", [True, False])
+def test_check_of_a_model_without_joints_is_empty(strict: bool) -> None:
+    """No moving link, nothing to report: an empty list, whichever check."""
+    assert check_physical_inertials(pin.Model(), strict=strict) == []
+
+
 def test_strict_check_covers_every_link() -> None:
     fat, flat = body(1.0, np.diag([0.3, 0.7, 0.9])), body(1.0, np.diag([1.0, 2.0, 3.5]))
     problems = check_physical_inertials(chain(("RZ", np.eye(3), flat), ("RZ", RY, fat)))
@@ -271,6 +277,22 @@ def test_refusal_lists_every_link_and_suggests_the_repair() -> None:
         Manipulator(model, "mine")
 
 
+def test_refusal_of_a_negative_first_link_mass_has_no_hint() -> None:
+    """-1.5 kg on link 1, centre of mass on the joint axis: make_inertials_physical with its
+    defaults (root_mass 1 kg) leaves -0.5 kg and raises, so the refusal cannot say that
+    repair_inertials=True helps (repair_hint: empty when no exact repair makes every link a
+    rigid body)."""
+    tensor = np.diag([0.3, 0.7, 0.9])
+    model = chain(("RZ", np.eye(3), body(-1.5, tensor, lever=(0.0, 0.0, 0.2))))
+    (problem,) = rigid_body_problems(-1.5, tensor, W1)
+    with pytest.raises(
+        ModelError, match=exact_message(f"neg: not a physical rigid body: {problem}")
+    ):
+        Manipulator(model, "neg")
+    with pytest.raises(ModelError, match=re.escape(NO_REPAIR.format(k=1))):
+        make_inertials_physical(model)
+
+
 def test_refusal_without_an_exact_repair_has_no_hint() -> None:
     fat = body(1.0, np.diag([0.3, 0.7, 0.9]))
     model = chain(("RZ", np.eye(3), fat), ("RZ", RY, body(0.0, np.zeros((3, 3)))))
@@ -305,6 +327,22 @@ def test_repair_refuses_a_branched_model_by_name() -> None:
         ),
     ):
         make_inertials_physical(model)
+
+
+def test_repair_of_a_branched_manipulator_names_the_robot() -> None:
+    """A Manipulator holds a tree (it checks nq == nv only); the repair refuses it under the
+    robot's name, not the Pinocchio model's."""
+    model = chain(("RZ", np.eye(3), body(1.0, np.eye(3))), ("RZ", RY, body(1.0, np.eye(3))))
+    j3 = model.addJoint(1, pin.JointModelRZ(), pin.SE3.Identity(), "j3")
+    model.appendBodyToJoint(j3, body(1.0, np.eye(3)), pin.SE3.Identity())
+    robot = Manipulator(model, "tree")
+    with pytest.raises(
+        ModelError,
+        match=exact_message(
+            "tree: joint 'j3' hangs off joint 'j1', not the previous joint: not a serial chain"
+        ),
+    ):
+        make_inertials_physical(robot)
 
 
 def test_repair_of_a_manipulator_keeps_its_kind_name_and_extras() -> None:
@@ -344,6 +382,19 @@ def test_first_link_rod_is_reshaped_about_its_axis(joint: str, along: int, margi
     np.testing.assert_allclose(tensor_of(fixed, 1), np.diag(want), rtol=0, atol=1e-15)
     assert check_physical_inertials(fixed) == []
     assert_same_dynamics(fixed, raw)
+
+
+def test_first_link_whose_axial_moment_is_below_twice_the_margin_is_refused() -> None:
+    """Link 1 turns about z only, with moments (3, 1, 1): only its moment C = 1 about z is
+    kept, the trace of Σ's block ⊥ z, which two eigenvalues ⪰ δ = margin × ½ tr I = margin
+    × 2.5 need at least 2 δ of. Margin 0.19: δ = 0.475 and the repair keeps the margin;
+    margin 0.2 (1 + 5e-10): 2 δ = 1 + 5e-10 > C, no repair keeps it, so none is made."""
+    raw = chain(("RZ", np.eye(3), body(1.0, np.diag([3.0, 1.0, 1.0]))))
+    fixed = make_inertials_physical(raw, margin=0.19)
+    assert sigma_min(tensor_of(fixed, 1)) >= 0.475 * (1 - 1e-12)
+    assert tensor_of(fixed, 1)[2, 2] == pytest.approx(1.0, rel=1e-14)
+    with pytest.raises(ModelError, match=re.escape(NO_REPAIR.format(k=1))):
+        make_inertials_physical(raw, margin=0.2 * (1 + 5e-10))
 
 
 def test_first_link_short_only_along_its_axis_gets_the_least_axial_lift() -> None:
@@ -535,6 +586,29 @@ def test_last_link_takes_the_least_axis_symmetric_inertia_from_its_parent() -> N
     for k in (1, 2):
         assert fixed.inertias[k].mass == raw.inertias[k].mass
         np.testing.assert_array_equal(fixed.inertias[k].lever, raw.inertias[k].lever)
+    assert check_physical_inertials(fixed) == []
+    assert_same_dynamics(fixed, raw)
+
+
+def test_a_small_link_just_above_the_margin_across_its_axis_takes_the_least_transfer() -> None:
+    """Link 2 (joint 2 perpendicular to joint 1, tr Σ₂ = 0.01, so δ = 1e-5) has Σ₂ with
+    eigenvalues δ + 1e-12 and 0.0105 across its axis z and σ_z < 0 along it: Σ₂ + c z zᵀ ⪰ δ
+    holds from c = δ − σ_z on, so the least transfer exists (the block ⊥ z is above δ) and is
+    made: link 2 gets c (1 − z zᵀ), M, C and G stay the same."""
+    delta = 1e-5
+    s_x, s_y = delta + 1e-12, 0.0105
+    s_z = 0.01 - s_x - s_y
+    turn = pin.utils.rotate("z", np.pi / 4)  # keeps every diagonal moment of I positive
+    sigma = turn @ np.diag([s_x, s_y, s_z]) @ turn.T
+    tensor = np.trace(sigma) * np.eye(3) - sigma
+    raw = chain(
+        ("RZ", np.eye(3), body(1.0, np.diag([0.3, 0.7, 0.9]))), ("RZ", RY, body(1.0, tensor))
+    )
+    fixed = make_inertials_physical(raw)
+    c = delta - s_z
+    np.testing.assert_allclose(
+        tensor_of(fixed, 2), tensor + c * np.diag([1.0, 1.0, 0.0]), rtol=0, atol=1e-15
+    )
     assert check_physical_inertials(fixed) == []
     assert_same_dynamics(fixed, raw)
 
