@@ -16,6 +16,7 @@ import pinocchio as pin
 import pytest
 
 from armcontrol.errors import InvalidParameterError, InvalidTypeError, ModelError
+from armcontrol.models import Manipulator
 from armcontrol.models import kernels as K
 from test_kernels import ARGUMENTS
 
@@ -76,7 +77,8 @@ def test_packing_refuses_what_is_not_a_model() -> None:
             pack("arm")  # type: ignore[arg-type]
 
 
-def test_packing_names_the_model_it_refuses() -> None:
+@pytest.mark.parametrize("pack", [K.pack_inertials, K.pack_kinematics])
+def test_packing_names_the_model_it_refuses(pack: object) -> None:
     free = pin.Model()
     free.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
     free.name = "floating"
@@ -84,7 +86,64 @@ def test_packing_names_the_model_it_refuses() -> None:
         ModelError,
         match=exact_message("floating: expected 1 one-coordinate joints, got nq=7, nv=6"),
     ):
-        K.pack_inertials(free)
+        pack(free)  # type: ignore[operator]
+
+
+def _tree() -> pin.Model:
+    tree = chain()
+    tree.addJoint(1, pin.JointModelRZ(), pin.SE3.Identity(), "j3")
+    tree.name = "tree"
+    return tree
+
+
+def _wheel() -> pin.Model:
+    wheel = pin.Model()
+    wheel.addJoint(0, pin.JointModelRUBZ(), pin.SE3.Identity(), "spin")
+    wheel.name = "wheel"
+    return wheel
+
+
+def _empty() -> pin.Model:
+    empty = pin.Model()
+    empty.name = "empty"
+    return empty
+
+
+@pytest.mark.parametrize("pack", [K.pack_inertials, K.pack_kinematics])
+@pytest.mark.parametrize(
+    ("model", "message"),
+    [
+        (
+            _tree,
+            "tree: joint 'j3' hangs off joint 'j1', not the previous joint: not a serial chain",
+        ),
+        # Pinocchio's continuous joint: one velocity, two coordinates (cos, sin)
+        (_wheel, "wheel: expected 1 one-coordinate joints, got nq=2, nv=1"),
+        (_empty, "empty: the model has no joint"),
+    ],
+    ids=["branched", "continuous", "empty"],
+)
+def test_packing_refuses_what_is_not_a_serial_chain_of_one_coordinate_joints(
+    pack: object, model: object, message: str
+) -> None:
+    """pack_kinematics and pack_inertials raise ModelError naming the model (their
+    docstrings; docs/errors.md: the message names the description)."""
+    with pytest.raises(ModelError, match=exact_message(message)):
+        pack(model())  # type: ignore[operator]
+
+
+def test_from_model_of_a_manipulator_with_a_ball_joint_names_it() -> None:
+    """A Manipulator accepts a spherical joint (nq = nv = 3); the kernels refuse it."""
+    ball = pin.Model()
+    j = ball.addJoint(0, pin.JointModelSphericalZYX(), pin.SE3.Identity(), "ball")
+    ball.appendBodyToJoint(j, pin.Inertia(1.0, np.zeros(3), np.eye(3)), pin.SE3.Identity())
+    ball.name = "shoulder"
+    robot = Manipulator(ball, "shoulder")
+    with pytest.raises(
+        ModelError,
+        match=exact_message("shoulder: expected 1 one-coordinate joints, got nq=3, nv=3"),
+    ):
+        K.ChainDynamics.from_model(robot)
 
 
 # --------------------------------------------------------------------------------------------
@@ -300,6 +359,18 @@ def test_gravity_tolerance_is_relative_to_the_reference_gravity() -> None:
         ),
     ):
         K.ChainDynamics.from_models([ref, far])
+
+
+def test_gravity_difference_of_exactly_the_tolerance_is_accepted() -> None:
+    """Without gravity the tolerance is 1e-12 itself (1e-12 × (1 + 0)): a plant with gravity
+    (1e-12, 0, 0) differs by exactly that and shares the reference's gravity."""
+
+    def weighing(gx: float, name: str) -> SimpleNamespace:
+        model = chain()
+        model.gravity = pin.Motion(np.array([gx, 0.0, 0.0]), np.zeros(3))
+        return plant(model, name)
+
+    assert K.ChainDynamics.from_models([weighing(0.0, "ref"), weighing(1e-12, "b")]).n_plants == 2
 
 
 # --------------------------------------------------------------------------------------------
