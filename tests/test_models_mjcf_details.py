@@ -79,6 +79,8 @@ def test_argument_errors_in_full() -> None:
         to_mjcf(robot, integrator="RK45", repair_inertials=True)
     with pytest.raises(InvalidParameterError, match=r"^timestep must be .*got 0\.0"):
         to_mjcf(robot, timestep=0.0, repair_inertials=True)
+    with _raises(InvalidParameterError, "friction has 2 joints, model has 3"):
+        to_mjcf(robot, _friction([0.1, 0.2], [-0.1, -0.2]), repair_inertials=True)
 
 
 def test_refusal_of_unphysical_inertials_in_full() -> None:
@@ -126,6 +128,31 @@ def test_options_are_read_back_by_mujoco(mujoco: ModuleType) -> None:
     default = mujoco.MjModel.from_xml_string(to_mjcf(robot, repair_inertials=True))
     assert default.opt.timestep == 1e-3
     assert default.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+
+
+def test_a_prismatic_joint_is_written_as_a_slide(mujoco: ModuleType) -> None:
+    """A turn about z, then a slide along x (docs/mujoco.md: a hinge or slide joint with the
+    axis of Pinocchio's joint model): MuJoCo reads a hinge and a slide along x, and its M(q)
+    is the Manipulator's."""
+    m = pin.Model()
+    j1 = m.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "turn")
+    m.appendBodyToJoint(j1, pin.Inertia(1.0, np.zeros(3), np.eye(3)), pin.SE3.Identity())
+    at = pin.SE3(np.eye(3), np.array([0.2, 0.0, 0.0]))
+    j2 = m.addJoint(j1, pin.JointModelPX(), at, "slide")
+    body = pin.Inertia(2.0, np.array([0.1, 0.0, 0.0]), np.diag([0.3, 0.7, 0.9]))
+    m.appendBodyToJoint(j2, body, pin.SE3.Identity())
+    robot = Manipulator(m, "slider")
+    mj = mujoco.MjModel.from_xml_string(to_mjcf(robot))
+    hinge, slide = mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE
+    assert list(mj.jnt_type) == [hinge, slide]
+    np.testing.assert_array_equal(mj.jnt_axis[1], [1.0, 0.0, 0.0])
+    data = mujoco.MjData(mj)
+    q = np.array([0.4, 0.15])
+    data.qpos[:] = q
+    mujoco.mj_forward(mj, data)
+    full = np.zeros((2, 2))
+    mujoco.mj_fullM(mj, data, full)
+    np.testing.assert_allclose(full, robot.mass_matrix(q), rtol=1e-12, atol=1e-12)
 
 
 #: a one-joint arm whose robot, joint and link names hold every character XML escapes
