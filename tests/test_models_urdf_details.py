@@ -255,6 +255,16 @@ def test_non_ascii_names_reach_pinocchio_unchanged() -> None:
     assert robot.pinocchio_model.getFrameId("Glied-\u00f6") < len(robot.pinocchio_model.frames)
 
 
+def test_a_vendor_element_with_a_non_ascii_name_is_passed_over() -> None:
+    """An element the loader does not know (here <données>, a legal XML name) is skipped as
+    by urdfdom: the arm is the one without it."""
+    plain = _arm()
+    text = plain.replace("</robot>", '<données valeur="1"/></robot>')
+    robot = from_urdf(text)
+    assert robot.joint_names == ["j1", "j2"]
+    _same_as_pinocchio(robot, pin.buildModelFromXML(plain))
+
+
 @pytest.mark.parametrize("attr", ["multiplier", "offset"])
 def test_bad_mimic_number_is_named_in_full(attr: str) -> None:
     head, tail = _arm().rsplit(LIMIT, 1)  # the last <limit> is j2's
@@ -607,6 +617,37 @@ def test_a_link_named_tool_is_the_default_tool_among_several_leaves() -> None:
         _joint("flange", "l1", "tool", "fixed", extra="", xyz="0.2 0 0"),
     )
     np.testing.assert_array_equal(from_urdf(text).tool_placement.translation, [0.2, 0.0, 0.0])
+
+
+def test_a_fixed_joint_named_like_the_tool_link_leaves_the_tool_link_found() -> None:
+    """Joint and link names are separate in URDF: a fixed joint 'tool' to the link 'tool'
+    gives the tool frame at that joint's origin (the link named tool is the default)."""
+    text = _robot(
+        '<link name="base"/>',
+        _link("l1"),
+        '<link name="tool"/>',
+        _joint("j1", "base", "l1"),
+        _joint("tool", "l1", "tool", "fixed", extra="", xyz="0.2 0 0.05"),
+    )
+    robot = from_urdf(text)
+    np.testing.assert_array_equal(robot.tool_placement.translation, [0.2, 0.0, 0.05])
+    assert robot.tool_placement.rotation.tolist() == np.eye(3).tolist()
+
+
+def test_without_locks_the_model_is_pinocchio_s_own_parse_number_for_number() -> None:
+    """Nothing locked, nothing merged: every body and joint placement of the loaded PUMA is
+    exactly what Pinocchio's parser gives for the file, and perturbed() with every default
+    (factors 1, no payload) keeps them so."""
+    text = shipped_urdf("puma560").read_text()
+    ref = pin.buildModelFromXML(text)
+    robot = from_urdf(text)
+    for model in (robot.pinocchio_model, robot.perturbed().pinocchio_model):
+        for i in range(1, ref.njoints):
+            a, b = model.inertias[i], ref.inertias[i]
+            assert a.mass == b.mass
+            np.testing.assert_array_equal(a.lever, b.lever)
+            np.testing.assert_array_equal(a.inertia, b.inertia)
+            assert model.jointPlacements[i] == ref.jointPlacements[i]
 
 
 # -- writing ---------------------------------------------------------------------------------
