@@ -7,6 +7,8 @@ Usage, from the repository root with the project's venv::
     .venv/bin/python tools/mutation.py --all              # every configured module
     .venv/bin/python tools/mutation.py --report metrics   # only summarise an earlier run
     .venv/bin/python tools/mutation.py --list             # the modules and their tests
+    .venv/bin/python tools/mutation.py --keep metrics     # keep the run's survivors in docs/
+    .venv/bin/python tools/mutation.py --page             # rewrite docs/mutation-survivors.md
 
 The modules and the test files that cover each are ``[tool.armcontrol.mutation.<module>]`` in
 pyproject.toml; the settings shared by all are ``[tool.mutmut]`` there. For each module this
@@ -25,6 +27,12 @@ Score = detected / (detected + survived + no tests), where detected counts mutan
 test fail, time out or crash; "no tests" (no selected test reaches the function) counts as a
 survivor. Mutants mutmut did not check, and "suspicious" ones (an unexpected exit code), are
 reported, not scored; the next run re-tests them together with the survivors.
+
+The survivors are kept in the repository: ``--keep`` copies a run's survivors (each with the line
+it changed) to ``docs/mutation/<module>.json``; ``docs/mutation/explained.toml`` says why each is
+left (equivalent, unobservable, unreachable here, or a gap); ``--page`` writes both out as
+``docs/mutation-survivors.md``. ``tests/test_docs.py`` checks that every kept survivor is explained
+and that every explanation names a kept survivor.
 """
 
 from __future__ import annotations
@@ -42,6 +50,22 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 WORK = ROOT / ".mutation"
+KEPT = ROOT / "docs" / "mutation"
+EXPLAINED = KEPT / "explained.toml"
+PAGE = ROOT / "docs" / "mutation-survivors.md"
+VERDICTS = {
+    "equivalent": "behaves as the original for every input the code can receive",
+    "unobservable": (
+        "changes only what no document or independent truth fixes (an undocumented default, "
+        "a display setting, a timing calibration): a test could only copy the code"
+    ),
+    "unreachable": (
+        "the mutated line does not run for any valid input or not in this setup (a branch that "
+        "earlier checks exclude, another library version's branch, a model built before the "
+        "test processes are forked)"
+    ),
+    "gap": "a test could kill it and none does yet",
+}
 
 DETECTED = {"killed", "timeout", "segfault", "caught by type check"}
 MISSED = {"survived", "no tests"}
@@ -101,9 +125,15 @@ def _toml_value(value: Any) -> str:
     raise TypeError(f"cannot write {value!r} to TOML")
 
 
-def prepare(name: str, spec: dict[str, list[str]], common: dict[str, Any], fresh: bool) -> Path:
-    """Lay out ``.mutation/<name>/`` and return it."""
-    ws = WORK / name
+def prepare(
+    name: str,
+    spec: dict[str, list[str]],
+    common: dict[str, Any],
+    fresh: bool,
+    workspace: str | None = None,
+) -> Path:
+    """Lay out ``.mutation/<workspace>/`` (default: ``<name>``) and return it."""
+    ws = WORK / (workspace or name)
     if fresh and ws.exists():
         shutil.rmtree(ws)
     ws.mkdir(parents=True, exist_ok=True)
@@ -160,8 +190,9 @@ def retest_survivors(ws: Path) -> int:
     return count
 
 
-def run(name: str, ws: Path, max_children: int) -> float:
-    """``mutmut run`` in the workspace; returns the wall-clock time in s."""
+def run(name: str, ws: Path, max_children: int, mutants: list[str] | None = None) -> float:
+    """``mutmut run`` in the workspace (only ``mutants`` if given); returns the wall-clock
+    time in s."""
     again = retest_survivors(ws)
     if again:
         print(f"{name}: re-testing {again} earlier survivors")
@@ -172,7 +203,7 @@ def run(name: str, ws: Path, max_children: int) -> float:
     env["NUMBA_THREADING_LAYER"] = "workqueue"
     start = time.monotonic()
     proc = subprocess.run(
-        [mutmut_executable(), "run", "--max-children", str(max_children)],
+        [mutmut_executable(), "run", "--max-children", str(max_children), *(mutants or [])],
         cwd=ws,
         env=env,
         check=False,
@@ -197,14 +228,20 @@ for key in sys.argv[1:]:
 """
 
 
-def summarise(name: str, ws: Path, elapsed: float | None) -> dict[str, Any]:
-    """Count the statuses, write summary.json and survivors.txt, return the summary."""
+def summarise(
+    name: str, ws: Path, elapsed: float | None, retested: list[str] | None = None
+) -> dict[str, Any]:
+    """Count the statuses (of the ``retested`` mutants only, if given), write summary.json
+    and survivors.txt, return the summary."""
+    only = None if retested is None else set(retested)
     counts: dict[str, int] = {}
     survivors: list[str] = []
     durations: list[float] = []
     for meta_path in _meta_files(ws):
         meta = json.loads(meta_path.read_text("utf-8"))
         for key, code in meta["exit_code_by_key"].items():
+            if only is not None and key not in only:
+                continue
             status = STATUS_BY_EXIT_CODE.get(code, "suspicious")
             counts[status] = counts.get(status, 0) + 1
             if status in MISSED:
@@ -221,11 +258,16 @@ def summarise(name: str, ws: Path, elapsed: float | None) -> dict[str, Any]:
         "mean_seconds_per_mutant": sum(durations) / len(durations) if durations else None,
         "survivors": sorted(survivors),
     }
+    if retested is not None:
+        summary["retested"] = sorted(only or ())
     previous = ws / "summary.json"
     if elapsed is not None:
         summary["wall_seconds"] = round(elapsed, 1)
+        summary["commit"] = head_commit()
     elif previous.exists():
-        summary["wall_seconds"] = json.loads(previous.read_text("utf-8")).get("wall_seconds")
+        earlier = json.loads(previous.read_text("utf-8"))
+        summary["wall_seconds"] = earlier.get("wall_seconds")
+        summary["commit"] = earlier.get("commit")
     previous.write_text(json.dumps(summary, indent=2) + "\n", "utf-8")
     # one process for every diff (mutmut show starts mutmut once per mutant)
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "MUTANT_UNDER_TEST")}
@@ -240,6 +282,257 @@ def summarise(name: str, ws: Path, elapsed: float | None) -> dict[str, Any]:
     diffs = [shown.stdout.strip()] if shown.returncode == 0 else [f"(no diffs: {shown.stderr})"]
     (ws / "survivors.txt").write_text("\n\n".join(diffs) + "\n", "utf-8")
     return summary
+
+
+def parse_survivors(text: str) -> list[dict[str, str]]:
+    """The mutants of a ``survivors.txt``: key, function and the lines it removed and added."""
+    mutants: list[dict[str, str]] = []
+    for block in text.split("\n# armcontrol."):
+        block = block.strip()
+        if not block:
+            continue
+        header, _, diff = block.partition("\n")
+        key = header.removeprefix("# ").strip()
+        if not key.startswith("armcontrol."):
+            key = "armcontrol." + key
+        removed = [
+            ln[1:].strip()
+            for ln in diff.splitlines()
+            if ln.startswith("-") and not ln.startswith("---")
+        ]
+        added = [
+            ln[1:].strip()
+            for ln in diff.splitlines()
+            if ln.startswith("+") and not ln.startswith("+++")
+        ]
+        mutants.append(
+            {
+                "key": key,
+                "function": function_of(key),
+                "removed": " / ".join(removed),
+                "added": " / ".join(added),
+            }
+        )
+    return mutants
+
+
+def function_of(key: str) -> str:
+    """``armcontrol.models.dh.x__check_inertial__mutmut_12`` -> ``models.dh._check_inertial``;
+    methods come as ``Class.method``."""
+    path, _, name = key.removeprefix("armcontrol.").rpartition(".")
+    name = name.rpartition("__mutmut_")[0]
+    if name.startswith("x\u01c1"):
+        _, cls, method = name.split("\u01c1")
+        name = f"{cls}.{method}"
+    else:
+        name = name.removeprefix("x_")
+    return f"{path}.{name}"
+
+
+def number_of(key: str) -> int:
+    return int(key.rpartition("__mutmut_")[2])
+
+
+def head_commit() -> str:
+    """The checkout's commit, with "+changes" when its source or tests differ from it."""
+    git = ["git", "-C", str(ROOT)]
+    commit = subprocess.run(
+        [*git, "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False
+    ).stdout.strip()
+    dirty = subprocess.run(
+        [*git, "diff", "--quiet", "HEAD", "--", "src", "tests"], check=False
+    ).returncode
+    return commit + ("+changes" if dirty else "")
+
+
+def keep(name: str, ws: Path) -> Path:
+    """Copy the last run's survivors of ``name`` to ``docs/mutation/<name>.json``; after a
+    re-test (``--retest``), replace the kept survivors by those the re-test left and add the
+    re-test's counts to the record."""
+    summary = json.loads((ws / "summary.json").read_text("utf-8"))
+    mutants = parse_survivors((ws / "survivors.txt").read_text("utf-8"))
+    if sorted(m["key"] for m in mutants) != summary["survivors"]:
+        sys.exit(f"{ws}: survivors.txt does not list the survivors of summary.json")
+    path = KEPT / f"{name}.json"
+    if "retested" in summary:
+        kept = json.loads(path.read_text("utf-8"))
+        retested = set(summary["retested"])
+        left = [m for m in kept["survivors"] if m["key"] not in retested]
+        counts = {k: v for k, v in summary["counts"].items() if k != "not checked"}
+        kept.setdefault("retests", []).append(
+            {
+                "commit": summary.get("commit") or head_commit(),
+                "mutants": len(retested),
+                "counts": counts,
+            }
+        )
+        kept["survivors"] = sorted(left + mutants, key=lambda m: m["key"])
+        kept["score"] = kept_score(kept)
+        path.write_text(json.dumps(kept, indent=1, ensure_ascii=False) + "\n", "utf-8")
+        return path
+    kept = {
+        "module": name,
+        "commit": summary.get("commit") or head_commit(),
+        "mutants": summary["mutants"],
+        "counts": summary["counts"],
+        "score": summary["score"],
+        "survivors": mutants,
+    }
+    KEPT.mkdir(exist_ok=True)
+    path.write_text(json.dumps(kept, indent=1, ensure_ascii=False) + "\n", "utf-8")
+    return path
+
+
+def kept_score(kept: dict[str, Any]) -> float | None:
+    """Detected / (detected + missed) of a complete run and its re-tests: a re-tested
+    survivor that a test now kills counts as detected; one with no verdict (suspicious) as
+    neither."""
+    detected = sum(kept["counts"].get(s, 0) for s in DETECTED)
+    for retest in kept.get("retests", []):
+        detected += sum(retest["counts"].get(s, 0) for s in DETECTED)
+    scored = detected + len(kept["survivors"])
+    return detected / scored if scored else None
+
+
+def retest_patterns(name: str, skip: list[str]) -> list[str]:
+    """The kept survivors of ``name`` (docs/mutation/<name>.json) but those of the functions
+    in ``skip``, as mutmut names."""
+    kept = json.loads((KEPT / f"{name}.json").read_text("utf-8"))
+    unknown = set(skip) - {m["function"] for m in kept["survivors"]}
+    if unknown:
+        sys.exit(f"--skip: {sorted(unknown)} have no kept survivors of {name}")
+    return [m["key"] for m in kept["survivors"] if m["function"] not in skip]
+
+
+def load_explained() -> tuple[dict[str, tuple[str, str]], dict[str, str]]:
+    """``explained.toml`` as {"<function>" or "<function> <n> <n> ...": (verdict, why)}, and
+    its ``[notes]`` table: {module: a paragraph shown under the module's heading}."""
+    table = tomllib.loads(EXPLAINED.read_text("utf-8"))
+    notes = table.pop("notes", {})
+    explained: dict[str, tuple[str, str]] = {}
+    for key, text in table.items():
+        if not isinstance(text, str):
+            sys.exit(f"{EXPLAINED}: {key!r} must be a string 'verdict: why'")
+        verdict, sep, why = text.partition(":")
+        if not sep or verdict not in VERDICTS or not why.strip():
+            sys.exit(f"{EXPLAINED}: {key!r} must read '<{'|'.join(VERDICTS)}>: why', got {text!r}")
+        explained[key] = (verdict, " ".join(why.split()))
+    return explained, {k: " ".join(v.split()) for k, v in notes.items()}
+
+
+def explanation(mutant: dict[str, str], explained: dict[str, tuple[str, str]]) -> str | None:
+    """The key of ``explained`` that covers the mutant: its own number, else its function."""
+    number = number_of(mutant["key"])
+    for key in explained:
+        function, _, numbers = key.partition(" ")
+        if function == mutant["function"] and numbers and number in map(int, numbers.split()):
+            return key
+    return mutant["function"] if mutant["function"] in explained else None
+
+
+def stale_explanations() -> list[str]:
+    """Keys of explained.toml that name no kept survivor (a function, or one of its numbers)."""
+    explained, notes = load_explained()
+    kept = kept_modules()
+    numbers: dict[str, set[int]] = {}
+    for module in kept:
+        for mutant in module["survivors"]:
+            numbers.setdefault(mutant["function"], set()).add(number_of(mutant["key"]))
+    stale = [f"[notes] {m}" for m in notes if m not in {k["module"] for k in kept}]
+    for key in explained:
+        function, _, listed = key.partition(" ")
+        if function not in numbers or not set(map(int, listed.split())) <= numbers[function]:
+            stale.append(key)
+    return stale
+
+
+def kept_modules() -> list[dict[str, Any]]:
+    return [json.loads(p.read_text("utf-8")) for p in sorted(KEPT.glob("*.json"))]
+
+
+def render_page() -> tuple[str, list[str]]:
+    """docs/mutation-survivors.md's text, and the survivors that have no explanation."""
+    explained, notes = load_explained()
+    missing: list[str] = []
+    lines = [
+        "# Every surviving mutant",
+        "",
+        "The mutants that survived the last mutation run of each module (docs/testing.md), each",
+        "with the line it changed and why it is left. Written by",
+        "`tools/mutation.py --page` from `docs/mutation/<module>.json` (the survivors a run",
+        "kept) and `docs/mutation/explained.toml` (why); edit those, not this page.",
+        "",
+        "Verdicts:",
+        "",
+        *(f"- **{v}**: {text}." for v, text in VERDICTS.items()),
+        "",
+    ]
+    for kept in kept_modules():
+        counts = ", ".join(f"{k} {v}" for k, v in sorted(kept["counts"].items()))
+        score = kept["score"]
+        runs = f"Complete run at commit `{kept['commit']}`: {kept['mutants']} mutants ({counts})"
+        for retest in kept.get("retests", []):
+            again = ", ".join(f"{k} {v}" for k, v in sorted(retest["counts"].items()))
+            runs += (
+                f"; its {retest['mutants']} survivors re-tested at `{retest['commit']}` ({again})"
+            )
+        lines += [
+            f"## {kept['module']}",
+            "",
+            runs
+            + ". "
+            + ("" if score is None else f"Score {100 * score:.1f} %; ")
+            + f"{len(kept['survivors'])} survivors.",
+            "",
+        ]
+        verdicts: dict[str, int] = {}
+        for mutant in kept["survivors"]:
+            key = explanation(mutant, explained)
+            verdict = "not explained" if key is None else explained[key][0]
+            verdicts[verdict] = verdicts.get(verdict, 0) + 1
+        lines += [
+            "Verdicts: " + ", ".join(f"{v} {n}" for v, n in sorted(verdicts.items())) + ".",
+            "",
+        ]
+        if kept["module"] in notes:
+            lines += [notes[kept["module"]], ""]
+        by_function: dict[str, list[dict[str, str]]] = {}
+        for mutant in kept["survivors"]:
+            by_function.setdefault(mutant["function"], []).append(mutant)
+        for function, mutants in by_function.items():
+            lines += [f"### `{function}`", ""]
+            groups: dict[str | None, list[dict[str, str]]] = {}
+            for mutant in sorted(mutants, key=lambda m: number_of(m["key"])):
+                groups.setdefault(explanation(mutant, explained), []).append(mutant)
+            for key, group in groups.items():
+                if key is None:
+                    missing += [m["key"] for m in group]
+                    lines.append("- **not explained**:")
+                else:
+                    verdict, why = explained[key]
+                    lines.append(f"- **{verdict}**: {why}")
+                for mutant in group:
+                    lines.append(
+                        f"  - {number_of(mutant['key'])}: {_code(mutant['removed'])} →"
+                        f" {_code(mutant['added'])}"
+                    )
+            lines.append("")
+    return "\n".join(lines).rstrip() + "\n", missing
+
+
+def write_page() -> list[str]:
+    """Write docs/mutation-survivors.md; return the survivors that have no explanation."""
+    text, missing = render_page()
+    PAGE.write_text(text, "utf-8")
+    return missing
+
+
+def _code(text: str) -> str:
+    if not text:
+        return "(nothing)"
+    fence = "``" if "`" in text else "`"
+    pad = " " if text.startswith("`") or text.endswith("`") else ""
+    return f"{fence}{pad}{text}{pad}{fence}"
 
 
 def print_summary(summary: dict[str, Any]) -> None:
@@ -269,6 +562,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--report", action="store_true", help="summarise without running")
     parser.add_argument("--fresh", action="store_true", help="delete the workspace first")
     parser.add_argument(
+        "--keep", action="store_true", help="copy the last run's survivors to docs/mutation/"
+    )
+    parser.add_argument("--page", action="store_true", help="write docs/mutation-survivors.md")
+    parser.add_argument(
+        "--retest",
+        action="store_true",
+        help="re-test only the kept survivors (docs/mutation/<module>.json), in a fresh "
+        ".mutation/<module>-retest/; then --keep adds the result to the record",
+    )
+    parser.add_argument(
+        "--skip",
+        action="append",
+        default=[],
+        metavar="FUNCTION",
+        help="with --retest: leave this function's kept survivors as they are (its source "
+        "changed, so mutmut numbers its mutants anew)",
+    )
+    parser.add_argument(
         "--max-children", type=int, default=1, help="test processes at once (default 1)"
     )
     args = parser.parse_args(argv)
@@ -278,6 +589,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name}: mutate {' '.join(spec['mutate'])}; tests {' '.join(spec['tests'])}")
         return 0
     names = list(modules) if args.all else args.modules
+    if args.page and not names:
+        missing = write_page()
+        print(f"wrote {PAGE.relative_to(ROOT)}; {len(missing)} survivors not explained")
+        for key in missing:
+            print(f"    not explained: {key}")
+        return 1 if missing else 0
     if not names:
         parser.error("name one or more modules, or --all (--list shows them)")
     unknown = [n for n in names if n not in modules]
@@ -286,9 +603,18 @@ def main(argv: list[str] | None = None) -> int:
     if args.max_children < 1:
         parser.error("--max-children must be >= 1")
     for name in names:
-        ws = prepare(name, modules[name], common, args.fresh and not args.report)
-        elapsed = None if args.report else run(name, ws, args.max_children)
-        print_summary(summarise(name, ws, elapsed))
+        workspace = f"{name}-retest" if args.retest else name
+        if args.keep:
+            print(f"kept {keep(name, WORK / workspace).relative_to(ROOT)}")
+            continue
+        patterns = retest_patterns(name, args.skip) if args.retest else None
+        fresh = (args.fresh or args.retest) and not args.report
+        ws = prepare(name, modules[name], common, fresh, workspace)
+        elapsed = None if args.report else run(name, ws, args.max_children, patterns)
+        print_summary(summarise(name, ws, elapsed, patterns))
+    if args.page:
+        missing = write_page()
+        print(f"wrote {PAGE.relative_to(ROOT)}; {len(missing)} survivors not explained")
     return 0
 
 
