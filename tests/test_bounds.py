@@ -25,7 +25,12 @@ import armcontrol as ac
 from armcontrol import cli, errors
 from armcontrol.controllers import make_controller
 from armcontrol.controllers.base import StaticController
-from armcontrol.disturbances import MAX_DISTURBANCE_LEVEL, BandLimitedNoise, SensorNoise
+from armcontrol.disturbances import (
+    MAX_DISTURBANCE_LEVEL,
+    BandLimitedNoise,
+    ConstantDisturbance,
+    SensorNoise,
+)
 from armcontrol.errors import (
     ArmControlError,
     ExperimentFileError,
@@ -349,6 +354,131 @@ def test_the_memory_estimate_is_what_a_run_allocates(puma: ac.models.Manipulator
     peak = _peak(runs[1])
     estimate = run_bytes(steps, 3, RunSize(copies=2), noise_rows=steps + 1, sensor_noise=True)
     assert 0.8 < estimate / peak < 1.25, (estimate, peak)
+
+
+def _grid_bytes(ref: Any, steps: int, ts: float) -> int:
+    """The reference sampled on the run's grid of steps + 1 instants: t, q_d, q̇_d, q̈_d."""
+    t = np.arange(steps + 1) * ts
+    return t.nbytes + sum(a.nbytes for a in ref.evaluate(t))
+
+
+def _batch_arrays(batch: Any) -> tuple[int, int]:
+    """The bytes of a batch's logged arrays (reference copy, states, interval logs, signals)
+    and what the estimate adds to them: per member, one float per logged instant (the
+    controller time a batch does not keep) and, where the interval logs end a row before the
+    states, that row of τ, disturbance and signals."""
+    arrays = [batch.t, batch.q_ref, batch.dq_ref, batch.ddq_ref, batch.q, batch.dq, batch.tau,
+              batch.disturbance, *batch.signals.values()]  # fmt: skip
+    members, rows, n = batch.q.shape
+    per_interval = 2 * n + sum(v[0, 0].size for v in batch.signals.values())
+    extra = members * (rows + (rows - batch.tau.shape[1]) * per_interval)
+    return sum(a.nbytes for a in arrays), 8 * extra
+
+
+def test_the_memory_estimate_is_the_arrays_of_the_batch_to_the_byte(
+    puma: ac.models.Manipulator, ramp: Ramp
+) -> None:
+    """The estimate a batch is checked against, measured from what it holds: the reference on
+    the grid, the result's logs (full, decimated with a last interval logged or not, none;
+    with signals or not) and the noise tables of its largest chunk (a disturbance's held
+    values, as many as it draws, and sensor noise at every sample, each drawn and then
+    gathered). A batch runs at max_log_bytes equal to that count and is refused one byte
+    below it, and run_bytes of its settings is that count."""
+    ctrl = make_controller("aidlc", puma)
+    steps, ts, n = 30, 1e-3, 3
+    noise = BandLimitedNoise(std=np.full(3, 0.1), correlation_time=4e-3)
+    cases: list[dict[str, Any]] = [
+        {"log": "full", "disturbance": noise, "sensor_noise": SensorNoise(1e-4, 1e-3),
+         "chunk_size": 2},
+        {"log": "decimated", "log_every": 4, "disturbance": ConstantDisturbance([1.0, 0.0, 0.0])},
+        {"log": "decimated", "log_every": 5, "log_signals": False, "disturbance": noise,
+         "chunk_size": 2},
+        {"log": "full", "log_signals": False},
+        {"log": "metrics", "sensor_noise": SensorNoise(1e-4)},
+    ]  # fmt: skip
+    for case in cases:
+        run = {"duration": steps * ts, "seeds": [1, 2, 3], **case}
+        batch = simulate_batch(Plant(puma), ctrl, ramp, **run)
+        logged, extra = _batch_arrays(batch)
+        dist = case.get("disturbance")
+        held = 0 if dist is None else dist.samples(steps * ts, np.random.default_rng(0)).shape[0]
+        sensor = 2 * steps * n if "sensor_noise" in case else 0
+        chunk = min(3, case.get("chunk_size", 3))
+        tables = 2 * chunk * 8 * (held * n + sensor)
+        need = _grid_bytes(ramp, steps, ts) + logged + extra + tables
+        assert simulate_batch(Plant(puma), ctrl, ramp, max_log_bytes=need, **run).completed.all()
+        with pytest.raises(InvalidParameterError, match="MAX_RUN_BYTES, or max_log_bytes"):
+            simulate_batch(Plant(puma), ctrl, ramp, max_log_bytes=need - 1, **run)
+        every = {"full": 1, "decimated": case.get("log_every"), "metrics": 0}[case["log"]]
+        signals = ctrl.signal_layout.size if case.get("log_signals", True) else 0
+        size = RunSize(members=3, log_every=every, n_signals=signals, chunk=chunk)
+        assert run_bytes(steps, n, size, noise_rows=held, sensor_noise=sensor > 0) == need, case
+
+
+def test_a_batch_of_the_default_chunk_size_holds_the_noise_of_256_members(
+    puma: ac.models.Manipulator, ramp: Ramp
+) -> None:
+    """258 members with a disturbance draw their noise 256 members at a time (chunk_size's
+    default): the estimate counts the tables of 256 of them, to the byte."""
+    steps, ts, n = 2, 1e-3, 3
+    run: dict[str, Any] = {"duration": steps * ts, "seeds": list(range(258)), "log": "metrics",
+                           "disturbance": ConstantDisturbance([1.0, 0.0, 0.0])}  # fmt: skip
+    ctrl = make_controller("idc", puma)
+    batch = simulate_batch(Plant(puma), ctrl, ramp, **run)
+    assert batch.n_members == 258 and _batch_arrays(batch) == (0, 0)
+    need = _grid_bytes(ramp, steps, ts) + 2 * 256 * 8 * n  # one held row each, drawn, gathered
+    assert simulate_batch(Plant(puma), ctrl, ramp, max_log_bytes=need, **run).completed.all()
+    with pytest.raises(InvalidParameterError, match="MAX_RUN_BYTES, or max_log_bytes"):
+        simulate_batch(Plant(puma), ctrl, ramp, max_log_bytes=need - 1, **run)
+
+
+def _run_arrays(res: Any) -> int:
+    """The bytes of one run's result and what the estimate adds to them: the logs of the N
+    intervals (τ, disturbance, controller time, signals) counted on the N + 1 instants."""
+    arrays = [res.t, res.q, res.dq, res.q_ref, res.dq_ref, res.ddq_ref, res.tau,
+              res.disturbance, res.controller_time, *res.signals.values()]  # fmt: skip
+    n = res.q.shape[1]
+    last_row = 2 * n + 1 + sum(v[0].size for v in res.signals.values())
+    return sum(a.nbytes for a in arrays) + 8 * last_row
+
+
+def test_the_estimate_of_one_run_without_noise_is_its_arrays(
+    puma: ac.models.Manipulator, ramp: Ramp
+) -> None:
+    """run_bytes of a plain RunSize() and no noise rows (the horizon check of an experiment
+    file) is what one run without disturbance or signals holds: the grid and the compiled
+    simulate's result, its controller time included."""
+    steps, ts = 30, 1e-3
+    res = simulate(Plant(puma), make_controller("idc", puma), ramp, duration=steps * ts,
+                   log_signals=False)  # fmt: skip
+    assert res.signals == {}
+    assert run_bytes(steps, 3, RunSize()) == _grid_bytes(ramp, steps, ts) + _run_arrays(res)
+
+
+def test_a_compiled_run_refuses_a_log_too_large_with_the_estimate_of_what_it_logs(
+    puma: ac.models.Manipulator, ramp: Ramp
+) -> None:
+    """A compiled run refused for its memory states the estimate of the logs it would keep,
+    with signals or not: the estimate grows by the same bytes every sample, measured from the
+    arrays of two short runs (as in the test above) and extrapolated to 2e7 samples."""
+    ctrl = make_controller("aidlc", puma)
+    steps = 20_000_000
+    assert steps < MAX_RUN_STEPS
+    for log_signals in (True, False):
+        held = []
+        for short in (10, 20):
+            res = simulate(Plant(puma), ctrl, ramp, duration=short * 1e-3, log_signals=log_signals)
+            assert bool(res.signals) == log_signals
+            held.append(_grid_bytes(ramp, short, 1e-3) + _run_arrays(res))
+        want = held[0] + (held[1] - held[0]) // 10 * (steps - 10)
+        msg = _fast(
+            lambda s=log_signals: simulate(
+                Plant(puma), ctrl, ramp, duration=steps * 1e-3, log_signals=s
+            ),
+            InvalidParameterError,
+            "MAX_RUN_BYTES",
+        )
+        assert f"would take {want / 2**30:.3g} GiB of arrays" in msg
 
 
 def test_a_batch_of_too_many_members_is_refused_before_work(

@@ -313,7 +313,16 @@ def run_bytes(
     ``n`` joints (and its copy on the log grid in the result), the logs of
     :attr:`RunSize.members` members and the noise tables of one chunk (``noise_rows`` held
     disturbance values per member, sensor noise at every sample; each drawn, then gathered
-    into the chunk's table)."""
+    into the chunk's table).
+
+    A sample of the reference is t, q_d, q̇_d and q̈_d (1 + 3n floats). A member's logs are
+    counted, :attr:`RunSize.copies` times, as rows of 4n + ``n_signals`` + 1 floats (q, q̇, τ,
+    the disturbance, the signals and the controller time) at each of the
+    ``n_steps // log_every + 1`` logged instants: the logs of the intervals (τ, disturbance,
+    signals, controller time) have a row fewer when the run ends on a logged instant and a
+    batch keeps no controller time, so the estimate exceeds those arrays by that much. A run
+    without disturbance has ``noise_rows`` = 0 (the one row of zeros it holds is not counted).
+    """
     samples = n_steps + 1
     rows = n_steps // size.log_every + 1 if size.log_every > 0 else 0
     reference = (samples + rows) * (1 + 3 * n)
