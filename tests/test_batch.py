@@ -9,6 +9,7 @@ API, run in a hand-written loop, gives the same numbers as the simulator.
 from __future__ import annotations
 
 import functools
+import warnings
 from typing import Any
 
 import numpy as np
@@ -34,7 +35,7 @@ from armcontrol.models import (
     two_link_arm,
 )
 from armcontrol.models.robots import TWO_LINK_LENGTHS
-from armcontrol.references import Ramp
+from armcontrol.references import Ramp, Step
 from armcontrol.simulation import Plant, simulate, simulate_batch
 from armcontrol.simulation.batch import ONLINE_METRICS
 
@@ -243,6 +244,44 @@ def test_online_metrics_of_moves_that_end_late_or_never_start() -> None:
     assert np.isnan(batch.metrics.totals["overshoot"]).all()
 
 
+def test_the_overshoot_is_measured_against_the_last_reference_sample() -> None:
+    """BatchMetrics' overshoot, by its definition on the full log: the largest excursion past
+    q_ref[-1] in the direction of the move q0 → q_ref[-1], in % of its size (NaN for a joint
+    that does not move); for a move still under way at the last sample (a joint past the
+    sample before it, not yet at the last), one that has ended, and a step on the last sample."""
+    ready = nominal().poses["ready"]
+    step = Step(ready, ready + np.array([0.1, 0.0, -0.1]), t_step=0.0195)
+    members = [Plant(nominal()), *plants(1)]
+    for ref, duration in ((reference(), 0.3), (reference(), 0.6), (step, 0.02)):
+        batch = simulate_batch(members, controller("aidlc"), ref, duration=duration)
+        target, start = batch.q_ref[-1], batch.q[:, 0]
+        direction = np.sign(target - start)
+        excess = np.max((batch.q - target) * direction[:, None, :], axis=1)
+        size = np.where(direction != 0, np.abs(target - start), np.nan)
+        want = 100.0 * np.maximum(0.0, excess) / size
+        got = batch.metrics.per_joint["overshoot"]
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=0)
+        np.testing.assert_allclose(batch.metrics.totals["overshoot"], np.nanmax(want, axis=1))
+        assert np.any(got > 0) or ref is step
+
+
+def test_metrics_of_a_hold_and_of_no_interval_are_nan_without_a_warning() -> None:
+    """Run with warnings as errors: a hold (no joint moves) has no overshoot, and a member
+    that fails in its first interval (a non-finite torque) has no torque RMS over no time;
+    both are NaN, and NumPy's 0/0 behind them warns about nothing."""
+    ready = nominal().poses["ready"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        hold = simulate_batch(plants(2), controller("idc"), Step(ready, ready), duration=0.02)
+        fails = simulate_batch(plants(2), controller("idc"), Step(ready, ready), duration=0.02,
+                               dq0=[1e200, 0.0, 0.0])  # fmt: skip
+    assert hold.completed.all() and np.isnan(hold.metrics.per_joint["overshoot"]).all()
+    assert np.isnan(hold.metrics.totals["overshoot"]).all()
+    assert list(fails.steps_completed) == [0, 0]
+    assert fails.failure_reason == ["joint 1: the controller returned a non-finite torque"] * 2
+    assert np.isnan(fails.metrics.per_joint["torque_rms"]).all()
+
+
 def test_the_batch_reports_its_settings() -> None:
     ctrl = controller("idc")
     run: dict[str, Any] = {"duration": 0.02, "sample_time": 2e-3, "seeds": [3, 4]}
@@ -291,17 +330,21 @@ def test_the_sub_steps_are_chosen_for_the_stiffest_plant_of_the_batch() -> None:
 
 def test_a_controller_on_another_kinematic_chain_is_refused() -> None:
     """The plants of a batch may differ from the controller's model in inertia and friction,
-    not in link lengths (10 cm longer, or 0.1 % longer)."""
+    not in link lengths (10 cm, 0.1 %, 1e-6 relative or 1 nm longer): one chain is one to
+    1e-12, as ChainDynamics.from_models compares the plants of a batch."""
     arm = two_link_arm()
     ref = Ramp([0.0, 0.0], [0.2, 0.1], 0.1)
     length = TWO_LINK_LENGTHS[0]
-    for longer in (length + 0.1, length * 1.001):
-        ctrl = make_controller("idc", two_link_arm(lengths=(longer, TWO_LINK_LENGTHS[1])))
+    for longer in (length + 0.1, length * 1.001, length * (1 + 1e-6), length + 1e-9):
+        other = two_link_arm(lengths=(longer, TWO_LINK_LENGTHS[1]))
+        ctrl = make_controller("idc", other)
         with pytest.raises(
             InvalidParameterError,
             match=r"^the controller's nominal model and the plant must share one kinematic chain$",
         ):
             simulate_batch([Plant(arm), Plant(arm)], ctrl, ref, duration=0.01)
+        with pytest.raises(ArmControlError, match=r"plants must share kinematics$"):
+            simulate_batch([Plant(arm), Plant(other)], ctrl, ref, duration=0.01)
 
 
 def test_a_list_of_disturbances_makes_the_batch_and_they_share_one_correlation_time() -> None:
