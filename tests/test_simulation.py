@@ -896,6 +896,30 @@ def test_the_stiff_wrist_alone_gets_the_sub_steps_that_keep_rk4_dissipative() ->
             assert np.all(change <= 1e-9)
 
 
+def test_stable_substeps_is_the_fewest_that_keep_h_lambda_within_the_limit() -> None:
+    """For any sample time, also long ones: the fewest m with (T_s / m)·λ_max <= 2.5, λ_max
+    the largest decay rate of B q̇ over the configurations (the generalized eigenvalues of
+    (B, M(q)), by SciPy); weak friction needs 1 sub-step up to T_s = 2.5 / λ_max."""
+    from scipy.linalg import eigh
+
+    from armcontrol.simulation import stable_substeps
+
+    arm = two_link_arm()
+    friction = JointFriction([1e-3, 2e-3], [0.0, 0.0], [0.0, 0.0])
+    configurations = np.array([[0.0, 0.0], [0.5, 1.5], [-1.0, 2.5]])
+    lam = max(
+        eigh(np.diag(friction.viscous), arm.mass_matrix(q), eigvals_only=True).max()
+        for q in configurations
+    )
+    assert 3.0 * lam < 2.5
+    for ts in (1e-3, 3.0, 2.4 / lam, 2.6 / lam, 1e4):
+        m = stable_substeps(Plant(arm, friction), ts, configurations)
+        assert ts / m * lam <= 2.5 * (1 + 1e-12), ts
+        assert m == 1 or ts / (m - 1) * lam > 2.5, ts
+    assert stable_substeps(Plant(arm, friction), 3.0, configurations) == 1
+    assert stable_substeps(Plant(arm, friction), 2.6 / lam, configurations) == 2
+
+
 def test_exact_numbers_as_torques_reach_every_integrator_as_floats() -> None:
     """A controller may return its torque as exact numbers (Fractions: numbers, so accepted);
     the plant's integrator is given float64, and the built-in RK4 step takes them as floats."""
