@@ -963,6 +963,31 @@ def test_exact_numbers_as_torques_reach_every_integrator_as_floats() -> None:
     np.testing.assert_array_equal(q, q2)
 
 
+def test_a_torque_of_floats_in_another_array_type_runs_as_the_same_numbers() -> None:
+    """A torque that is (n,) floats in an array type other than NumPy's (a pandas Series) is
+    a torque: the run equals the one with the same floats as an ndarray."""
+    pd = pytest.importorskip("pandas")
+    model = two_link_arm()
+
+    class AsSeries(StaticController):
+        name = "as-series"
+
+        def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+            return pd.Series([0.5 + t, -0.25])
+
+    class AsArray(StaticController):
+        name = "as-array"
+
+        def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+            return np.array([0.5 + t, -0.25])
+
+    ready = model.poses["down"]
+    series = simulate(Plant(model), AsSeries(model), Step(ready, ready), duration=0.005)
+    arrays = simulate(Plant(model), AsArray(model), Step(ready, ready), duration=0.005)
+    np.testing.assert_array_equal(series.tau, arrays.tau)
+    np.testing.assert_array_equal(series.q, arrays.q)
+
+
 class _StiffAt(Reference):
     """The 6-joint PUMA's ready pose with the wrist pitched (q5 = 1.5 rad), except at the
     instant ``when``, where q5 = 0: there M⁻¹B's fastest rate is about 2.6 % higher."""
@@ -1125,6 +1150,40 @@ def test_a_bad_setting_of_a_run_is_named_in_full(
     assert str(info.value) == message
 
 
+class _FixedStart(Reference):
+    """A user's reference: a hold at zero whatever its stated ``start``."""
+
+    def __init__(self, start: Any) -> None:
+        self.start = np.asarray(start, dtype=float)
+        self.goal = self.start
+
+    def _profile(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q = np.zeros((t.shape[0], 2))
+        return q, q.copy(), q.copy()
+
+
+@pytest.mark.parametrize(
+    ("start", "message"),
+    [
+        ([np.nan, 0.0], "q0 must be finite, got [nan  0.]"),
+        ([[0.0, 0.0], [0.0, 0.0]], "q0 must have shape (2,), got shape (2, 2)"),
+    ],
+)
+def test_a_reference_start_that_cannot_be_the_default_q0_is_named_q0(
+    start: Any, message: str
+) -> None:
+    """q0 defaults to reference.start: a user's reference whose start is not finite or not
+    (n,) is refused as q0, in both loops, with the shape it must have."""
+    arm = two_link_arm()
+    ref = _FixedStart(start)
+    assert ref.n_joints == 2
+    for ctrl in (ZeroTorque(arm), make_controller("idc", arm)):
+        with pytest.raises(InvalidParameterError) as info:
+            simulate(Plant(arm), ctrl, ref, duration=0.01)
+        assert str(info.value) == message
+    assert simulate(Plant(arm), ZeroTorque(arm), ref, duration=0.01, q0=[0.0, 0.0]).completed
+
+
 def test_a_joint_faster_than_its_stated_speed_fails_and_speed_zero_states_none() -> None:
     """A velocity limit below 1 rad/s is checked like any other; 0 means the model states no
     speed for the joint (a URDF's velocity="0"), so nothing is checked there."""
@@ -1216,6 +1275,23 @@ def test_the_step_limit_counts_sub_steps_and_members_and_states_the_cost() -> No
         f"{steps:.3g} RK4 steps exceeds MAX_RUN_STEPS = {MAX_RUN_STEPS:.3g}: about "
         f"{format_seconds(steps * per_step)} of compute at {per_step * 1e6:.3g} µs per step"
     )
+
+
+def test_the_step_limit_states_a_controller_s_own_cost_per_step_in_microseconds() -> None:
+    """A controller's stated cost per step, in µs to 3 significant digits: 12.34999 µs is
+    12.3 µs (just under the midpoint, not rounded up), 8 µs is 8 µs."""
+    from armcontrol.simulation.batch import MAX_RUN_STEPS
+
+    arm = two_link_arm()
+    for seconds, said in ((12.34999e-6, "12.3"), (8e-6, "8")):
+
+        class Costly(ZeroTorque):
+            step_seconds = seconds
+
+        with pytest.raises(InvalidParameterError) as info:
+            simulate(Plant(arm), Costly(arm), Step([0.0, 0.0], [0.0, 0.0]),
+                     duration=(MAX_RUN_STEPS + 1) * 1e-3)  # fmt: skip
+        assert f" of compute at {said} µs per step; " in str(info.value)
 
 
 def test_a_plant_names_a_wrong_model_or_friction() -> None:
