@@ -12,6 +12,7 @@ the inertia repair and of the missing-dependency error run without it.
 from __future__ import annotations
 
 import itertools
+import os
 import pathlib
 import subprocess
 import sys
@@ -438,3 +439,25 @@ def test_user_mjcf_errors_name_the_source_and_the_text_is_kept(
     with pytest.raises(InvalidTypeError) as info:
         MujocoPlant(None)  # type: ignore[arg-type]
     assert str(info.value) == "model must be a Manipulator, got NoneType"
+
+
+def test_a_user_mjcf_file_is_read_as_utf8_whatever_the_locale(
+    mujoco: ModuleType, tmp_path: pathlib.Path
+) -> None:
+    """Under an ASCII locale (LC_ALL=C without Python's UTF-8 mode) a UTF-8 file with
+    non-ASCII text loads and is kept as written."""
+    text = "<!-- é, ü -->\n" + to_mjcf(two_link_arm(), repair_inertials=True)
+    path = tmp_path / "arm.xml"
+    path.write_bytes(text.encode("utf-8"))
+    code = (
+        "import locale, pathlib, sys\n"
+        "from armcontrol.models import two_link_arm\n"
+        "from armcontrol.simulation.mujoco_plant import MujocoPlant\n"
+        "assert locale.getpreferredencoding(False) != 'UTF-8' and not sys.flags.utf8_mode\n"
+        "plant = MujocoPlant(two_link_arm(), mjcf=pathlib.Path(sys.argv[1]))\n"
+        "assert plant.mjcf == pathlib.Path(sys.argv[1]).read_bytes().decode('utf-8')\n"
+    )
+    env = {**os.environ, "LC_ALL": "C", "PYTHONUTF8": "0"}
+    done = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True,
+                          text=True, encoding="utf-8", env=env)  # fmt: skip
+    assert done.returncode == 0, done.stderr
