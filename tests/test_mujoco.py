@@ -384,6 +384,20 @@ def test_user_mjcf_is_validated(mujoco: ModuleType) -> None:
         MujocoPlant(robot, mjcf="<mujoco><worldbody><body></mujoco>")
 
 
+def test_a_generated_mjcf_that_mujoco_refuses_is_a_model_error_naming_the_model(
+    mujoco: ModuleType,
+) -> None:
+    """A name with a NUL character ends the text MuJoCo reads (a C string) inside the XML:
+    MuJoCo's refusal becomes a ModelError that names the model and says what MuJoCo said."""
+    base = two_link_arm()
+    robot = Manipulator(base.pinocchio_model.copy(), "arm\x00b")
+    with pytest.raises(ModelError) as info:
+        MujocoPlant(robot, repair_inertials=True)
+    assert str(info.value).startswith(
+        "arm\x00b: MuJoCo refused the generated MJCF: XML parse error"
+    )
+
+
 def test_plant_arguments(mujoco: ModuleType) -> None:
     robot = two_link_arm()
     with pytest.raises(InvalidParameterError, match=r"^integrator must be one of \['RK4', "):
