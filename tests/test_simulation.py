@@ -896,6 +896,30 @@ def test_the_stiff_wrist_alone_gets_the_sub_steps_that_keep_rk4_dissipative() ->
             assert np.all(change <= 1e-9)
 
 
+def test_stable_substeps_is_the_fewest_that_keep_h_lambda_within_the_limit() -> None:
+    """For any sample time, also long ones: the fewest m with (T_s / m)·λ_max <= 2.5, λ_max
+    the largest decay rate of B q̇ over the configurations (the generalized eigenvalues of
+    (B, M(q)), by SciPy); weak friction needs 1 sub-step up to T_s = 2.5 / λ_max."""
+    from scipy.linalg import eigh
+
+    from armcontrol.simulation import stable_substeps
+
+    arm = two_link_arm()
+    friction = JointFriction([1e-3, 2e-3], [0.0, 0.0], [0.0, 0.0])
+    configurations = np.array([[0.0, 0.0], [0.5, 1.5], [-1.0, 2.5]])
+    lam = max(
+        eigh(np.diag(friction.viscous), arm.mass_matrix(q), eigvals_only=True).max()
+        for q in configurations
+    )
+    assert 3.0 * lam < 2.5
+    for ts in (1e-3, 3.0, 2.4 / lam, 2.6 / lam, 1e4):
+        m = stable_substeps(Plant(arm, friction), ts, configurations)
+        assert ts / m * lam <= 2.5 * (1 + 1e-12), ts
+        assert m == 1 or ts / (m - 1) * lam > 2.5, ts
+    assert stable_substeps(Plant(arm, friction), 3.0, configurations) == 1
+    assert stable_substeps(Plant(arm, friction), 2.6 / lam, configurations) == 2
+
+
 def test_exact_numbers_as_torques_reach_every_integrator_as_floats() -> None:
     """A controller may return its torque as exact numbers (Fractions: numbers, so accepted);
     the plant's integrator is given float64, and the built-in RK4 step takes them as floats."""
@@ -937,6 +961,31 @@ def test_exact_numbers_as_torques_reach_every_integrator_as_floats() -> None:
     q2, dq2 = ready.copy(), np.zeros(2)
     Plant(model).make_integrator().step(q2, dq2, np.array([0.5, -0.25]), 1e-3)
     np.testing.assert_array_equal(q, q2)
+
+
+def test_a_torque_of_floats_in_another_array_type_runs_as_the_same_numbers() -> None:
+    """A torque that is (n,) floats in an array type other than NumPy's (a pandas Series) is
+    a torque: the run equals the one with the same floats as an ndarray."""
+    pd = pytest.importorskip("pandas")
+    model = two_link_arm()
+
+    class AsSeries(StaticController):
+        name = "as-series"
+
+        def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+            return pd.Series([0.5 + t, -0.25])
+
+    class AsArray(StaticController):
+        name = "as-array"
+
+        def torque(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+            return np.array([0.5 + t, -0.25])
+
+    ready = model.poses["down"]
+    series = simulate(Plant(model), AsSeries(model), Step(ready, ready), duration=0.005)
+    arrays = simulate(Plant(model), AsArray(model), Step(ready, ready), duration=0.005)
+    np.testing.assert_array_equal(series.tau, arrays.tau)
+    np.testing.assert_array_equal(series.q, arrays.q)
 
 
 class _StiffAt(Reference):
@@ -1101,6 +1150,40 @@ def test_a_bad_setting_of_a_run_is_named_in_full(
     assert str(info.value) == message
 
 
+class _FixedStart(Reference):
+    """A user's reference: a hold at zero whatever its stated ``start``."""
+
+    def __init__(self, start: Any) -> None:
+        self.start = np.asarray(start, dtype=float)
+        self.goal = self.start
+
+    def _profile(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q = np.zeros((t.shape[0], 2))
+        return q, q.copy(), q.copy()
+
+
+@pytest.mark.parametrize(
+    ("start", "message"),
+    [
+        ([np.nan, 0.0], "q0 must be finite, got [nan  0.]"),
+        ([[0.0, 0.0], [0.0, 0.0]], "q0 must have shape (2,), got shape (2, 2)"),
+    ],
+)
+def test_a_reference_start_that_cannot_be_the_default_q0_is_named_q0(
+    start: Any, message: str
+) -> None:
+    """q0 defaults to reference.start: a user's reference whose start is not finite or not
+    (n,) is refused as q0, in both loops, with the shape it must have."""
+    arm = two_link_arm()
+    ref = _FixedStart(start)
+    assert ref.n_joints == 2
+    for ctrl in (ZeroTorque(arm), make_controller("idc", arm)):
+        with pytest.raises(InvalidParameterError) as info:
+            simulate(Plant(arm), ctrl, ref, duration=0.01)
+        assert str(info.value) == message
+    assert simulate(Plant(arm), ZeroTorque(arm), ref, duration=0.01, q0=[0.0, 0.0]).completed
+
+
 def test_a_joint_faster_than_its_stated_speed_fails_and_speed_zero_states_none() -> None:
     """A velocity limit below 1 rad/s is checked like any other; 0 means the model states no
     speed for the joint (a URDF's velocity="0"), so nothing is checked there."""
@@ -1192,6 +1275,23 @@ def test_the_step_limit_counts_sub_steps_and_members_and_states_the_cost() -> No
         f"{steps:.3g} RK4 steps exceeds MAX_RUN_STEPS = {MAX_RUN_STEPS:.3g}: about "
         f"{format_seconds(steps * per_step)} of compute at {per_step * 1e6:.3g} µs per step"
     )
+
+
+def test_the_step_limit_states_a_controller_s_own_cost_per_step_in_microseconds() -> None:
+    """A controller's stated cost per step, in µs to 3 significant digits: 12.34999 µs is
+    12.3 µs (just under the midpoint, not rounded up), 8 µs is 8 µs."""
+    from armcontrol.simulation.batch import MAX_RUN_STEPS
+
+    arm = two_link_arm()
+    for seconds, said in ((12.34999e-6, "12.3"), (8e-6, "8")):
+
+        class Costly(ZeroTorque):
+            step_seconds = seconds
+
+        with pytest.raises(InvalidParameterError) as info:
+            simulate(Plant(arm), Costly(arm), Step([0.0, 0.0], [0.0, 0.0]),
+                     duration=(MAX_RUN_STEPS + 1) * 1e-3)  # fmt: skip
+        assert f" of compute at {said} µs per step; " in str(info.value)
 
 
 def test_a_plant_names_a_wrong_model_or_friction() -> None:
