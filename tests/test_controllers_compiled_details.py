@@ -190,6 +190,20 @@ def test_a_call_names_a_non_finite_input_and_its_value(index: int, name: str) ->
     np.testing.assert_array_equal(ctrl.state_vector, before)
 
 
+@pytest.mark.parametrize("t", [float("nan"), float("inf"), np.float64("nan"), np.nan])
+def test_a_call_refuses_a_time_that_is_not_finite(t: float) -> None:
+    """A time that is not finite is refused as every other input is, whether it is a Python
+    float (the path that skips the conversion) or a NumPy one, and the state is not advanced."""
+    ctrl = make_controller("idc", _arm())
+    ctrl.reset(TS)
+    before = ctrl.state_vector
+    with pytest.raises(
+        InvalidParameterError, match=_exact(f"t must be a finite number, got {t!r}")
+    ):
+        ctrl(t, *_inputs())
+    np.testing.assert_array_equal(ctrl.state_vector, before)
+
+
 # --------------------------------------------------------------------------------------------
 # batch_parameters
 # --------------------------------------------------------------------------------------------

@@ -17,6 +17,7 @@ the law for one state or a batch of them from Python; nothing is computed twice.
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
 import numpy as np
@@ -225,7 +226,8 @@ class CompiledController(Controller):
             for name, x in zip(_INPUTS, (q, dq, q_d, dq_d, ddq_d), strict=True)
         ]  # fmt: skip
         q, dq, q_d, dq_d, ddq_d = args
-        t = t if type(t) is float else as_scalar("t", t)
+        # a finite Python float needs no conversion; anything else is checked (and named)
+        t = t if type(t) is float and math.isfinite(t) else as_scalar("t", t)
         bad, tau, s_next, sig = self._one(
             self._state, t, q, dq, q_d, dq_d, ddq_d, self.sample_time, self.logging
         )
