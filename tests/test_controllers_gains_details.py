@@ -272,3 +272,27 @@ def test_the_basis_energies_are_those_of_the_normalized_gaussians(
     # c does not depend on the width of the range, d scales as 1/r²
     np.testing.assert_allclose(c, c[0], rtol=1e-12)
     np.testing.assert_allclose(d * np.square(ranges), d[0] * ranges[0] ** 2, rtol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "s_range, error, message",
+    [
+        ("1.0", InvalidTypeError, "s_range must be a number or an array of numbers"),
+        (True, InvalidTypeError, "s_range must be a number or an array of numbers"),
+        (
+            0.0,
+            InvalidParameterError,
+            "s_range must be a number or a 1-D array of finite numbers > 0",
+        ),
+        ([1.0, -1.0], InvalidParameterError, "s_range must be a number or a 1-D array"),
+        (float("nan"), InvalidParameterError, "s_range must be a number or a 1-D array"),
+        ([[1.0]], InvalidParameterError, "s_range must be a number or a 1-D array"),
+    ],
+)
+def test_basis_energy_takes_only_positive_numbers_as_ranges(
+    s_range: object, error: type[Exception], message: str
+) -> None:
+    """The half-width of the S interval is a number > 0 (per joint): a string or a boolean is
+    not read as one, and a range of zero, of either sign or not finite has no basis."""
+    with pytest.raises(error, match=re.escape(message)):
+        basis_energy(7, 0.5, s_range)  # type: ignore[arg-type]

@@ -168,7 +168,11 @@ def basis_energy(
     c, d : (n,) arrays (n = number of entries of ``s_range``); ``c`` does not depend on the
         range's width, ``d`` scales as 1/s_range² (1/(rad/s)²).
     """
-    ranges = np.atleast_1d(np.asarray(s_range, dtype=float))
+    ranges = np.atleast_1d(as_float_array("s_range", s_range))
+    if ranges.ndim != 1 or not np.all(np.isfinite(ranges) & (ranges > 0)):
+        raise InvalidParameterError(
+            f"s_range must be a number or a 1-D array of finite numbers > 0, got {s_range!r}"
+        )
     c = np.empty(ranges.shape[0])
     d = np.empty(ranges.shape[0])
     for j, r in enumerate(ranges):
