@@ -8,6 +8,9 @@ Usage, from the repository root with the project's venv::
     .venv/bin/python tools/mutation.py --report metrics   # only summarise an earlier run
     .venv/bin/python tools/mutation.py --list             # the modules and their tests
     .venv/bin/python tools/mutation.py --keep metrics     # keep the run's survivors in docs/
+    .venv/bin/python tools/mutation.py --retest models    # re-test only the kept survivors
+    .venv/bin/python tools/mutation.py --retest --keep models   # add that to the record
+    .venv/bin/python tools/mutation.py --prune            # forget the explanations of the killed
     .venv/bin/python tools/mutation.py --page             # rewrite docs/mutation-survivors.md
 
 The modules and the test files that cover each are ``[tool.armcontrol.mutation.<module>]`` in
@@ -29,15 +32,20 @@ survivor. Mutants mutmut did not check, and "suspicious" ones (an unexpected exi
 reported, not scored; the next run re-tests them together with the survivors.
 
 The survivors are kept in the repository: ``--keep`` copies a run's survivors (each with the line
-it changed) to ``docs/mutation/<module>.json``; ``docs/mutation/explained.toml`` says why each is
-left (equivalent, unobservable, unreachable here, or a gap); ``--page`` writes both out as
-``docs/mutation-survivors.md``. ``tests/test_docs.py`` checks that every kept survivor is explained
-and that every explanation names a kept survivor.
+it changed) and its counts per function to ``docs/mutation/<module>.json``;
+``docs/mutation/explained.toml`` says why each is left (equivalent, unobservable, unreachable,
+or a gap); ``--page`` writes both out as ``docs/mutation-survivors.md``. ``--retest`` runs only
+the kept survivors (and, with ``--whole FUNCTION``, every mutant of a function whose source
+changed) in a fresh ``.mutation/<module>-retest/``, and ``--retest --keep`` adds that re-test
+to the record; ``--prune`` then drops the explanations of the mutants it killed.
+``tests/test_mutation_record.py`` checks that every kept survivor is explained, that every
+explanation names a kept survivor and that the page is up to date.
 """
 
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import json
 import os
 import shutil
@@ -233,17 +241,24 @@ def summarise(
 ) -> dict[str, Any]:
     """Count the statuses (of the ``retested`` mutants only, if given), write summary.json
     and survivors.txt, return the summary."""
-    only = None if retested is None else set(retested)
+    only = None if retested is None else {k for k in retested if "*" not in k}
+    patterns = [k for k in retested or [] if "*" in k]
     counts: dict[str, int] = {}
+    by_function: dict[str, dict[str, int]] = {}
     survivors: list[str] = []
+    seen: list[str] = []
     durations: list[float] = []
     for meta_path in _meta_files(ws):
         meta = json.loads(meta_path.read_text("utf-8"))
         for key, code in meta["exit_code_by_key"].items():
             if only is not None and key not in only:
-                continue
+                if not any(fnmatch.fnmatchcase(key, p) for p in patterns):
+                    continue
+            seen.append(key)
             status = STATUS_BY_EXIT_CODE.get(code, "suspicious")
             counts[status] = counts.get(status, 0) + 1
+            tally = by_function.setdefault(function_of(key), {})
+            tally[status] = tally.get(status, 0) + 1
             if status in MISSED:
                 survivors.append(key)
         durations += [float(d) for d in meta.get("durations_by_key", {}).values()]
@@ -257,9 +272,11 @@ def summarise(
         "score": detected / scored if scored else None,
         "mean_seconds_per_mutant": sum(durations) / len(durations) if durations else None,
         "survivors": sorted(survivors),
+        "by_function": dict(sorted(by_function.items())),
     }
     if retested is not None:
-        summary["retested"] = sorted(only or ())
+        summary["retested"] = sorted(seen)
+        summary["whole"] = sorted({function_of(p) for p in patterns})
     previous = ws / "summary.json"
     if elapsed is not None:
         summary["wall_seconds"] = round(elapsed, 1)
@@ -356,14 +373,33 @@ def keep(name: str, ws: Path) -> Path:
     path = KEPT / f"{name}.json"
     if "retested" in summary:
         kept = json.loads(path.read_text("utf-8"))
-        retested = set(summary["retested"])
-        left = [m for m in kept["survivors"] if m["key"] not in retested]
-        counts = {k: v for k, v in summary["counts"].items() if k != "not checked"}
+        whole = set(summary.get("whole", []))
+        retested = {k for k in summary["retested"] if function_of(k) not in whole}
+        left = [
+            m for m in kept["survivors"] if m["key"] not in retested and m["function"] not in whole
+        ]
+        counts: dict[str, int] = {}
+        for function, tally in summary["by_function"].items():
+            if function not in whole:
+                for status, n in tally.items():
+                    counts[status] = counts.get(status, 0) + n
+        # a function whose source changed is run whole again: its mutants replace the
+        # complete run's in the record's counts
+        for function in sorted(whole):
+            for status, n in kept["by_function"].get(function, {}).items():
+                kept["counts"][status] -= n
+                kept["mutants"] -= n
+            for status, n in summary["by_function"][function].items():
+                kept["counts"][status] = kept["counts"].get(status, 0) + n
+                kept["mutants"] += n
+            kept["by_function"][function] = summary["by_function"][function]
+        kept["counts"] = {k: v for k, v in kept["counts"].items() if v}
         kept.setdefault("retests", []).append(
             {
                 "commit": summary.get("commit") or head_commit(),
                 "mutants": len(retested),
                 "counts": counts,
+                **({"whole": sorted(whole)} if whole else {}),
             }
         )
         kept["survivors"] = sorted(left + mutants, key=lambda m: m["key"])
@@ -377,6 +413,7 @@ def keep(name: str, ws: Path) -> Path:
         "counts": summary["counts"],
         "score": summary["score"],
         "survivors": mutants,
+        "by_function": summary["by_function"],
     }
     KEPT.mkdir(exist_ok=True)
     path.write_text(json.dumps(kept, indent=1, ensure_ascii=False) + "\n", "utf-8")
@@ -394,14 +431,27 @@ def kept_score(kept: dict[str, Any]) -> float | None:
     return detected / scored if scored else None
 
 
-def retest_patterns(name: str, skip: list[str]) -> list[str]:
-    """The kept survivors of ``name`` (docs/mutation/<name>.json) but those of the functions
-    in ``skip``, as mutmut names."""
+def retest_patterns(name: str, whole: list[str]) -> list[str]:
+    """The kept survivors of ``name`` (docs/mutation/<name>.json) as mutmut names, and every
+    mutant of the functions in ``whole`` (whose source changed, so that mutmut numbers their
+    mutants anew) as a pattern."""
     kept = json.loads((KEPT / f"{name}.json").read_text("utf-8"))
-    unknown = set(skip) - {m["function"] for m in kept["survivors"]}
+    unknown = set(whole) - set(kept.get("by_function", {}))
     if unknown:
-        sys.exit(f"--skip: {sorted(unknown)} have no kept survivors of {name}")
-    return [m["key"] for m in kept["survivors"] if m["function"] not in skip]
+        sys.exit(f"--whole: {sorted(unknown)} are not functions of the record of {name}")
+    keys = [m["key"] for m in kept["survivors"] if m["function"] not in whole]
+    return keys + [mutmut_prefix(f) + "*" for f in whole]
+
+
+def mutmut_prefix(function: str) -> str:
+    """``models.joints.joint_axis`` -> ``armcontrol.models.joints.x_joint_axis__mutmut_``
+    (the inverse of :func:`function_of`; a class name starts with a capital)."""
+    parts = function.split(".")
+    if len(parts) >= 3 and parts[-2][:1].isupper():
+        path, name = ".".join(parts[:-2]), f"x\u01c1{parts[-2]}\u01c1{parts[-1]}"
+    else:
+        path, name = ".".join(parts[:-1]), f"x_{parts[-1]}"
+    return f"armcontrol.{path}.{name}__mutmut_"
 
 
 def load_explained() -> tuple[dict[str, tuple[str, str]], dict[str, str]]:
@@ -444,6 +494,38 @@ def stale_explanations() -> list[str]:
         if function not in numbers or not set(map(int, listed.split())) <= numbers[function]:
             stale.append(key)
     return stale
+
+
+def prune_explained() -> list[str]:
+    """Remove from explained.toml what names no kept survivor (mutants a later run killed):
+    a key's numbers that no longer survive, and keys left with none. Returns what went.
+    Each entry must be one line, ``"key" = "verdict: why"``."""
+    numbers: dict[str, set[int]] = {}
+    for module in kept_modules():
+        for mutant in module["survivors"]:
+            numbers.setdefault(mutant["function"], set()).add(number_of(mutant["key"]))
+    removed: list[str] = []
+    lines = []
+    for line in EXPLAINED.read_text("utf-8").splitlines():
+        key, sep, value = line.partition('" = "')
+        if not (line.startswith('"') and sep):
+            lines.append(line)
+            continue
+        function, _, listed = key[1:].partition(" ")
+        alive = numbers.get(function, set())
+        if not listed:
+            if alive:
+                lines.append(line)
+            else:
+                removed.append(key[1:])
+            continue
+        keep_numbers = [n for n in listed.split() if int(n) in alive]
+        if keep_numbers != listed.split():
+            removed.append(key[1:])
+        if keep_numbers:
+            lines.append(f'"{function} {" ".join(keep_numbers)}{sep}{value}')
+    EXPLAINED.write_text("\n".join(lines) + "\n", "utf-8")
+    return removed
 
 
 def kept_modules() -> list[dict[str, Any]]:
@@ -566,18 +648,23 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--page", action="store_true", help="write docs/mutation-survivors.md")
     parser.add_argument(
+        "--prune",
+        action="store_true",
+        help="drop from explained.toml the mutants that no longer survive",
+    )
+    parser.add_argument(
         "--retest",
         action="store_true",
         help="re-test only the kept survivors (docs/mutation/<module>.json), in a fresh "
         ".mutation/<module>-retest/; then --keep adds the result to the record",
     )
     parser.add_argument(
-        "--skip",
+        "--whole",
         action="append",
         default=[],
         metavar="FUNCTION",
-        help="with --retest: leave this function's kept survivors as they are (its source "
-        "changed, so mutmut numbers its mutants anew)",
+        help="with --retest: re-test every mutant of this function (its source changed, so "
+        "mutmut numbers its mutants anew)",
     )
     parser.add_argument(
         "--max-children", type=int, default=1, help="test processes at once (default 1)"
@@ -589,7 +676,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name}: mutate {' '.join(spec['mutate'])}; tests {' '.join(spec['tests'])}")
         return 0
     names = list(modules) if args.all else args.modules
-    if args.page and not names:
+    if args.prune:
+        for key in prune_explained():
+            print(f"    pruned: {key}")
+    if (args.page or args.prune) and not names:
         missing = write_page()
         print(f"wrote {PAGE.relative_to(ROOT)}; {len(missing)} survivors not explained")
         for key in missing:
@@ -607,7 +697,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.keep:
             print(f"kept {keep(name, WORK / workspace).relative_to(ROOT)}")
             continue
-        patterns = retest_patterns(name, args.skip) if args.retest else None
+        patterns = retest_patterns(name, args.whole) if args.retest else None
         fresh = (args.fresh or args.retest) and not args.report
         ws = prepare(name, modules[name], common, fresh, workspace)
         elapsed = None if args.report else run(name, ws, args.max_children, patterns)
