@@ -229,6 +229,22 @@ def test_pid_integral_rectangle_rule(two_link):
     assert ctrl.parameters() == {"kp": [10.0, 10.0], "kv": [5.0, 5.0], "ki": [30.0, 40.0]}
 
 
+@pytest.mark.parametrize("ki, grows", [(0.0, False), ([0.0, 5.0], True)])
+def test_the_pd_form_keeps_its_integral_at_the_start(two_link, ki, grows):
+    """With ki = 0 on every joint (the PD form) the integral is not accumulated: the state a
+    run reports stays at its start; one joint with ki > 0 makes it the rectangle rule on
+    every joint (a joint's own ki = 0 then only keeps its integral out of τ)."""
+    ts = 1e-3
+    ctrl = InverseDynamicControl(two_link, kp=10.0, kv=5.0, ki=ki)
+    ctrl.reset(ts)
+    q, z = np.array([0.1, 0.2]), np.zeros(2)
+    errors = [np.array([0.3, -0.1]), np.array([0.2, 0.4]), np.array([-0.5, 0.1])]
+    for k, e in enumerate(errors):
+        ctrl(k * ts, q, z, q + e, z, z)
+    want = ts * np.sum(errors, axis=0) if grows else np.zeros(2)
+    np.testing.assert_allclose(ctrl.state["error_integral"], want, rtol=0, atol=1e-15)
+
+
 def test_call_before_reset_raises(two_link):
     ctrl = InverseDynamicControl(two_link)
     with pytest.raises(InvalidParameterError, match="reset"):

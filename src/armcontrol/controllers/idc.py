@@ -33,7 +33,8 @@ class InverseDynamicControl(CompiledController):
         Derivative gain of the error dynamics.
     ki : float or (n,) array, >= 0, optional [1/s³]
         Integral gain; 0 (default) is the PD form. The integral is updated once per
-        sample by the rectangle rule, I_k = I_{k−1} + T_s e_k, and I_k enters τ_k.
+        sample by the rectangle rule, I_k = I_{k−1} + T_s e_k, and I_k enters τ_k; with
+        ki = 0 on every joint (the PD form) it is not accumulated and stays at its start.
     """
 
     name = "idc"
