@@ -22,6 +22,8 @@ from armcontrol.fuzzy import (
     RuleBase,
     TrapezoidalMF,
     TriangularMF,
+    fit_anova,
+    fit_grid,
     gaussian,
     triangular,
 )
@@ -179,3 +181,51 @@ def test_sum_seconds_per_call_is_the_clock_difference_over_the_calls(
     packed = pack_sum(_GRID)
     got = sum_seconds_per_call(packed, np.zeros(2), clock=iter(ticks).__next__)
     assert got == pytest.approx(per_call, rel=1e-9, abs=0.0)
+
+
+def test_an_anova_fit_of_one_input_interpolates_the_function_at_its_nodes() -> None:
+    """With one input there are no completions to average over and no pairs: the fit is the
+    triangular interpolant of f through its m nodes, exact at the nodes."""
+    fit = fit_anova(lambda x: np.cos(3 * x), [0.0], [2.0], 5, 1, completions=4)
+    nodes = np.linspace(0.0, 2.0, 5)
+    assert fit.pairs == ()
+    np.testing.assert_allclose(
+        [fit.rule_base([x])[0] for x in nodes], np.cos(3 * nodes), rtol=0, atol=1e-14
+    )
+
+
+def _output_of_another_type(kind: str):  # type: ignore[no-untyped-def]
+    """f(x) = (x₀·0.1 + x₁², x₀x₁) returned as float32, or as Python Fractions of its float64
+    values; and the same numbers as a float64 array."""
+
+    def values(x: np.ndarray) -> np.ndarray:
+        out = np.stack([x[:, 0] * 0.1 + x[:, 1] ** 2, x[:, 0] * x[:, 1]], axis=1)
+        return out.astype(np.float32) if kind == "float32" else out
+
+    def other(x: np.ndarray) -> np.ndarray:
+        if kind == "float32":
+            return values(x)
+        return np.array([[Fraction(v) for v in row] for row in values(x)], dtype=object)
+
+    def as_float64(x: np.ndarray) -> np.ndarray:
+        return values(x).astype(np.float64)
+
+    return other, as_float64
+
+
+@pytest.mark.parametrize("kind", ["float32", "fraction"])
+def test_a_function_may_return_its_values_in_any_real_type(kind: str) -> None:
+    """func's outputs are taken as float64 numbers: a function returning float32 or Python
+    Fractions fits exactly as one returning the same numbers as float64 (no float32
+    averaging, no object arrays), by the grid and by the ANOVA."""
+    other, as_float64 = _output_of_another_type(kind)
+    low, high = [0.0, -1.0], [1.0, 1.0]
+    x = np.array([[0.3, 0.2], [0.9, -0.7]])
+    for fit in (
+        lambda f: fit_grid(f, low, high, 4, 2),
+        lambda f: fit_anova(f, low, high, 4, 2, completions=8, seed=1).rule_base,
+    ):
+        np.testing.assert_array_equal(fit(other)(x), fit(as_float64)(x))
+    a = fit_anova(other, low, high, 4, 2, completions=8, seed=1)
+    b = fit_anova(as_float64, low, high, 4, 2, completions=8, seed=1)
+    assert a.importance == b.importance
