@@ -353,6 +353,22 @@ def test_refine_box_follows_the_rule(
     assert point_params(SPACE, hi, np.ones(2))["switching"] == choice
 
 
+@pytest.mark.parametrize(
+    "center, message",
+    [
+        ([0.5, 0.5], "center must have shape (3,), got shape (2,)"),
+        ([0.5, 0.5, 0.5, 0.5], "center must have shape (3,), got shape (4,)"),
+        ([0.5, float("nan"), 0.5], "center must be finite, got [0.5 nan 0.5]"),
+    ],
+)
+def test_refine_box_refuses_a_centre_that_is_not_a_point_of_the_space(
+    center: list[float], message: str
+) -> None:
+    with pytest.raises(InvalidParameterError) as info:
+        refine_box(SPACE, center, 0.25)
+    assert str(info.value) == message
+
+
 # --------------------------------------------------------------------------------------------
 # the budget and the choice of the winner
 # --------------------------------------------------------------------------------------------
@@ -1115,6 +1131,30 @@ def test_tune_refuses_designs_that_do_not_fit_before_any_run(
     with pytest.raises(InvalidParameterError) as info:
         _tune_call(**changes)()
     assert str(info.value) == message
+
+
+def test_tune_refines_around_a_first_stage_of_one_point() -> None:
+    """One point in the first stage is a valid design: the second stage is drawn around it."""
+    r = tune("idc", NOMINAL, TUNE_SPACE, None, PLANT, REF,
+             **{**TUNE_OPTIONS, "evaluations": 1}, refine_evaluations=2)  # type: ignore[arg-type]  # fmt: skip
+    assert r.stage_sizes == (1, 2) and [e.stage for e in r.evaluations] == [1, 2, 2]
+    low, high = _clip_box(np.array(r.evaluations[0].units), 0.3)
+    for e in r.evaluations[1:]:
+        assert np.all((low <= e.units) & (np.array(e.units) <= high))
+
+
+def test_a_fidlc_point_with_a_rule_base_is_refused_by_the_controller() -> None:
+    """FIDLC takes no rule_base (its estimator builds one): a point that sets it is refused
+    with the controller's own error, as docs/errors.md says of an unknown parameter, and is
+    not passed on to the estimator."""
+    from armcontrol.errors import UnknownParameterError
+
+    with pytest.raises(UnknownParameterError) as info:
+        evaluate_points("fidlc", NOMINAL, [{"rule_base": "grid", "sets_per_input": 3}], PLANT,
+                        REF, duration=0.05)  # fmt: skip
+    assert str(info.value).startswith(
+        "FuzzyInverseDynamicControl() got an unexpected keyword argument 'rule_base'"
+    )
 
 
 def test_tune_defaults() -> None:

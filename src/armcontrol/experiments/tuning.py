@@ -57,6 +57,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._types import Array
+from .._validation import as_vector
 from ..controllers.gains import basis_energy, joint_inertia
 from ..errors import InvalidParameterError, InvalidTypeError, SimulationError
 from ..models import Manipulator
@@ -511,6 +512,7 @@ def refine_box(
         )
     if not 0 < width <= 1:
         raise InvalidParameterError(f"width must lie in (0, 1], got {width!r}")
+    center = as_vector("center", center, len(space))
     low, high = np.empty(len(space)), np.empty(len(space))
     for j, (dim, c) in enumerate(zip(space, center, strict=True)):
         if dim.choices is not None:
