@@ -549,7 +549,25 @@ def render_page() -> tuple[str, list[str]]:
         *(f"- **{v}**: {text}." for v, text in VERDICTS.items()),
         "",
     ]
-    for kept in kept_modules():
+    modules = kept_modules()
+    lines += [
+        "| module | mutants | score | survivors | " + " | ".join(VERDICTS) + " |",
+        "| --- " * (4 + len(VERDICTS)) + "|",
+    ]
+    for kept in modules:
+        tally = dict.fromkeys(VERDICTS, 0)
+        for mutant in kept["survivors"]:
+            key = explanation(mutant, explained)
+            if key is not None:
+                tally[explained[key][0]] += 1
+        score = "–" if kept["score"] is None else f"{100 * kept['score']:.1f} %"
+        lines.append(
+            f"| {kept['module']} | {kept['mutants']} | {score} | {len(kept['survivors'])} | "
+            + " | ".join(str(tally[v]) for v in VERDICTS)
+            + " |"
+        )
+    lines.append("")
+    for kept in modules:
         counts = ", ".join(f"{k} {v}" for k, v in sorted(kept["counts"].items()))
         score = kept["score"]
         runs = f"Complete run at commit `{kept['commit']}`: {kept['mutants']} mutants ({counts})"
@@ -558,6 +576,12 @@ def render_page() -> tuple[str, list[str]]:
             runs += (
                 f"; its {retest['mutants']} survivors re-tested at `{retest['commit']}` ({again})"
             )
+            if retest.get("whole"):
+                names = ", ".join(f"`{f}`" for f in retest["whole"])
+                runs += (
+                    f", and every mutant of {names} (changed since) run anew there, in place of"
+                    " the complete run's"
+                )
         lines += [
             f"## {kept['module']}",
             "",
