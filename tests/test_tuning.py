@@ -1050,24 +1050,18 @@ def test_tuning_errors_say_exactly_what_was_expected(
     assert str(info.value) == message
 
 
+def _tuned(**changes: Any) -> Any:
+    """tune of IDC on the test arm with TUNE_OPTIONS and ``changes``."""
+    return tune("idc", NOMINAL, TUNE_SPACE, None, PLANT, REF, **{**TUNE_OPTIONS, **changes})
+
+
 def test_tune_runs_the_designs_it_is_given() -> None:
     """A study draws each tuning's designs in its main process and sends them with the task:
     tune evaluates exactly the given first design, and scales the given second one into the
     box around the first stage's winner; a point on the cube's lower face (0) is in it."""
     unit1 = np.array([[0.0, 0.5], [0.25, 0.0], [0.6, 0.3], [0.9, 0.9], [0.4, 0.7], [0.1, 0.2]])
     unit2 = np.array([[0.0, 0.0], [0.5, 0.5], [0.99, 0.2]])
-    r = tune(
-        "idc",
-        NOMINAL,
-        TUNE_SPACE,
-        None,
-        PLANT,
-        REF,
-        refine_evaluations=3,
-        refine_width=0.3,
-        designs=(unit1, unit2),
-        **TUNE_OPTIONS,  # type: ignore[arg-type]
-    )
+    r = _tuned(refine_evaluations=3, refine_width=0.3, designs=(unit1, unit2))
     first, second = r.evaluations[:6], r.evaluations[6:]
     assert [e.units for e in first] == [tuple(u) for u in unit1]
     winner = min(range(6), key=lambda i: first[i].objective)
@@ -1080,10 +1074,9 @@ def test_tune_runs_the_designs_it_is_given() -> None:
 def test_tune_with_the_designs_of_its_settings_is_tune_itself(refine: int) -> None:
     """stage_designs draws what tune would: the same evaluations with or without them, and
     no second design without a second stage."""
-    opts = dict(TUNE_OPTIONS, refine_evaluations=refine)
-    own = tune("idc", NOMINAL, TUNE_SPACE, None, PLANT, REF, **opts)  # type: ignore[arg-type]
+    own = _tuned(refine_evaluations=refine)
     designs = stage_designs(2, 6, refine, seed=2)
-    given = tune("idc", NOMINAL, TUNE_SPACE, None, PLANT, REF, designs=designs, **opts)  # type: ignore[arg-type]
+    given = _tuned(refine_evaluations=refine, designs=designs)
     assert given.evaluations == own.evaluations and given.best == own.best
     assert given.stage_sizes == own.stage_sizes == ((6, 3) if refine else (6,))
     # the default sampler is the Latin hypercube; the second stage's seed is the next one
@@ -1135,8 +1128,7 @@ def test_tune_refuses_designs_that_do_not_fit_before_any_run(
 
 def test_tune_refines_around_a_first_stage_of_one_point() -> None:
     """One point in the first stage is a valid design: the second stage is drawn around it."""
-    r = tune("idc", NOMINAL, TUNE_SPACE, None, PLANT, REF,
-             **{**TUNE_OPTIONS, "evaluations": 1}, refine_evaluations=2)  # type: ignore[arg-type]  # fmt: skip
+    r = _tuned(evaluations=1, refine_evaluations=2)
     assert r.stage_sizes == (1, 2) and [e.stage for e in r.evaluations] == [1, 2, 2]
     low, high = _clip_box(np.array(r.evaluations[0].units), 0.3)
     for e in r.evaluations[1:]:

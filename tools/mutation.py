@@ -404,18 +404,17 @@ def keep(name: str, ws: Path) -> Path:
         )
         kept["survivors"] = sorted(left + mutants, key=lambda m: m["key"])
         kept["score"] = kept_score(kept)
-        path.write_text(json.dumps(kept, indent=1, ensure_ascii=False) + "\n", "utf-8")
-        return path
-    kept = {
-        "module": name,
-        "commit": summary.get("commit") or head_commit(),
-        "mutants": summary["mutants"],
-        "counts": summary["counts"],
-        "score": summary["score"],
-        "survivors": mutants,
-        "by_function": summary["by_function"],
-    }
-    KEPT.mkdir(exist_ok=True)
+    else:
+        kept = {
+            "module": name,
+            "commit": summary.get("commit") or head_commit(),
+            "mutants": summary["mutants"],
+            "counts": summary["counts"],
+            "score": summary["score"],
+            "survivors": mutants,
+            "by_function": summary["by_function"],
+        }
+        KEPT.mkdir(exist_ok=True)
     path.write_text(json.dumps(kept, indent=1, ensure_ascii=False) + "\n", "utf-8")
     return path
 
@@ -454,11 +453,9 @@ def mutmut_prefix(function: str) -> str:
     return f"armcontrol.{path}.{name}__mutmut_"
 
 
-def load_explained() -> tuple[dict[str, tuple[str, str]], dict[str, str]]:
-    """``explained.toml`` as {"<function>" or "<function> <n> <n> ...": (verdict, why)}, and
-    its ``[notes]`` table: {module: a paragraph shown under the module's heading}."""
+def load_explained() -> dict[str, tuple[str, str]]:
+    """``explained.toml`` as {"<function>" or "<function> <n> <n> ...": (verdict, why)}."""
     table = tomllib.loads(EXPLAINED.read_text("utf-8"))
-    notes = table.pop("notes", {})
     explained: dict[str, tuple[str, str]] = {}
     for key, text in table.items():
         if not isinstance(text, str):
@@ -467,7 +464,7 @@ def load_explained() -> tuple[dict[str, tuple[str, str]], dict[str, str]]:
         if not sep or verdict not in VERDICTS or not why.strip():
             sys.exit(f"{EXPLAINED}: {key!r} must read '<{'|'.join(VERDICTS)}>: why', got {text!r}")
         explained[key] = (verdict, " ".join(why.split()))
-    return explained, {k: " ".join(v.split()) for k, v in notes.items()}
+    return explained
 
 
 def explanation(mutant: dict[str, str], explained: dict[str, tuple[str, str]]) -> str | None:
@@ -480,16 +477,20 @@ def explanation(mutant: dict[str, str], explained: dict[str, tuple[str, str]]) -
     return mutant["function"] if mutant["function"] in explained else None
 
 
-def stale_explanations() -> list[str]:
-    """Keys of explained.toml that name no kept survivor (a function, or one of its numbers)."""
-    explained, notes = load_explained()
-    kept = kept_modules()
+def survivor_numbers() -> dict[str, set[int]]:
+    """The kept survivors' mutant numbers, by function."""
     numbers: dict[str, set[int]] = {}
-    for module in kept:
+    for module in kept_modules():
         for mutant in module["survivors"]:
             numbers.setdefault(mutant["function"], set()).add(number_of(mutant["key"]))
-    stale = [f"[notes] {m}" for m in notes if m not in {k["module"] for k in kept}]
-    for key in explained:
+    return numbers
+
+
+def stale_explanations() -> list[str]:
+    """Keys of explained.toml that name no kept survivor (a function, or one of its numbers)."""
+    numbers = survivor_numbers()
+    stale = []
+    for key in load_explained():
         function, _, listed = key.partition(" ")
         if function not in numbers or not set(map(int, listed.split())) <= numbers[function]:
             stale.append(key)
@@ -500,10 +501,7 @@ def prune_explained() -> list[str]:
     """Remove from explained.toml what names no kept survivor (mutants a later run killed):
     a key's numbers that no longer survive, and keys left with none. Returns what went.
     Each entry must be one line, ``"key" = "verdict: why"``."""
-    numbers: dict[str, set[int]] = {}
-    for module in kept_modules():
-        for mutant in module["survivors"]:
-            numbers.setdefault(mutant["function"], set()).add(number_of(mutant["key"]))
+    numbers = survivor_numbers()
     removed: list[str] = []
     lines = []
     for line in EXPLAINED.read_text("utf-8").splitlines():
@@ -534,7 +532,7 @@ def kept_modules() -> list[dict[str, Any]]:
 
 def render_page() -> tuple[str, list[str]]:
     """docs/mutation-survivors.md's text, and the survivors that have no explanation."""
-    explained, notes = load_explained()
+    explained = load_explained()
     missing: list[str] = []
     lines = [
         "# Every surviving mutant",
@@ -600,8 +598,6 @@ def render_page() -> tuple[str, list[str]]:
             "Verdicts: " + ", ".join(f"{v} {n}" for v, n in sorted(verdicts.items())) + ".",
             "",
         ]
-        if kept["module"] in notes:
-            lines += [notes[kept["module"]], ""]
         by_function: dict[str, list[dict[str, str]]] = {}
         for mutant in kept["survivors"]:
             by_function.setdefault(mutant["function"], []).append(mutant)
@@ -716,6 +712,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"unknown module(s) {unknown}; configured: {sorted(modules)}")
     if args.max_children < 1:
         parser.error("--max-children must be >= 1")
+    if args.whole and not args.retest:
+        parser.error("--whole needs --retest")
     for name in names:
         workspace = f"{name}-retest" if args.retest else name
         if args.keep:

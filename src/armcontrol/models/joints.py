@@ -43,11 +43,12 @@ def joint_axis(model: pin.Model, joint_id: int) -> tuple[str, Array]:
     jmodel.calc(jdata, np.zeros(1))
     s = np.array(jdata.S, dtype=float).reshape(6)
     lin, ang = s[:3], s[3:]
+    what = f"joint {name!r} ({jmodel.shortname()})"
     if np.linalg.norm(lin) < 1e-15 and np.linalg.norm(ang) > 0:
-        return "revolute", _unit(ang, f"joint {name!r} ({jmodel.shortname()})")
+        return "revolute", _unit(ang, what)
     if np.linalg.norm(ang) < 1e-15 and np.linalg.norm(lin) > 0:
-        return "prismatic", _unit(lin, f"joint {name!r} ({jmodel.shortname()})")
-    raise ModelError(f"joint {name!r} ({jmodel.shortname()}) is neither revolute nor prismatic")
+        return "prismatic", _unit(lin, what)
+    raise ModelError(f"{what} is neither revolute nor prismatic")
 
 
 def _unit(axis: Array, what: str) -> Array:

@@ -792,6 +792,9 @@ def to_urdf(manipulator: Manipulator, *, name: str | None = None) -> str:
         link_names = [base] + [identity_body[i] for i in moving]
     else:
         link_names = [base] + [f"{model.names[i]}_body" for i in moving]
+    # every name as it goes into an XML attribute
+    link_names = [xml_attribute(x) for x in link_names]
+    joint_names = [xml_attribute(x) for x in model.names]
     g = np.array(model.gravity.linear, dtype=float)
     lines = [
         '<?xml version="1.0"?>',
@@ -800,7 +803,7 @@ def to_urdf(manipulator: Manipulator, *, name: str | None = None) -> str:
         f"     this model's gravity is ({_vec(g)}) m/s^2 in the base frame; pass it as",
         "     from_urdf(..., gravity=...). effort=0 in <limit>: not modelled. -->",
         f'<robot name="{xml_attribute(robot)}">',
-        f'  <link name="{xml_attribute(base)}"/>',
+        f'  <link name="{link_names[0]}"/>',
     ]
     for i in range(1, model.njoints):
         kind, axis = joint_axis(model, i)
@@ -809,15 +812,15 @@ def to_urdf(manipulator: Manipulator, *, name: str | None = None) -> str:
         lo, hi = manipulator.joint_limits[i - 1]
         speed = manipulator.velocity_limits[i - 1]
         lines += [
-            f'  <joint name="{xml_attribute(model.names[i])}" type="{kind}">',
-            f'    <parent link="{xml_attribute(link_names[i - 1])}"/>',
-            f'    <child link="{xml_attribute(link_names[i])}"/>',
+            f'  <joint name="{joint_names[i]}" type="{kind}">',
+            f'    <parent link="{link_names[i - 1]}"/>',
+            f'    <child link="{link_names[i]}"/>',
             f"    {_origin(model.jointPlacements[i])}",
             f'    <axis xyz="{_vec(axis)}"/>',
             f'    <limit lower="{_fmt(lo)}" upper="{_fmt(hi)}" effort="0" '
             f'velocity="{_fmt(speed)}"/>',
             "  </joint>",
-            f'  <link name="{xml_attribute(link_names[i])}">',
+            f'  <link name="{link_names[i]}">',
             "    <inertial>",
             f'      <origin xyz="{_vec(inertia.lever)}" rpy="0 0 0"/>',
             f'      <mass value="{_fmt(inertia.mass)}"/>',
@@ -829,7 +832,7 @@ def to_urdf(manipulator: Manipulator, *, name: str | None = None) -> str:
         ]
     lines += [
         '  <joint name="tool_joint" type="fixed">',
-        f'    <parent link="{xml_attribute(link_names[-1])}"/>',
+        f'    <parent link="{link_names[-1]}"/>',
         '    <child link="tool"/>',
         f"    {_origin(manipulator.tool_placement)}",
         "  </joint>",
