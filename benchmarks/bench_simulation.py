@@ -16,18 +16,22 @@ It prints
 3. one controller call from Python: the object API (``ctrl(t, q, ...)``, checked) against the
    explicit-state ``step`` and the law alone inside compiled code;
 4. the whole-process time of ``armcontrol simulate`` against ``python -c "import numpy,
-   pinocchio"`` (median of 5).
+   pinocchio"``, and beside it the least that any compiled code costs a new process (import
+   Numba, set up its CPU target, load one cached function), medians of 5 run in turn.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -176,25 +180,53 @@ def call_costs(nominal: Manipulator, reference: Ramp) -> None:
               f"   (ctrl/step = {t_call / t_step:.2f})")  # fmt: skip
 
 
+#: The least any compiled code costs a new process: import Numba, set up its CPU target and
+#: load one function from its on-disk cache (and exit as ``armcontrol`` does, see
+#: :func:`armcontrol.cli.console_main`).
+NUMBA_FLOOR = """
+import gc, numpy, pinocchio, numba
+
+@numba.njit(cache=True)
+def one(x):
+    return x + 1.0
+
+one(1.0)
+gc.freeze()
+"""
+
+
 def cold_start() -> None:
     exe = [sys.executable, "-m", "armcontrol.cli"]
     sim = [*exe, "simulate", "--robot", "puma560-3dof", "--controller", "aidlc",
            "--duration", "10", "--out", "/tmp/armcontrol-bench", "--replace", "--no-progress"]  # fmt: skip
     base = [sys.executable, "-c", "import numpy, pinocchio"]
+    # as on a user's machine, where the package's bytecode is cached after the first import
+    # (with PYTHONDONTWRITEBYTECODE set, every run would compile its source again)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 
     def wall(cmd: list[str]) -> float:
         t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
+        subprocess.run(cmd, check=True, capture_output=True, env=env)
         return time.perf_counter() - t0
 
-    wall(sim)  # compiled code cached on disk
-    t_sim = statistics.median(wall(sim) for _ in range(5))
-    t_base = statistics.median(wall(base) for _ in range(5))
-    print("\n4. whole process (median of 5)")
-    print(f"   armcontrol simulate (10 s AIDLC, no figures)  {t_sim:6.2f} s")
-    print(
-        f"   python -c 'import numpy, pinocchio'           {t_base:6.2f} s   ratio {t_sim / t_base:.1f}"
+    with tempfile.TemporaryDirectory() as tmp:
+        floor = [sys.executable, str(Path(tmp) / "numba_floor.py")]
+        Path(floor[1]).write_text(NUMBA_FLOOR)
+        for cmd in (sim, floor):
+            wall(cmd)  # compiled code cached on disk
+        times: dict[str, list[float]] = {"sim": [], "floor": [], "base": []}
+        for _ in range(5):  # in turn, so that a drift of the machine's speed hits all three
+            for key, cmd in (("sim", sim), ("floor", floor), ("base", base)):
+                times[key].append(wall(cmd))
+    t_sim, t_floor, t_base = (statistics.median(times[k]) for k in ("sim", "floor", "base"))
+    print("\n4. whole process (median of 5, run in turn)")
+    rows = (
+        ("armcontrol simulate (10 s AIDLC, no figures)", t_sim),
+        ("Numba: import, set up, one cached function", t_floor),
+        ("python -c 'import numpy, pinocchio'", t_base),
     )
+    for label, t in rows:
+        print(f"   {label:<46}{t:6.2f} s   ratio {t / t_base:.1f}")
 
 
 def main() -> None:

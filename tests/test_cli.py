@@ -141,6 +141,32 @@ def test_version_is_the_package_version(capsys: pytest.CaptureFixture[str]) -> N
     assert code == 0 and out.strip() == f"armcontrol {version}"
 
 
+def test_the_console_script_runs_main_then_freezes_the_heap(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import gc
+
+    pyproject = Path(__file__).parents[1] / "pyproject.toml"
+    scripts = tomllib.loads(pyproject.read_text())["project"]["scripts"]
+    assert scripts == {"armcontrol": "armcontrol.cli:console_main"}
+    monkeypatch.setattr("sys.argv", ["armcontrol", "list", "robots"])
+    gc.unfreeze()
+    try:
+        assert cli.console_main() == 0
+        assert gc.get_freeze_count() > 0  # the exit then skips the collector's passes
+    finally:
+        gc.unfreeze()  # this process goes on
+    assert "puma560-3dof" in capsys.readouterr().out
+    # argparse's exit for a wrong name passes through, the heap frozen all the same
+    monkeypatch.setattr("sys.argv", ["armcontrol", "describe", "no-such-controller"])
+    try:
+        with pytest.raises(SystemExit, match="2"):
+            cli.console_main()
+        assert gc.get_freeze_count() > 0
+    finally:
+        gc.unfreeze()
+
+
 # -- wrong names ------------------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("argv", "closest"),

@@ -10,6 +10,7 @@ the code accepts.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib.metadata
 import importlib.util
 import inspect
@@ -1025,5 +1026,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 1 if failed else _EXIT_USAGE
 
 
+def console_main() -> int:
+    """The ``armcontrol`` console script: :func:`main`, then the objects still alive are frozen
+    (:func:`gc.freeze`) so that the interpreter's exit does not walk them with the garbage
+    collector's passes, about 0.2 s after a command that loaded compiled code (see
+    docs/performance.md). Not done by :func:`main`, which a caller's process outlives."""
+    try:
+        return main()
+    finally:
+        gc.freeze()
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(console_main())
