@@ -918,6 +918,8 @@ def test_stable_substeps_is_the_fewest_that_keep_h_lambda_within_the_limit() -> 
         assert m == 1 or ts / (m - 1) * lam > 2.5, ts
     assert stable_substeps(Plant(arm, friction), 3.0, configurations) == 1
     assert stable_substeps(Plant(arm, friction), 2.6 / lam, configurations) == 2
+    # no configuration to check: nothing asks for more than one sub-step
+    assert stable_substeps(Plant(arm, friction), 2.6 / lam, configurations[:0]) == 1
 
 
 def test_exact_numbers_as_torques_reach_every_integrator_as_floats() -> None:

@@ -949,6 +949,10 @@ def pack_kinematics(pm: pin.Model) -> Array:
     return kin
 
 
+#: Indices of the upper triangle of a 3 × 3 matrix, row by row (xx, xy, xz, yy, yz, zz).
+_UPPER_3 = np.triu_indices(3)
+
+
 def pack_inertials(pm: pin.Model) -> Array:
     """The packed inertial parameters ``inert`` (n, 11) of one plant, the Pinocchio model
     ``pm``: per body mass, first moment m c and rotational inertia about the joint frame's
@@ -961,7 +965,7 @@ def pack_inertials(pm: pin.Model) -> Array:
         frame = joint_frame(joint_axis(pm, i)[1])
         m = float(body.mass)
         cx, cy, cz = frame.T @ np.asarray(body.lever, dtype=float)
-        ic = (frame.T @ np.asarray(body.inertia, dtype=float) @ frame)[np.triu_indices(3)]
+        ic = (frame.T @ np.asarray(body.inertia, dtype=float) @ frame)[_UPPER_3]
         # I_O = I_c + m (|c|² 1 − c cᵀ)
         cc = cx * cx + cy * cy + cz * cz
         inert[i - 1] = (

@@ -242,11 +242,12 @@ def stable_substeps(plant: Plant | VaryingPlant, sample_time: float, q_samples: 
         return max(stable_substeps(p, sample_time, q_samples) for p in (plant.before, plant.after))
     if plant.friction is None or not np.any(plant.friction.viscous > 0):
         return 1
+    if len(q_samples) == 0:
+        return 1
     visc = np.diag(plant.friction.viscous)
-    lam = 0.0
-    for q in q_samples:
-        m = plant.model.mass_matrix(q)
-        lam = max(lam, float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(m, visc))))))
+    masses = np.array([plant.model.mass_matrix(q) for q in q_samples])
+    # stacked: LAPACK solves and decomposes each configuration's matrix as one at a time would
+    lam = max(0.0, float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(masses, visc))))))
     return max(1, math.ceil(sample_time * lam / RK4_VISCOUS_LIMIT))
 
 
@@ -490,8 +491,9 @@ def check_run(
     # the sub-steps the stiffest plant needs, checked on configurations along the reference
     stride = max(1, n_steps // 20)
     probe, _, _ = reference.evaluate(np.arange(0, n_steps + 1, stride, dtype=float) * ts)
-    built_in = [p for p in plants if isinstance(p, (Plant, VaryingPlant))]
-    need = max([stable_substeps(p, ts, probe) for p in built_in] + [1])
+    # a plant shared by several members (seeds, gain sets) is checked once
+    built_in = {id(p): p for p in plants if isinstance(p, (Plant, VaryingPlant))}
+    need = max([stable_substeps(p, ts, probe) for p in built_in.values()] + [1])
     if substeps is None:
         m_sub = need
     else:
