@@ -438,6 +438,13 @@ def test_stiff_six_joint_puma_with_friction_gets_the_substeps_it_needs() -> None
     for plant in (Plant(model, published), Plant(model, viscous)):
         with pytest.raises(InvalidParameterError, match=f"substeps >= {res.info['substeps']}"):
             simulate(plant, ctrl, ref, duration=1.0, substeps=1)
+    # a batch runs at the sub-steps of its stiffest member, wherever it stands; a plant that
+    # several members share is checked once, a distinct one never skipped
+    stiff, soft = Plant(model, viscous), Plant(model)
+    for members in ([stiff, soft], [soft, stiff], [stiff, soft, soft], [soft, stiff, stiff]):
+        batch = simulate_batch(members, ctrl, ref, duration=0.01, log="metrics")
+        assert batch.info["substeps"] == res.info["substeps"], members
+    assert simulate_batch([soft, soft], ctrl, ref, duration=0.01).info["substeps"] == 1
 
 
 # -------------------------------------------------------------------------------------------
